@@ -1,0 +1,139 @@
+"""The vocabulary of the spec language: robots, term names and what each term needs.
+
+The schema validates names against this catalogue without importing any simulator; `dexspec.compile` implements
+one function per name and a test asserts the two agree, so a typo in a spec is caught at `validate` time and a term
+that exists only on paper cannot slip through.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+# ---------------------------------------------------------------- robots
+
+
+@dataclass(frozen=True)
+class JointInfo:
+    name: str
+    low: float  # physical range, radians (metres for prismatic joints)
+    high: float
+
+
+def _dclaw_joints(prefix: str = "") -> tuple[JointInfo, ...]:
+    joints = []
+    for finger in range(3):
+        joints.append(JointInfo(f"{prefix}f{finger}_base", -0.45, 1.35))
+        joints.append(JointInfo(f"{prefix}f{finger}_mid", -2.0, 2.0))
+        joints.append(JointInfo(f"{prefix}f{finger}_tip", -2.0, 2.0))
+    return tuple(joints)
+
+
+def _allegro_joints() -> tuple[JointInfo, ...]:
+    # Ranges of the Allegro hand v4 (right hand), radians.
+    finger = ((-0.47, 0.47), (-0.196, 1.61), (-0.174, 1.709), (-0.227, 1.618))
+    thumb = ((0.263, 1.396), (-0.105, 1.163), (-0.189, 1.644), (-0.162, 1.719))
+    joints = []
+    for name, ranges in (("index", finger), ("middle", finger), ("ring", finger), ("thumb", thumb)):
+        for i, (low, high) in enumerate(ranges):
+            joints.append(JointInfo(f"{name}_j{i}", low, high))
+    return tuple(joints)
+
+
+@dataclass(frozen=True)
+class RobotInfo:
+    name: str
+    joints: tuple[JointInfo, ...]
+    hardware_available: bool
+    default_motor_ids: tuple[int, ...] = ()
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(j.name for j in self.joints)
+
+
+ROBOTS: dict[str, RobotInfo] = {
+    "dclaw": RobotInfo("dclaw", _dclaw_joints(), True, (10, 11, 12, 20, 21, 22, 30, 31, 32)),
+    "allegro": RobotInfo("allegro", _allegro_joints(), False),
+    # The hand's 9 joints plus the commanded horizontal wrist position (metres) of the arm.
+    "sawyer_dclaw": RobotInfo("sawyer_dclaw", _dclaw_joints() + (JointInfo("wrist_x", -0.10, 0.30),), False),
+}
+
+OBJECTS = ("valve", "box", "door")
+VALVE_MATERIALS = ("rigid", "foam")
+ACTION_MODES = ("position", "velocity", "acceleration", "torque", "torque_rate")
+BACKENDS = ("sim", "hardware")
+ALGORITHMS = ("npg", "dapg", "bc")
+
+# ---------------------------------------------------------------- terms
+
+
+@dataclass(frozen=True)
+class TermInfo:
+    """What a term is and which observations it needs (any one of ``needs_any`` must be observed)."""
+
+    doc: str
+    params: dict[str, str] = field(default_factory=dict)  # param name -> kind ("angle", "float", "int")
+    needs_any: tuple[str, ...] = ()
+    objects: tuple[str, ...] = OBJECTS
+
+
+OBSERVATION_TERMS: dict[str, TermInfo] = {
+    "joint_angles": TermInfo("all joint angles of the hand (and arm joints), radians"),
+    "joint_velocities": TermInfo("joint velocities, rad/s"),
+    "object_angle": TermInfo("angle of the object's sensing servo (valve, box or door), radians"),
+    "object_angle_sincos": TermInfo("sin and cos of the object angle"),
+    "goal_distance": TermInfo("d_theta = theta_object - theta_goal, radians"),
+    "last_action": TermInfo("the previous action, normalized to [-1, 1]"),
+    "arm_position": TermInfo("Cartesian position of the wrist, metres", objects=("door",)),
+    "handle_position": TermInfo("Cartesian position of the door handle, metres", objects=("door",)),
+}
+
+_OBJECT_STATE = ("object_angle", "goal_distance", "object_angle_sincos")
+
+REWARD_TERMS: dict[str, TermInfo] = {
+    "object_angle_error": TermInfo("|d_theta|, d_theta = theta_object - theta_goal", needs_any=_OBJECT_STATE),
+    "object_angle_error_sq": TermInfo("d_theta^2", needs_any=_OBJECT_STATE),
+    "object_angle_within": TermInfo(
+        "1 if |d_theta| < threshold else 0", params={"threshold": "angle"}, needs_any=_OBJECT_STATE
+    ),
+    "object_opening_sq": TermInfo(
+        "(theta_object - theta_initial)^2: the paper's literal door term, measured from the closed angle",
+        needs_any=_OBJECT_STATE,
+    ),
+    "joint_velocity_norm": TermInfo("||q_dot||_2 of the hand joints (r3's control cost)", needs_any=("joint_angles",)),
+    "action_norm": TermInfo("||a||_2 of the normalized action", needs_any=("last_action", "joint_angles")),
+    "arm_handle_distance": TermInfo(
+        "x_arm - x_door: horizontal distance from the wrist to the handle, metres",
+        needs_any=("arm_position",),
+        objects=("door",),
+    ),
+}
+
+SUCCESS_SIGNALS: dict[str, TermInfo] = {
+    "object_angle_error": TermInfo("|d_theta| to the goal, radians", needs_any=_OBJECT_STATE),
+    "object_opening": TermInfo("theta_object - theta_initial (door: opening from closed), radians",
+                               needs_any=_OBJECT_STATE),
+}
+
+SUCCESS_CRITERIA = ("fraction_below", "any_above")
+
+# ---------------------------------------------------------------- hardware bus
+
+DYNAMIXEL_BAUDS = (9600, 57600, 115200, 1_000_000, 2_000_000, 3_000_000, 4_000_000, 4_500_000)
+
+
+def max_bus_rate_hz(baud: int, n_motors: int, usb_latency_s: float = 1e-3) -> float:
+    """Rough upper bound of control steps per second on a Dynamixel Protocol 2.0 bus.
+
+    One control step is a sync write of goal positions (14 + 5 bytes a motor) and a sync read of present
+    position, velocity and current (14 + 1 bytes out, 21 bytes back a motor); 10 bits a byte on the wire,
+    plus one USB round trip a transaction.
+    """
+    write_bytes = 14 + 5 * n_motors
+    read_bytes = 15 + n_motors + 21 * n_motors
+    wire_s = 10.0 * (write_bytes + read_bytes) / baud
+    return 1.0 / (wire_s + 2 * usb_latency_s)
+
+
+DEG = math.pi / 180.0

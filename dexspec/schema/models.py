@@ -1,0 +1,287 @@
+"""Pydantic v2 models of a dexspec experiment spec.
+
+Every model forbids unknown keys, so a misspelt field is an error rather than a silently ignored default. Quantities
+with units are normalized here (radians, seconds, hertz). Cross-field rules that need the whole spec (a reward term
+that needs an observation the spec does not produce, DAPG without demos, ...) live in ``semantic.py``.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from .catalog import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGNALS
+from .units import Angle, Frequency
+
+PositiveFloat = Annotated[float, Field(gt=0)]
+UnitInterval = Annotated[float, Field(ge=0, le=1)]
+
+
+class StrictModel(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_default=True)
+
+
+class Range(StrictModel):
+    """A closed interval ``[low, high]``; written in YAML as a two-element list or a mapping."""
+
+    low: float
+    high: float
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_list(cls, value: object) -> object:
+        if isinstance(value, (list, tuple)):
+            if len(value) != 2:
+                raise ValueError(f"expected [low, high], got a list of {len(value)} items")
+            return {"low": value[0], "high": value[1]}
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return {"low": value, "high": value}
+        return value
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Range:
+        if self.low > self.high:
+            raise ValueError(f"low ({self.low}) must not exceed high ({self.high})")
+        return self
+
+
+class AngleRange(Range):
+    """An interval of angles; each end accepts units (``-45deg``)."""
+
+    low: Angle
+    high: Angle
+
+
+# ---------------------------------------------------------------- robot and object
+
+
+class Gains(StrictModel):
+    kp: PositiveFloat | None = Field(None, description="position gain of the low-level PD, N m / rad")
+    kd: Annotated[float, Field(ge=0)] | None = Field(None, description="damping gain, N m s / rad")
+
+
+class Robot(StrictModel):
+    type: Literal["dclaw", "allegro", "sawyer_dclaw"] = "dclaw"
+    control_rate: Frequency = Field(10.0, gt=0, le=1000, description="policy steps per second (10Hz, 40Hz, ...)")
+    joint_limits: dict[str, AngleRange] = Field(
+        default_factory=dict, description="commanded range per joint name, overriding the robot's default"
+    )
+    gains: Gains = Field(default_factory=Gains)
+
+
+class Obj(StrictModel):
+    type: Literal["valve", "box", "door"] = "valve"
+    material: Literal["rigid", "foam"] = "rigid"
+    spokes: int = Field(3, ge=2, le=6, description="number of valve spokes")
+    initial_angle: AngleRange = Field(default_factory=lambda: AngleRange(low=0.0, high=0.0))
+
+
+class Goal(StrictModel):
+    angle: Angle = Field(3.141592653589793, description="target object angle (valve/box) or door open target")
+
+
+# ---------------------------------------------------------------- observation, action
+
+
+class ObservationTerm(StrictModel):
+    name: str
+
+    @field_validator("name")
+    @classmethod
+    def _known(cls, name: str) -> str:
+        return _check_name(name, OBSERVATION_TERMS, "observation term")
+
+
+class Observation(StrictModel):
+    terms: list[ObservationTerm] = Field(min_length=1)
+    noise: UnitInterval = Field(0.0, description="uniform noise, as a fraction of each term's range")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _names_as_strings(cls, value: object) -> object:
+        if isinstance(value, dict) and isinstance(value.get("terms"), list):
+            value = dict(value)
+            value["terms"] = [{"name": t} if isinstance(t, str) else t for t in value["terms"]]
+        return value
+
+    @property
+    def names(self) -> list[str]:
+        return [t.name for t in self.terms]
+
+
+class Action(StrictModel):
+    mode: Literal["position", "velocity", "acceleration", "torque", "torque_rate"] = "position"
+    scale: PositiveFloat = Field(1.0, description="multiplier of the normalized action for derivative modes")
+    noise: UnitInterval = Field(0.0, description="uniform noise, as a fraction of the action range")
+
+
+# ---------------------------------------------------------------- reward, success
+
+
+class RewardTerm(StrictModel):
+    term: str
+    weight: float = 1.0
+    params: dict[str, float | int | str] = Field(default_factory=dict)
+
+    @field_validator("term")
+    @classmethod
+    def _known(cls, term: str) -> str:
+        return _check_name(term, REWARD_TERMS, "reward term")
+
+    @model_validator(mode="after")
+    def _params(self) -> RewardTerm:
+        from .units import parse_angle
+
+        expected = REWARD_TERMS[self.term].params
+        for key, value in list(self.params.items()):
+            if key not in expected:
+                allowed = ", ".join(expected) or "none"
+                raise ValueError(f"unknown param '{key}' for reward term '{self.term}'; expected: {allowed}")
+            if expected[key] == "angle":
+                self.params[key] = parse_angle(value)
+        missing = [k for k in expected if k not in self.params]
+        if missing:
+            raise ValueError(f"reward term '{self.term}' needs params: {', '.join(missing)}")
+        return self
+
+
+class Success(StrictModel):
+    signal: str = "object_angle_error"
+    criterion: Literal["fraction_below", "any_above"] = "fraction_below"
+    threshold: Angle = Field(0.3490658503988659, description="20deg by default")
+    min_fraction: UnitInterval = Field(0.2, description="fraction_below: share of steps that must be below")
+
+    @field_validator("signal")
+    @classmethod
+    def _known(cls, signal: str) -> str:
+        return _check_name(signal, SUCCESS_SIGNALS, "success signal")
+
+
+# ---------------------------------------------------------------- algorithm
+
+
+class PolicyNet(StrictModel):
+    hidden_sizes: list[Annotated[int, Field(gt=0)]] = Field(default_factory=lambda: [64, 64])
+    init_log_std: float = Field(-0.5, le=2.0, ge=-10.0)
+    min_log_std: float = Field(-3.0, description="floor of the learned log std")
+
+
+class ValueNet(StrictModel):
+    hidden_sizes: list[Annotated[int, Field(gt=0)]] = Field(default_factory=lambda: [64, 64])
+    epochs: int = Field(2, ge=1)
+    lr: PositiveFloat = 1e-3
+    batch_size: int = Field(64, ge=1)
+
+
+class Dapg(StrictModel):
+    demos: str | None = Field(None, description="MCAP demo file, relative to the spec file")
+    bc_epochs: int = Field(5, ge=0)
+    bc_lr: PositiveFloat = 1e-3
+    bc_batch_size: int = Field(32, ge=1)
+    lambda0: float = Field(0.1, ge=0)
+    lambda1: float = Field(0.95, ge=0, le=1)
+    weight: Literal["paper", "no_max_adv"] = Field(
+        "paper", description="paper: lambda0*lambda1^k*max A; no_max_adv: lambda0*lambda1^k (reference code)"
+    )
+
+
+class Algorithm(StrictModel):
+    name: Literal["npg", "dapg", "bc"] = "npg"
+    policy: PolicyNet = Field(default_factory=PolicyNet)
+    value: ValueNet = Field(default_factory=ValueNet)
+    gamma: float = Field(0.995, gt=0, le=1)
+    gae_lambda: float = Field(0.97, ge=0, le=1)
+    step_size: PositiveFloat = Field(0.05, description="normalized NPG step: KL budget delta")
+    cg_iters: int = Field(10, ge=1)
+    cg_damping: float = Field(1e-4, ge=0)
+    trajectories_per_iter: int = Field(150, ge=1)
+    horizon: int = Field(40, ge=1, description="control steps per episode")
+    iterations: int = Field(100, ge=0)
+    dapg: Dapg = Field(default_factory=Dapg)
+
+
+class Evaluation(StrictModel):
+    rollouts: int = Field(10, ge=1)
+    every: int = Field(1, ge=1, description="evaluate every N iterations")
+    deterministic: bool = True
+    patience: int = Field(0, ge=0, description="iterations to keep training after 'trained'")
+    stop_when_trained: bool = True
+
+
+class Randomization(StrictModel):
+    kp: Range | None = Field(None, description="multiplier range of the PD position gain")
+    kd: Range | None = Field(None, description="multiplier range of the PD damping gain")
+    friction: Range | None = Field(None, description="multiplier range of contact friction")
+    damping: Range | None = Field(None, description="multiplier range of joint damping")
+    previous_action_in_state: bool = Field(False, description="sim2real C: last action is observed")
+
+
+# ---------------------------------------------------------------- hardware
+
+
+class Calibration(StrictModel):
+    scale: list[float] | None = None
+    offset: list[float] | None = None
+
+
+class Safety(StrictModel):
+    max_velocity: PositiveFloat = Field(4.0, description="rad/s per joint")
+    max_current_ma: PositiveFloat = 1200.0
+    max_temperature_c: PositiveFloat = 70.0
+    watchdog_timeout: PositiveFloat = Field(0.2, description="seconds without a bus reply before torque off")
+    reset_tolerance: Angle = Field(0.1, description="joint error accepted after a scripted reset")
+    reset_retries: int = Field(3, ge=0)
+
+
+class Hardware(StrictModel):
+    port: str = "/dev/ttyUSB0"
+    baud: int = 1_000_000
+    motor_ids: list[int] = Field(default_factory=lambda: [10, 11, 12, 20, 21, 22, 30, 31, 32])
+    object_motor_id: int = 50
+    model_number: int | None = Field(None, description="expected Dynamixel model number of every finger servo")
+    calibration: Calibration = Field(default_factory=Calibration)
+    safety: Safety = Field(default_factory=Safety)
+
+
+class Logging(StrictModel):
+    mcap: bool = True
+    train_episodes_per_iter: int = Field(1, ge=0, description="training episodes sampled into episodes.mcap")
+    checkpoint_every: int = Field(1, ge=1)
+    quiet: bool = False
+
+
+# ---------------------------------------------------------------- the spec
+
+
+class Spec(StrictModel):
+    name: str = Field(min_length=1)
+    seed: int = Field(0, ge=0)
+    backend: Literal["sim", "hardware"] = "sim"
+    description: str = ""
+    robot: Robot = Field(default_factory=Robot)
+    object: Obj = Field(default_factory=Obj)
+    goal: Goal = Field(default_factory=Goal)
+    observation: Observation
+    action: Action = Field(default_factory=Action)
+    reward: dict[str, RewardTerm] = Field(min_length=1)
+    success: Success = Field(default_factory=Success)
+    algorithm: Algorithm = Field(default_factory=Algorithm)
+    evaluation: Evaluation = Field(default_factory=Evaluation)
+    randomization: Randomization = Field(default_factory=Randomization)
+    hardware: Hardware | None = None
+    logging: Logging = Field(default_factory=Logging)
+
+    @property
+    def control_period(self) -> float:
+        return 1.0 / self.robot.control_rate
+
+
+def _check_name(name: str, known: dict[str, object], what: str) -> str:
+    if name in known:
+        return name
+    import difflib
+
+    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.5)
+    hint = f"; did you mean '{close[0]}'?" if close else ""
+    raise ValueError(f"unknown {what} '{name}'{hint} (expected one of: {', '.join(known)})")
