@@ -1,12 +1,268 @@
-"""Training entry point: spec -> run folder. See RUN_FOLDER.md for what it writes."""
+"""Training entry point: spec -> run folder (RUN_FOLDER.md), crash-safe and resumable.
+
+One iteration: sample N trajectories -> GAE advantages -> (DAPG weight) -> NPG step -> refit the baseline ->
+evaluate every `evaluation.every` iterations with deterministic rollouts -> append metrics, episodes, checkpoint.
+The run is "trained" at the first evaluation where every rollout succeeds (the paper's 10/10). All randomness
+comes from generators stored in the checkpoint, and sampling seeds depend only on (seed, iteration), so a run
+killed at any instant and resumed ends with the same metrics as one that was never interrupted.
+"""
 
 from __future__ import annotations
 
+import math
+import signal
+import time
 from pathlib import Path
+from typing import Any
 
+import numpy as np
+import torch
+
+from .. import __version__
 from ..schema import Spec
+from ..task import VectorTask
+from . import npg
+from .episodes import EpisodeLog
+from .policy import GaussianMLPPolicy, ValueBaseline
+from .progress import Progress
+from .run_folder import RunFolder, RunFolderError
+from .sampler import Rollouts, collect
+
+DTYPE = torch.float64
 
 
-def train(spec: Spec, run_dir: Path, resume: bool = False, quiet: bool = False) -> dict:
-    """Train the spec's algorithm into ``run_dir``; returns the final summary dict (summary.json)."""
-    raise NotImplementedError("runtime lands with the runtime issue")
+def train(spec: Spec, run_dir: Path, resume: bool = False, quiet: bool = False,
+          task: VectorTask | None = None) -> dict:
+    """Train the spec's algorithm into ``run_dir``; returns the final summary (also in summary.json)."""
+    from ..compile import make_task
+
+    run_dir = Path(run_dir)
+    folder = RunFolder(run_dir, list(spec.reward))
+    if folder.has_checkpoint() and not resume:
+        raise RunFolderError(f"{run_dir} already holds a run; resume it with `dexspec run --resume {run_dir}`")
+    state = folder.load_checkpoint() if resume else None
+    spec_sha = folder.write_spec(spec)
+    if state is not None and state["spec_sha256"] != spec_sha:
+        raise RunFolderError(f"{run_dir}: spec.yaml differs from the spec this run was started with")
+    torch.set_num_threads(1)  # the networks are tiny; both cores go to the simulator
+
+    alg = spec.algorithm
+    n_traj = alg.trajectories_per_iter
+    train_task = task or make_task(spec, num_envs=n_traj)
+    eval_task = task or make_task(spec, num_envs=spec.evaluation.rollouts)
+    obs_dim, act_dim = train_task.observation_size, train_task.action_size
+    torch.manual_seed(spec.seed)  # network initialization
+    generator = torch.Generator().manual_seed(spec.seed)  # everything sampled during training
+    policy = GaussianMLPPolicy(obs_dim, act_dim, alg.policy.hidden_sizes, alg.policy.init_log_std,
+                               alg.policy.min_log_std).to(DTYPE)
+    baseline = ValueBaseline(obs_dim, alg.value.hidden_sizes, alg.horizon, alg.value.lr).to(DTYPE)
+    demos = _load_demos(spec, obs_dim, act_dim) if alg.name in ("dapg", "bc") else None
+
+    episodes = EpisodeLog(run_dir / "episodes.mcap", list(spec.reward), enabled=spec.logging.mcap)
+    rows: list[dict[str, Any]] = []
+    if state is None:
+        counters = {"iteration": 0, "env_steps": 0, "wall_s": 0.0, "robot_s": 0.0, "trained_at": None,
+                    "best_return": -math.inf}
+        random_ro = collect(train_task, None, min(n_traj, 50), alg.horizon, seed=spec.seed * 100_003 + 999_999,
+                            deterministic=False, generator=None, rng=np.random.default_rng(spec.seed))
+        counters["random_return"] = float(random_ro.returns.mean())
+        if demos is not None and alg.dapg.bc_epochs > 0:
+            bc_mse = npg.behaviour_clone(policy, demos, alg.dapg.bc_epochs, alg.dapg.bc_lr,
+                                         alg.dapg.bc_batch_size, generator)
+            folder.log_line(f"behaviour cloning: {alg.dapg.bc_epochs} epochs, action mse {bc_mse:.4g}")
+        episodes.start_fresh()
+    else:
+        policy.load_state_dict(state["policy"])
+        baseline.load_state_dict(state["baseline"])
+        baseline.optimizer.load_state_dict(state["baseline_optimizer"])
+        generator.set_state(state["generator"])
+        counters = state["counters"]
+        rows = state["rows"]
+        episodes.resume(counters["iteration"])
+        folder.log_line(f"resumed at iteration {counters['iteration']}")
+
+    stop_requested, restore_sigint = _install_sigint()
+    progress = Progress(spec.name, alg.iterations, quiet=quiet or spec.logging.quiet)
+    summary = _summary(spec, counters, rows, spec_sha, finished=False)
+    try:
+        with progress:
+            progress.advance_to(counters["iteration"])
+            while counters["iteration"] < _iteration_budget(spec) and not _done(spec, counters):
+                start = time.perf_counter()
+                k = counters["iteration"] + 1
+                if alg.name == "bc":
+                    row = {"iteration": k}
+                    counters["iteration"] = k
+                else:
+                    ro = collect(train_task, policy, n_traj, alg.horizon, seed=spec.seed * 100_003 + k,
+                                 deterministic=False, generator=generator)
+                    row = _npg_iteration(spec, policy, baseline, ro, demos, k, generator)
+                    counters["env_steps"] += ro.env_steps
+                    counters["robot_s"] += ro.env_steps * train_task.control_period + \
+                        ro.resets * train_task.reset_duration
+                    episodes.write_training(k, ro, spec.logging.train_episodes_per_iter)
+                    counters["iteration"] = k
+                if k % spec.evaluation.every == 0 or alg.name == "bc":
+                    ev = collect(eval_task, policy, spec.evaluation.rollouts, alg.horizon,
+                                 seed=spec.seed * 100_003 + 500_000 + k,
+                                 deterministic=spec.evaluation.deterministic, generator=generator)
+                    counters["robot_s"] += ev.env_steps * eval_task.control_period + \
+                        ev.resets * eval_task.reset_duration
+                    row["eval_success"] = float(ev.success.mean())
+                    row["eval_return"] = float(ev.returns.mean())
+                    episodes.write_eval(k, ev)
+                    if ev.success.all() and counters["trained_at"] is None:
+                        counters["trained_at"] = {"iteration": k, "env_steps": counters["env_steps"],
+                                                  "wall_s": counters["wall_s"] + time.perf_counter() - start,
+                                                  "robot_s": counters["robot_s"]}
+                counters["wall_s"] += time.perf_counter() - start
+                row.update(env_steps=counters["env_steps"], wall_s=counters["wall_s"], robot_s=counters["robot_s"])
+                if row.get("return_mean") is not None:
+                    counters["best_return"] = max(counters["best_return"], row["return_mean"])
+                rows.append(row)
+                _persist(folder, episodes, spec, policy, baseline, generator, counters, rows, spec_sha,
+                         k % spec.logging.checkpoint_every == 0)
+                progress.update(row)
+                folder.log_line(_log_line(row))
+                if stop_requested():
+                    folder.log_line(f"interrupted after iteration {k}; resume with: dexspec run --resume {run_dir}")
+                    progress.note(f"interrupted; resume with: dexspec run --resume {run_dir}")
+                    return _summary(spec, counters, rows, spec_sha, finished=False)
+        _persist(folder, episodes, spec, policy, baseline, generator, counters, rows, spec_sha, True)
+        summary = _summary(spec, counters, rows, spec_sha, finished=True)
+        folder.write_summary(summary)
+        return summary
+    finally:
+        restore_sigint()
+        episodes.close()
+        if task is None:
+            train_task.close()
+            eval_task.close()
+
+
+def _npg_iteration(spec: Spec, policy: GaussianMLPPolicy, baseline: ValueBaseline, ro: Rollouts,
+                   demos: npg.Demos | None, k: int, generator: torch.Generator) -> dict[str, Any]:
+    alg = spec.algorithm
+    T, M = ro.reward.shape
+    obs = torch.from_numpy(ro.obs.reshape(T * M, -1))
+    t_index = torch.arange(T).repeat_interleave(M)
+    values = baseline.predict(obs, t_index).reshape(T, M)
+    adv, returns = npg.gae(torch.from_numpy(ro.reward), values, alg.gamma, alg.gae_lambda)
+    adv = adv.reshape(-1)
+    adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+    batch = npg.Batch(obs=obs, act=torch.from_numpy(ro.act.reshape(T * M, -1)), adv=adv)
+    weight = 0.0
+    if alg.name == "dapg" and demos is not None:
+        weight = npg.dapg_weight(k - 1, float(adv.max()), alg.dapg.lambda0, alg.dapg.lambda1, alg.dapg.weight)
+    stats = npg.npg_update(policy, batch, alg.step_size, alg.cg_iters, alg.cg_damping,
+                           demos if alg.name == "dapg" else None, weight)
+    value_loss = baseline.fit(obs, t_index, returns.reshape(-1), alg.value.epochs, alg.value.batch_size, generator)
+    episode_returns = ro.returns
+    row: dict[str, Any] = {
+        "iteration": k, "return_mean": float(episode_returns.mean()), "return_std": float(episode_returns.std()),
+        "return_min": float(episode_returns.min()), "return_max": float(episode_returns.max()),
+        "success_rate": float(ro.success.mean()), "policy_std": float(torch.exp(policy.clamped_log_std()).mean()),
+        "kl": stats.kl, "step_size": stats.step_size, "value_loss": value_loss, "demo_weight": stats.demo_weight,
+    }
+    for j, key in enumerate(spec.reward):
+        row[f"reward.{key}"] = float(ro.reward_terms[:, :, j].sum(axis=0).mean())
+    return row
+
+
+def _load_demos(spec: Spec, obs_dim: int, act_dim: int) -> npg.Demos:
+    from .demos import read_demos
+
+    path = spec.algorithm.dapg.demos
+    if not path:
+        raise RunFolderError(f"{spec.name}: algorithm {spec.algorithm.name} needs algorithm.dapg.demos")
+    meta, eps = read_demos(Path(path))
+    if meta["observation_size"] != obs_dim or meta["action_size"] != act_dim:
+        raise RunFolderError(f"{path}: demos have observation/action sizes {meta['observation_size']}/"
+                             f"{meta['action_size']}, the spec needs {obs_dim}/{act_dim}")
+    obs = np.concatenate([e.observations for e in eps])
+    act = np.concatenate([e.actions for e in eps])
+    return npg.Demos(torch.from_numpy(obs).to(DTYPE), torch.from_numpy(act).to(DTYPE))
+
+
+def _persist(folder: RunFolder, episodes: EpisodeLog, spec: Spec, policy: GaussianMLPPolicy,
+             baseline: ValueBaseline, generator: torch.Generator, counters: dict[str, Any],
+             rows: list[dict[str, Any]], spec_sha: str, checkpoint: bool) -> None:
+    """Order matters for crash safety: episodes and metrics first, then the checkpoint that commits them."""
+    episodes.flush()
+    folder.write_metrics(rows)
+    if checkpoint:
+        folder.save_checkpoint({
+            "iteration": counters["iteration"], "counters": counters, "rows": rows, "spec_sha256": spec_sha,
+            "policy": policy.state_dict(), "baseline": baseline.state_dict(),
+            "baseline_optimizer": baseline.optimizer.state_dict(), "generator": generator.get_state(),
+            "dexspec_version": __version__,
+        })
+    folder.write_summary(_summary(spec, counters, rows, spec_sha, finished=False))
+
+
+def _summary(spec: Spec, counters: dict[str, Any], rows: list[dict[str, Any]], spec_sha: str,
+             finished: bool) -> dict[str, Any]:
+    trained = counters.get("trained_at")
+    evals = [r["eval_success"] for r in rows if r.get("eval_success") is not None]
+    returns = [r["return_mean"] for r in rows if r.get("return_mean") is not None]
+    return {
+        "trained": trained is not None,
+        "iteration_trained": trained["iteration"] if trained else None,
+        "env_steps_to_trained": trained["env_steps"] if trained else None,
+        "wall_s_to_trained": trained["wall_s"] if trained else None,
+        "robot_hours_to_trained": trained["robot_s"] / 3600 if trained else None,
+        "final_eval_success": evals[-1] if evals else None,
+        "final_return": returns[-1] if returns else None,
+        "best_return": max(returns) if returns else None,
+        "random_return": counters.get("random_return"),
+        "iterations": counters["iteration"], "env_steps": counters["env_steps"], "wall_s": counters["wall_s"],
+        "robot_hours": counters["robot_s"] / 3600, "spec_name": spec.name, "algorithm": spec.algorithm.name,
+        "seed": spec.seed, "spec_sha256": spec_sha, "dexspec_version": __version__, "finished": finished,
+        "reward_terms": list(spec.reward),
+    }
+
+
+def _iteration_budget(spec: Spec) -> int:
+    return 1 if spec.algorithm.name == "bc" else spec.algorithm.iterations
+
+
+def _done(spec: Spec, counters: dict[str, Any]) -> bool:
+    trained = counters.get("trained_at")
+    if trained is None or not spec.evaluation.stop_when_trained:
+        return False
+    return counters["iteration"] >= trained["iteration"] + spec.evaluation.patience
+
+
+def _install_sigint():
+    """First Ctrl-C: finish the iteration and its writes, then stop. Second: stop now."""
+    flag = {"stop": False}
+    previous = signal.getsignal(signal.SIGINT)
+
+    def handler(signum, frame):  # noqa: ARG001
+        if flag["stop"]:
+            signal.signal(signal.SIGINT, previous)
+            raise KeyboardInterrupt
+        flag["stop"] = True
+
+    def restore() -> None:
+        try:
+            signal.signal(signal.SIGINT, previous)
+        except ValueError:
+            pass
+
+    try:
+        signal.signal(signal.SIGINT, handler)
+    except ValueError:  # not the main thread (e.g. a launcher worker): no handler
+        pass
+    return (lambda: flag["stop"]), restore
+
+
+def _log_line(row: dict[str, Any]) -> str:
+    parts = [f"iter {row['iteration']}", f"steps {row.get('env_steps', 0)}"]
+    if row.get("return_mean") is not None:
+        parts.append(f"return {row['return_mean']:.3f}")
+        parts.append(f"success {row['success_rate']:.2f}")
+    if row.get("eval_success") is not None:
+        parts.append(f"eval {row['eval_success']:.2f}")
+    parts.append(f"wall {row.get('wall_s', 0.0):.1f}s")
+    return " | ".join(parts)

@@ -1,0 +1,94 @@
+"""MCAP files with JSON messages and JSON schemas: training episodes and demonstrations.
+
+JSON keeps the files readable by Foxglove and by any mcap reader without our code. Writers flush a chunk at every
+iteration boundary (and fsync), so a run killed mid-write leaves a file that reads back up to its last complete
+chunk; `read_messages` streams without needing the footer for exactly that case.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+from mcap.reader import NonSeekingReader
+from mcap.writer import CompressionType, Writer
+
+STEP_SCHEMA = {
+    "type": "object",
+    "title": "dexspec.EpisodeStep",
+    "properties": {
+        "episode": {"type": "integer"},
+        "kind": {"type": "string", "enum": ["eval", "train", "demo"]},
+        "iteration": {"type": "integer"},
+        "t": {"type": "integer"},
+        "observation": {"type": "array", "items": {"type": "number"}},
+        "action": {"type": "array", "items": {"type": "number"}},
+        "reward": {"type": "number"},
+        "reward_terms": {"type": "object", "additionalProperties": {"type": "number"}},
+    },
+}
+SUMMARY_SCHEMA = {
+    "type": "object",
+    "title": "dexspec.EpisodeSummary",
+    "properties": {
+        "episode": {"type": "integer"},
+        "kind": {"type": "string"},
+        "iteration": {"type": "integer"},
+        "return": {"type": "number"},
+        "success": {"type": "boolean"},
+        "length": {"type": "integer"},
+    },
+}
+META_SCHEMA = {"type": "object", "title": "dexspec.Meta"}
+
+
+class JsonMcapWriter:
+    """Append JSON messages on named topics; call `flush()` at consistency points."""
+
+    def __init__(self, path: Path, schemas: dict[str, dict[str, Any]]):
+        self._file = open(path, "wb")
+        self._writer = Writer(self._file, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
+        self._writer.start(profile="", library="dexspec")
+        self._channels: dict[str, int] = {}
+        for topic, schema in schemas.items():
+            schema_id = self._writer.register_schema(
+                name=schema.get("title", topic), encoding="jsonschema", data=json.dumps(schema).encode()
+            )
+            self._channels[topic] = self._writer.register_channel(topic, message_encoding="json", schema_id=schema_id)
+        self._sequence = 0
+
+    def write(self, topic: str, message: dict[str, Any], log_time_ns: int | None = None) -> None:
+        now = time.time_ns() if log_time_ns is None else log_time_ns
+        self._writer.add_message(self._channels[topic], log_time=now, publish_time=now, sequence=self._sequence,
+                                 data=json.dumps(message, separators=(",", ":")).encode())
+        self._sequence += 1
+
+    def flush(self) -> None:
+        self._writer.flush()
+        os.fsync(self._file.fileno())
+
+    def close(self) -> None:
+        self._writer.finish()
+        self._file.close()
+
+
+def read_messages(path: Path, topics: set[str] | None = None) -> Iterator[tuple[str, dict[str, Any]]]:
+    """(topic, message) pairs in file order; a truncated file yields everything up to its last complete chunk."""
+    with open(path, "rb") as f:
+        reader = NonSeekingReader(f)
+        try:
+            for _schema, channel, message in reader.iter_messages(topics=list(topics) if topics else None):
+                yield channel.topic, json.loads(message.data)
+        except Exception as error:  # noqa: BLE001 - a torn tail is expected after a kill
+            if not _is_truncation(error):
+                raise
+
+
+def _is_truncation(error: Exception) -> bool:
+    text = f"{type(error).__name__} {error}".lower()
+    return any(word in text for word in ("end of", "eof", "truncat", "insufficient", "expected", "unpack",
+                                         "magic", "invalid"))

@@ -1,0 +1,72 @@
+"""Collect fixed-horizon trajectories from a `VectorTask` with batched policy inference.
+
+The task steps all its environments in lock-step (MuJoCo's batch on both cores in simulation, one robot on
+hardware); a batch of trajectories larger than the task's env count is collected in rounds. Every round resets with
+a seed derived from the caller's, so the samples of an iteration depend only on (seed, policy), which is what makes
+a resumed run identical to an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from ..task import VectorTask
+from .policy import GaussianMLPPolicy
+
+
+@dataclass
+class Rollouts:
+    obs: np.ndarray  # (T, M, obs_dim) observation before each action
+    act: np.ndarray  # (T, M, act_dim) the policy's actions (unclipped samples)
+    reward: np.ndarray  # (T, M)
+    reward_terms: np.ndarray  # (T, M, K)
+    success_signal: np.ndarray  # (T, M)
+    success: np.ndarray  # (M,) bool
+    env_steps: int
+    resets: int
+
+    @property
+    def returns(self) -> np.ndarray:
+        return self.reward.sum(axis=0)
+
+
+def collect(task: VectorTask, policy: GaussianMLPPolicy | None, n_traj: int, horizon: int, seed: int,
+            deterministic: bool, generator: torch.Generator | None, init_angle: float | None = None,
+            rng: np.random.Generator | None = None) -> Rollouts:
+    """Run ``n_traj`` episodes of ``horizon`` steps. ``policy=None`` samples uniform random actions from ``rng``."""
+    rounds = -(-n_traj // task.num_envs)
+    parts: list[Rollouts] = []
+    for r in range(rounds):
+        obs = task.reset(seed=seed * 1000 + r, init_angle=init_angle)
+        N = obs.shape[0]
+        obs_buf = np.empty((horizon, N, task.observation_size))
+        act_buf = np.empty((horizon, N, task.action_size))
+        rew_buf = np.empty((horizon, N))
+        terms_buf = np.empty((horizon, N, len(task.reward_term_names)))
+        sig_buf = np.empty((horizon, N))
+        for t in range(horizon):
+            obs_buf[t] = obs
+            if policy is None:
+                assert rng is not None, "random actions need an rng"
+                action = rng.uniform(-1.0, 1.0, size=(N, task.action_size))
+            else:
+                action = policy.act(torch.from_numpy(obs), generator, deterministic).numpy()
+            act_buf[t] = action
+            step = task.step(np.clip(action, -1.0, 1.0))
+            obs = step.observation
+            rew_buf[t], terms_buf[t], sig_buf[t] = step.reward, step.reward_terms, step.success_signal
+        parts.append(Rollouts(obs_buf, act_buf, rew_buf, terms_buf, sig_buf, task.episode_success(sig_buf),
+                              horizon * N, 1))
+    keep = n_traj
+
+    def cat(name: str, axis: int) -> np.ndarray:
+        return np.concatenate([getattr(p, name) for p in parts], axis=axis).take(range(keep), axis=axis)
+
+    return Rollouts(
+        obs=cat("obs", 1), act=cat("act", 1), reward=cat("reward", 1), reward_terms=cat("reward_terms", 1),
+        success_signal=cat("success_signal", 1), success=cat("success", 0),
+        env_steps=horizon * keep, resets=keep,
+    )
