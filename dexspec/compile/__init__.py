@@ -1,0 +1,43 @@
+"""Spec -> simulated (MuJoCo) or hardware task.
+
+``make_task(spec, num_envs)`` is what the runtime calls; ``model.build_mjcf`` / ``model.build_model`` assemble the
+MJCF from the robot and object registries (contract in ``robots/base.py`` and ``objects/base.py``). Heavy imports
+happen inside the functions so that importing this package stays cheap.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from dexspec.schema.models import Spec
+    from dexspec.task import VectorTask
+
+__all__ = ["make_task", "build_mjcf", "build_model"]
+
+
+def make_task(spec: Spec, num_envs: int, num_threads: int = 2) -> VectorTask:
+    """The spec's task with ``num_envs`` episodes in lock-step (hardware: exactly 1)."""
+    if spec.backend == "hardware":
+        from .hardware import build_hardware_task
+
+        if num_envs != 1:
+            raise ValueError(f"the hardware backend runs 1 environment, not {num_envs}")
+        return build_hardware_task(spec)
+    from .sim_task import SimVectorTask
+
+    return SimVectorTask(spec, num_envs=num_envs, num_threads=num_threads)
+
+
+def build_mjcf(spec: Spec):
+    """The spec's assembled ``dm_control.mjcf.RootElement``."""
+    from .model import build_mjcf as _build
+
+    return _build(spec)
+
+
+def build_model(spec: Spec):
+    """The spec's compiled ``mujoco.MjModel``."""
+    from .model import build_model as _build
+
+    return _build(spec)

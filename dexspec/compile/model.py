@@ -1,0 +1,166 @@
+"""Assemble arena + robot + object into one MJCF model, through registries keyed by the spec's type names.
+
+``build_mjcf(spec)`` returns the dm_control ``mjcf.RootElement`` (``dexspec compile --mjcf`` writes it, the composer
+environment and the batched task both compile it), ``build_model(spec)`` the compiled ``mujoco.MjModel`` and
+``build(spec)`` both plus the prefixed names every consumer needs (``ModelInfo``), so nobody re-derives names.
+
+Robot and object modules are imported lazily by dotted path: a module another engineer has not written yet gives a
+clear error naming it, and importing ``dexspec.compile`` never imports every robot.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .objects.base import ObjectParts
+from .robots.base import RobotParts
+
+if TYPE_CHECKING:
+    import mujoco
+    from dm_control import mjcf
+
+    from dexspec.schema.models import Spec
+
+ROBOT_BUILDERS: dict[str, str] = {
+    "dclaw": "dexspec.compile.robots.dclaw",
+    "allegro": "dexspec.compile.robots.allegro",
+    "sawyer_dclaw": "dexspec.compile.robots.sawyer_dclaw",
+}
+OBJECT_BUILDERS: dict[str, str] = {
+    "valve": "dexspec.compile.objects.valve",
+    "box": "dexspec.compile.objects.box",
+    "door": "dexspec.compile.objects.door",
+}
+
+ROBOT_PREFIX = "robot/"
+OBJECT_PREFIX = "object/"
+DEFAULT_MAX_TIMESTEP = 0.005  # seconds; the largest physics step the contacts of our models are stable at
+
+
+class ModelBuildError(RuntimeError):
+    """The spec asks for a robot or object whose builder is missing or broken."""
+
+
+@dataclass
+class ModelInfo:
+    """The assembled model and the names and numbers that the task, CLI and renderers share."""
+
+    root: mjcf.RootElement
+    robot: RobotParts
+    object: ObjectParts
+    timestep: float  # physics step, seconds
+    frame_skip: int  # physics steps per control step; timestep * frame_skip == control period exactly
+    joint_names: tuple[str, ...]  # prefixed ("robot/f0_base"), action order
+    actuator_names: tuple[str, ...]  # prefixed, action order
+    object_joint: str  # prefixed
+    sites: dict[str, str]  # role -> prefixed site name (robot's and object's roles together)
+    fingertip_sites: tuple[str, ...]  # prefixed
+
+
+def _load_builder(registry: dict[str, str], kind: str, name: str):
+    if name not in registry:
+        raise ModelBuildError(f"no {kind} builder for '{name}' (known: {', '.join(registry)})")
+    path = registry[name]
+    try:
+        module = importlib.import_module(path)
+    except ModuleNotFoundError as err:
+        if err.name == path:
+            raise ModelBuildError(f"{kind} '{name}' is not implemented yet (module {path} does not exist)") from err
+        raise
+    if not hasattr(module, "build"):
+        raise ModelBuildError(f"{kind} module {path} has no build(spec) function")
+    return module.build
+
+
+def timing(control_rate: float, max_timestep: float) -> tuple[float, int]:
+    """Physics timestep and frame skip with ``timestep * frame_skip == 1 / control_rate`` (to rounding)."""
+    period = 1.0 / control_rate
+    frame_skip = max(1, math.ceil(period / max_timestep - 1e-9))
+    return period / frame_skip, frame_skip
+
+
+def _arena(model_name: str) -> mjcf.RootElement:
+    from dm_control import mjcf
+
+    root = mjcf.RootElement(model=model_name)
+    root.compiler.angle = "radian"
+    root.option.integrator = "implicitfast"
+    root.option.cone = "pyramidal"
+    root.size.memory = "4M"
+    root.visual.headlight.ambient = (0.4, 0.4, 0.4)
+    root.visual.headlight.diffuse = (0.6, 0.6, 0.6)
+    root.visual.__getattr__("global").offwidth = 1280
+    root.visual.__getattr__("global").offheight = 720
+    root.asset.add(
+        "texture", name="grid", type="2d", builtin="checker", rgb1=(0.2, 0.3, 0.4), rgb2=(0.1, 0.2, 0.3),
+        width=256, height=256,
+    )
+    root.asset.add("material", name="grid", texture="grid", texrepeat=(8, 8), reflectance=0.1)
+    root.worldbody.add("light", name="top", pos=(0, 0, 1.5), dir=(0, 0, -1), directional=False)
+    root.worldbody.add("geom", name="floor", type="plane", size=(1, 1, 0.05), material="grid", condim=3,
+                       friction=(1.0, 0.005, 0.0001))
+    root.worldbody.add("camera", name="front", pos=(0.0, -0.55, 0.45), xyaxes=(1, 0, 0, 0, 0.6, 0.8))
+    return root
+
+
+def build(spec: Spec) -> ModelInfo:
+    """Build robot and object through the registries and attach them to a fresh arena."""
+    robot = _load_builder(ROBOT_BUILDERS, "robot", spec.robot.type)(spec)
+    obj = _load_builder(OBJECT_BUILDERS, "object", spec.object.type)(spec)
+    root = _arena(spec.name.replace("/", "_"))
+    for key, value in obj.option.items():
+        setattr(root.option, key, value)
+    robot.mjcf_root.model = "robot"
+    obj.mjcf_root.model = "object"
+    obj_frame = root.attach(obj.mjcf_root)
+    obj_frame.pos, obj_frame.quat = obj.attach_pos, obj.attach_quat
+    robot_frame = root.attach(robot.mjcf_root)
+    robot_frame.pos, robot_frame.quat = robot.attach_pos, robot.attach_quat
+    timestep, frame_skip = timing(spec.robot.control_rate, min(DEFAULT_MAX_TIMESTEP, obj.max_timestep))
+    root.option.timestep = timestep
+    sites = {role: ROBOT_PREFIX + name for role, name in robot.sites.items()}
+    sites.update({role: OBJECT_PREFIX + name for role, name in obj.sites.items()})
+    return ModelInfo(
+        root=root,
+        robot=robot,
+        object=obj,
+        timestep=timestep,
+        frame_skip=frame_skip,
+        joint_names=tuple(ROBOT_PREFIX + j for j in robot.joint_names),
+        actuator_names=tuple(ROBOT_PREFIX + a for a in robot.actuator_names),
+        object_joint=OBJECT_PREFIX + obj.joint,
+        sites=sites,
+        fingertip_sites=tuple(ROBOT_PREFIX + s for s in robot.fingertip_sites),
+    )
+
+
+def build_mjcf(spec: Spec) -> mjcf.RootElement:
+    """The assembled MJCF of the spec (arena + robot + object)."""
+    return build(spec).root
+
+
+def compile_model(info: ModelInfo) -> mujoco.MjModel:
+    """Compile an assembled model with its assets, through MuJoCo directly (no dm_control Physics)."""
+    import mujoco
+
+    return mujoco.MjModel.from_xml_string(info.root.to_xml_string(), assets=info.root.get_assets())
+
+
+def build_model(spec: Spec) -> mujoco.MjModel:
+    """The compiled ``mujoco.MjModel`` of the spec."""
+    return compile_model(build(spec))
+
+
+def joint_qpos_index(model: mujoco.MjModel, names: tuple[str, ...]) -> np.ndarray:
+    """qpos addresses of hinge/slide joints, by prefixed name."""
+    return np.array([model.jnt_qposadr[model.joint(n).id] for n in names], dtype=int)
+
+
+def joint_dof_index(model: mujoco.MjModel, names: tuple[str, ...]) -> np.ndarray:
+    """dof addresses of hinge/slide joints, by prefixed name."""
+    return np.array([model.jnt_dofadr[model.joint(n).id] for n in names], dtype=int)

@@ -1,0 +1,40 @@
+"""The contract between the model assembler (``model.py``) and an object module.
+
+An object module (``objects/valve.py``, ``objects/box.py``, ``objects/door.py``) exposes::
+
+    def build(spec: Spec) -> ObjectParts
+
+building the object as its own ``dm_control.mjcf.RootElement``; the assembler attaches it at ``attach_pos`` and
+renames its model to ``"object"``, so names are prefixed ``object/`` in the compiled model. Rules:
+
+- ``joint`` names the hinge whose angle is the task state, read "as a sensing servo measures it": its qpos in
+  radians, 0 at the object's reference pose, increasing in the direction the goal lies (valve/box: counter-clockwise
+  seen along the hinge axis; door: opening). The initial angle of the spec is written to this qpos at reset.
+- ``sites`` maps roles to unprefixed site names; the door must provide ``sites["handle"]`` (use ``HANDLE_SITE``):
+  its world position is the ``handle_position`` observation and the handle end of ``arm_handle_distance``.
+- ``option`` holds MJCF ``<option>`` attributes the object needs (a flex needs ``integrator="Euler"`` or
+  ``"discrete"``), ``max_timestep`` the largest physics step it is stable at; the assembler takes the strictest of
+  robot and object.
+- Friction-bearing geoms of the object use condim 3 and plausible friction; joint damping/frictionloss of the
+  object's joint are what the ``damping`` randomization multiplies.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+HANDLE_SITE = "handle"
+
+
+@dataclass
+class ObjectParts:
+    """A built object, ready to be attached to the arena."""
+
+    mjcf_root: object  # dm_control.mjcf.RootElement
+    joint: str  # unprefixed name of the object's state hinge
+    sites: dict[str, str] = field(default_factory=dict)  # role ("handle") -> unprefixed site name
+    attach_pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    attach_quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    option: dict[str, str] = field(default_factory=dict)  # <option> attributes the object requires
+    max_timestep: float = 0.005  # seconds
+    angle_range: tuple[float, float] = (-3.5, 3.5)  # plausible range of the angle, for observation noise scaling

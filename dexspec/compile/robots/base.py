@@ -1,0 +1,78 @@
+"""The contract between the model assembler (``model.py``) and a robot module.
+
+A robot module (``robots/dclaw.py``, ``robots/allegro.py``, ``robots/sawyer_dclaw.py``) exposes one function::
+
+    def build(spec: Spec) -> RobotParts
+
+that builds the robot as its own ``dm_control.mjcf.RootElement`` (the assembler attaches it to the arena at
+``attach_pos``/``attach_quat`` and renames its model to ``"robot"``, so every name inside it is prefixed ``robot/``
+in the compiled model). Rules the rest of the compiler relies on:
+
+- One actuator per entry of ``joint_names``, in the same order (the order of ``catalog.ROBOTS[type].joints``), each a
+  ``<general>`` or ``<position>`` actuator acting on that joint (or, for a commanded Cartesian coordinate such as
+  the Sawyer's ``wrist_x``, on the slide joint of that coordinate). The simulated task rewrites the actuators'
+  ``gainprm``/``biasprm``/``ctrlrange`` per action mode (PD for position/velocity/acceleration, a pure motor for
+  torque/torque_rate), so the MJCF values only need to be the position-mode defaults.
+- ``ctrl_range`` is the commanded range per joint (already merged with ``spec.robot.joint_limits``); normalized
+  action -1/+1 maps onto its ends in position mode.
+- ``kp``/``kd`` are the default PD gains (``spec.robot.gains`` overrides them), ``max_torque`` the force limit of
+  each actuator (torque modes map [-1, 1] onto +-max_torque), ``max_velocity`` the joint speed that a normalized
+  velocity action of 1 (times ``spec.action.scale``) commands.
+- Joints with extra passive degrees of freedom that are not commanded (an arm's unused joints) may exist but must
+  be held by their own actuators or equality constraints, never left limp; list them nowhere.
+- Site names (unprefixed) the term functions look up: ``sites["wrist"]`` (arm robots: the point whose position is
+  the ``arm_position`` observation), ``fingertip_sites`` (one site per finger tip, used by scripted controllers and
+  renders). Use ``WRIST_SITE`` as the wrist site's name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+WRIST_SITE = "wrist"
+
+
+@dataclass
+class RobotParts:
+    """A built robot, ready to be attached to the arena."""
+
+    mjcf_root: object  # dm_control.mjcf.RootElement (typed loosely: schema-free import of this module)
+    joint_names: tuple[str, ...]  # commanded joints, order = catalog order = action order
+    actuator_names: tuple[str, ...]  # one per joint, same order
+    ctrl_range: np.ndarray  # (n, 2) commanded range per joint, radians (metres for slides)
+    kp: np.ndarray  # (n,) default position gain, N m / rad (N / m)
+    kd: np.ndarray  # (n,) default damping gain of the PD, N m s / rad
+    max_torque: np.ndarray  # (n,) actuator force limit, N m (N)
+    max_velocity: np.ndarray  # (n,) joint speed of a unit velocity action, rad/s (m/s)
+    default_qpos: np.ndarray  # (n,) the pose a reset puts the commanded joints in
+    fingertip_sites: tuple[str, ...] = ()
+    sites: dict[str, str] = field(default_factory=dict)  # role ("wrist") -> unprefixed site name
+    attach_pos: tuple[float, float, float] = (0.0, 0.0, 0.0)  # robot root frame in the world
+    attach_quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        n = len(self.joint_names)
+        if len(self.actuator_names) != n:
+            raise ValueError(f"{n} joints but {len(self.actuator_names)} actuators")
+        for name in ("kp", "kd", "max_torque", "max_velocity", "default_qpos"):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.shape != (n,):
+                raise ValueError(f"RobotParts.{name} must have shape ({n},), got {value.shape}")
+            setattr(self, name, value)
+        self.ctrl_range = np.asarray(self.ctrl_range, dtype=float).reshape(n, 2)
+
+
+def commanded_ranges(spec: object, joint_names: tuple[str, ...], defaults: np.ndarray) -> np.ndarray:
+    """Default commanded ranges with ``spec.robot.joint_limits`` applied; unknown joint names are an error."""
+    ranges = np.array(defaults, dtype=float).reshape(len(joint_names), 2)
+    limits = getattr(spec.robot, "joint_limits", {}) or {}
+    for name, rng in limits.items():
+        if name not in joint_names:
+            raise ValueError(
+                f"robot.joint_limits: unknown joint '{name}' for robot '{spec.robot.type}' "
+                f"(expected one of: {', '.join(joint_names)})"
+            )
+        ranges[joint_names.index(name)] = (rng.low, rng.high)
+    return ranges

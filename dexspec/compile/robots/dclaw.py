@@ -1,0 +1,118 @@
+"""The D'Claw: three 3-joint fingers at 120 deg hanging from a plate, Dynamixel-like position servos.
+
+Geometry (our own, close to the ROBEL claw's proportions): finger ``i`` is mounted ``MOUNT_RADIUS`` from the plate
+centre at azimuth ``finger_azimuth(i)``. In the finger's frame x points radially outwards, y tangentially
+(counter-clockwise seen from above) and z up. The base joint turns about x, so a positive base angle swings the
+finger tip counter-clockwise around the object; mid and tip joints turn about the (swung) y axis, so positive angles
+curl the tip inwards and up. With all joints at 0 the finger hangs straight down, its tip ``FINGER_LENGTH`` below
+the base axis.
+
+Servo model: a general actuator per joint, PD in position mode (gain ``KP``, damping ``KD``, force limit
+``MAX_TORQUE`` like an XM430 at 12 V), joint armature for the geared rotor's reflected inertia, some joint damping
+and friction loss.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dexspec.schema.catalog import ROBOTS
+
+from .base import RobotParts, commanded_ranges
+
+MOUNT_RADIUS = 0.075  # m, plate centre to the finger's base axis
+LINK1 = 0.05  # m, base axis -> mid axis
+LINK2 = 0.07  # m, mid axis -> tip axis
+LINK3 = 0.075  # m, tip axis -> fingertip centre
+TIP_RADIUS = 0.011
+FINGER_LENGTH = LINK1 + LINK2 + LINK3
+KP = 8.0  # N m / rad
+KD = 0.35  # N m s / rad
+MAX_TORQUE = 3.0  # N m
+MAX_VELOCITY = 6.0  # rad/s, the servo's no-load speed
+ARMATURE = 0.004  # kg m^2
+JOINT_DAMPING = 0.05
+FRICTIONLOSS = 0.005
+DEFAULT_POSE = (0.0, -0.5, 1.0)  # base, mid, tip: knee out, tip at the mount radius, raised from straight
+
+
+def finger_azimuth(i: int) -> float:
+    """Azimuth of finger ``i`` around the plate, radians (finger 0 points along +x)."""
+    return 2.0 * math.pi * i / 3.0
+
+
+def _quat_z(angle: float) -> tuple[float, float, float, float]:
+    return (math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2))
+
+
+def _finger(parent, i: int, info) -> None:
+    a = finger_azimuth(i)
+    prefix = f"f{i}"
+    mount = parent.add(
+        "body", name=f"{prefix}_mount", pos=(MOUNT_RADIUS * math.cos(a), MOUNT_RADIUS * math.sin(a), 0.0),
+        quat=_quat_z(a),
+    )
+    mount.add("geom", name=f"{prefix}_servo0", type="box", size=(0.017, 0.023, 0.014), pos=(0, 0, 0.012),
+              rgba=(0.15, 0.15, 0.15, 1), contype=0, conaffinity=0, mass=0.08)
+    ranges = {j.name: (j.low, j.high) for j in info.joints}
+    link1 = mount.add("body", name=f"{prefix}_link1")
+    link1.add("joint", name=f"{prefix}_base", type="hinge", axis=(1, 0, 0), range=ranges[f"{prefix}_base"])
+    link1.add("geom", name=f"{prefix}_l1", type="box", size=(0.014, 0.017, LINK1 / 2), pos=(0, 0, -LINK1 / 2),
+              rgba=(0.2, 0.2, 0.22, 1), mass=0.09)
+    link2 = link1.add("body", name=f"{prefix}_link2", pos=(0, 0, -LINK1))
+    link2.add("joint", name=f"{prefix}_mid", type="hinge", axis=(0, 1, 0), range=ranges[f"{prefix}_mid"])
+    link2.add("geom", name=f"{prefix}_l2", type="capsule", size=(0.012,), fromto=(0, 0, -0.012, 0, 0, -LINK2 + 0.012),
+              rgba=(0.25, 0.25, 0.3, 1), mass=0.09)
+    link3 = link2.add("body", name=f"{prefix}_link3", pos=(0, 0, -LINK2))
+    link3.add("joint", name=f"{prefix}_tip", type="hinge", axis=(0, 1, 0), range=ranges[f"{prefix}_tip"])
+    link3.add("geom", name=f"{prefix}_l3", type="capsule", size=(0.009,), fromto=(0, 0, -0.012, 0, 0, -LINK3 + 0.005),
+              rgba=(0.7, 0.7, 0.75, 1), mass=0.025)
+    link3.add("geom", name=f"{prefix}_tip", type="sphere", size=(TIP_RADIUS,), pos=(0, 0, -LINK3),
+              rgba=(0.9, 0.4, 0.1, 1), mass=0.01, friction=(1.0, 0.01, 0.0005), condim=3)
+    link3.add("site", name=f"{prefix}_tip_site", pos=(0, 0, -LINK3), size=(0.004,), rgba=(1, 1, 0, 1))
+
+
+def build(spec) -> RobotParts:
+    """The claw's MJCF; its root frame is the plate centre, at the base axes' height, z up."""
+    from dm_control import mjcf
+
+    info = ROBOTS["dclaw"]
+    names = info.joint_names
+    root = mjcf.RootElement(model="dclaw")
+    root.default.joint.damping = JOINT_DAMPING
+    root.default.joint.armature = ARMATURE
+    root.default.joint.frictionloss = FRICTIONLOSS
+    root.default.joint.limited = True
+    root.default.geom.condim = 3
+    root.default.geom.friction = (1.0, 0.01, 0.0005)
+    plate = root.worldbody.add("body", name="plate", pos=(0, 0, 0.03))
+    plate.add("geom", name="plate", type="cylinder", size=(MOUNT_RADIUS + 0.03, 0.006), rgba=(0.3, 0.3, 0.32, 1),
+              contype=0, conaffinity=0)
+    for i in range(3):
+        _finger(root.worldbody, i, info)
+    default_range = np.array([(j.low, j.high) for j in info.joints])
+    ctrl = commanded_ranges(spec, names, default_range)
+    kp = spec.robot.gains.kp or KP
+    kd = KD if spec.robot.gains.kd is None else spec.robot.gains.kd
+    for j, name in enumerate(names):
+        root.actuator.add(
+            "general", name=name, joint=name, ctrllimited=True, ctrlrange=ctrl[j], forcelimited=True,
+            forcerange=(-MAX_TORQUE, MAX_TORQUE), gaintype="fixed", gainprm=(kp,), biastype="affine",
+            biasprm=(0, -kp, -kd),
+        )
+    n = len(names)
+    return RobotParts(
+        mjcf_root=root,
+        joint_names=names,
+        actuator_names=names,
+        ctrl_range=ctrl,
+        kp=np.full(n, kp),
+        kd=np.full(n, kd),
+        max_torque=np.full(n, MAX_TORQUE),
+        max_velocity=np.full(n, MAX_VELOCITY),
+        default_qpos=np.clip(np.tile(DEFAULT_POSE, 3), ctrl[:, 0], ctrl[:, 1]),
+        fingertip_sites=tuple(f"f{i}_tip_site" for i in range(3)),
+        attach_pos=(0.0, 0.0, FINGER_LENGTH + 0.03),
+    )
