@@ -1,0 +1,88 @@
+"""Action modes: how a normalized action in [-1, 1] becomes actuator controls, vectorized over N environments.
+
+All modes drive one set of general actuators; ``configure_actuators`` writes their gains for the mode into the
+compiled model once (PD servos for position/velocity/acceleration, pure motors for torque/torque_rate), so switching
+mode never changes the MJCF structure.
+
+- position: the action maps linearly onto the commanded range; the PD tracks it.
+- velocity: ``target += a * scale * max_velocity * dt`` each control step (clipped to the range).
+- acceleration: ``v += a * scale * max_velocity / ACCEL_TIME * dt; target += v * dt`` (v clipped to max velocity,
+  zeroed where the target hits a limit).
+- torque: ``tau = a * max_torque``.
+- torque_rate: ``tau += a * scale * max_torque / TORQUE_RISE_TIME * dt`` (clipped to the force limit).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+ACCEL_TIME = 0.25  # s: a unit acceleration action reaches max velocity in this time
+TORQUE_RISE_TIME = 0.25  # s: a unit torque-rate action reaches the force limit in this time
+PD_MODES = ("position", "velocity", "acceleration")
+
+
+def configure_actuators(model, act_ids: np.ndarray, mode: str, ctrl_range: np.ndarray, kp: np.ndarray,
+                        kd: np.ndarray, max_torque: np.ndarray) -> None:
+    """Write the mode's actuator gains and control ranges into the compiled model."""
+    model.actuator_gainprm[act_ids, :] = 0.0
+    model.actuator_biasprm[act_ids, :] = 0.0
+    model.actuator_ctrllimited[act_ids] = 1
+    model.actuator_forcelimited[act_ids] = 1
+    model.actuator_forcerange[act_ids] = np.stack([-max_torque, max_torque], axis=1)
+    if mode in PD_MODES:
+        model.actuator_gainprm[act_ids, 0] = kp
+        model.actuator_biasprm[act_ids, 1] = -kp
+        model.actuator_biasprm[act_ids, 2] = -kd
+        model.actuator_ctrlrange[act_ids] = ctrl_range
+    elif mode in ("torque", "torque_rate"):
+        model.actuator_gainprm[act_ids, 0] = 1.0
+        model.actuator_ctrlrange[act_ids] = np.stack([-max_torque, max_torque], axis=1)
+    else:
+        raise ValueError(f"unknown action mode '{mode}'")
+
+
+class ActionMapper:
+    """Holds the integrator state of derivative modes; ``__call__`` maps (N, n) actions to (N, n) controls."""
+
+    def __init__(self, mode: str, scale: float, period: float, ctrl_range: np.ndarray, max_velocity: np.ndarray,
+                 max_torque: np.ndarray, num_envs: int):
+        self.mode, self.scale, self.dt = mode, scale, period
+        self.low, self.high = ctrl_range[:, 0], ctrl_range[:, 1]
+        self.max_velocity, self.max_torque = max_velocity, max_torque
+        n = len(self.low)
+        self.target = np.zeros((num_envs, n))
+        self.velocity = np.zeros((num_envs, n))
+        self.torque = np.zeros((num_envs, n))
+
+    def reset(self, qpos: np.ndarray) -> np.ndarray:
+        """Start all integrators from the reset pose; returns the controls to hold that pose."""
+        self.target[:] = np.clip(qpos, self.low, self.high)
+        self.velocity[:] = 0.0
+        self.torque[:] = 0.0
+        return self.torque.copy() if self.mode in ("torque", "torque_rate") else self.target.copy()
+
+    def __call__(self, a: np.ndarray) -> np.ndarray:
+        mode = self.mode
+        if mode == "position":
+            self.target[:] = self.low + (a + 1.0) * 0.5 * (self.high - self.low)
+            return self.target
+        if mode == "velocity":
+            self.target += a * (self.scale * self.dt) * self.max_velocity
+            np.clip(self.target, self.low, self.high, out=self.target)
+            return self.target
+        if mode == "acceleration":
+            self.velocity += a * (self.scale * self.dt / ACCEL_TIME) * self.max_velocity
+            np.clip(self.velocity, -self.max_velocity, self.max_velocity, out=self.velocity)
+            self.target += self.velocity * self.dt
+            clipped = np.clip(self.target, self.low, self.high)
+            self.velocity[clipped != self.target] = 0.0
+            self.target[:] = clipped
+            return self.target
+        if mode == "torque":
+            self.torque[:] = a * self.max_torque
+            return self.torque
+        if mode == "torque_rate":
+            self.torque += a * (self.scale * self.dt / TORQUE_RISE_TIME) * self.max_torque
+            np.clip(self.torque, -self.max_torque, self.max_torque, out=self.torque)
+            return self.torque
+        raise ValueError(f"unknown action mode '{mode}'")

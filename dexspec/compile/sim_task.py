@@ -1,0 +1,188 @@
+"""``SimVectorTask``: N MuJoCo simulations of one compiled spec in lock-step, over ``mujoco.batch.Batch``.
+
+The hot loop is numpy over N: map actions to controls, write the bound ``ctrl`` rows, ``Batch.step(nstep=
+frame_skip)`` on the batch's threads, read the bound ``qpos``/``qvel`` rows and evaluate the registered terms on
+them. No per-environment Python, no dm_control observables. A reset rewrites state rows (mj_resetData-cheap, no
+recompile), redraws the object's initial angle and, if the spec randomizes physics, the per-environment model
+parameters (``randomize.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dexspec.schema.catalog import ROBOTS
+from dexspec.task import StepResult
+
+from .actions import PD_MODES, ActionMapper, configure_actuators
+from .model import ModelInfo, build, compile_model, joint_dof_index, joint_qpos_index
+from .randomize import Randomizer
+from .terms import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGNALS, BatchState, TermContext, episode_success
+from .terms.reward import REWARD_SITES
+
+
+def observation_term_names(spec) -> list[str]:
+    """The spec's observation terms, plus ``last_action`` when sim2real C asks for it and it is missing."""
+    names = list(spec.observation.names)
+    if spec.randomization.previous_action_in_state and "last_action" not in names:
+        names.append("last_action")
+    return names
+
+
+class SimVectorTask:
+    """The batched simulated task (implements ``dexspec.task.VectorTask``)."""
+
+    reset_duration = 0.0
+
+    def __init__(self, spec, num_envs: int, num_threads: int = 2, info: ModelInfo | None = None):
+        import mujoco
+        import mujoco.batch
+
+        if num_envs < 1:
+            raise ValueError(f"num_envs must be at least 1, got {num_envs}")
+        self.spec = spec
+        self.info = info or build(spec)
+        self.model = compile_model(self.info)
+        m = self.model
+        self.num_envs = num_envs
+        self.frame_skip = self.info.frame_skip
+        self.control_period = self.info.timestep * self.frame_skip
+        parts = self.info.robot
+        self.act_ids = np.array([m.actuator(a).id for a in self.info.actuator_names], dtype=int)
+        self.qpos_idx = joint_qpos_index(m, self.info.joint_names)
+        self.dof_idx = joint_dof_index(m, self.info.joint_names)
+        self.obj_qpos = int(joint_qpos_index(m, (self.info.object_joint,))[0])
+        self.mode = spec.action.mode
+        configure_actuators(m, self.act_ids, self.mode, parts.ctrl_range, parts.kp, parts.kd, parts.max_torque)
+        self.mapper = ActionMapper(self.mode, spec.action.scale, self.control_period, parts.ctrl_range,
+                                   parts.max_velocity, parts.max_torque, num_envs)
+        self.batch = mujoco.batch.Batch(m, num_envs, num_threads)
+        self._qpos, self._qvel, self._ctrl = self.batch.bind("qpos"), self.batch.bind("qvel"), self.batch.bind("ctrl")
+        self._time = self.batch.bind("time")
+        self.randomizer = Randomizer(spec, m, self.batch, self.act_ids, self.mode in PD_MODES)
+
+        catalog_joints = {j.name: (j.low, j.high) for j in ROBOTS[spec.robot.type].joints}
+        self.ctx = TermContext(
+            joint_names=parts.joint_names,
+            joint_range=np.array(
+                [catalog_joints.get(j, tuple(r)) for j, r in zip(parts.joint_names, parts.ctrl_range, strict=True)]
+            ),
+            max_velocity=parts.max_velocity,
+            object_angle_range=self.info.object.angle_range,
+            goal=float(spec.goal.angle),
+        )
+        self.obs_terms = observation_term_names(spec)
+        self.reward_term_names = tuple(spec.reward)
+        self._reward = [(REWARD_TERMS[t.term], t.weight, dict(t.params)) for t in spec.reward.values()]
+        self._signal = SUCCESS_SIGNALS[spec.success.signal]
+        roles = {r for t in self.obs_terms for r in OBSERVATION_TERMS[t].sites}
+        roles |= {r for t in spec.reward.values() for r in REWARD_SITES.get(t.term, ())}
+        missing = sorted(roles - set(self.info.sites))
+        if missing:
+            raise ValueError(f"spec '{spec.name}' needs sites {missing} that the model does not define")
+        self._site_ids = {r: m.site(self.info.sites[r]).id for r in sorted(roles)}
+        self._site_xpos = self.batch.bind("site_xpos") if roles else None
+        self._stage = mujoco.mjtStage.mjSTAGE_POS if roles else mujoco.mjtStage.mjSTAGE_NONE
+
+        labels: list[str] = []
+        spans: list[np.ndarray] = []
+        for t in self.obs_terms:
+            labels += OBSERVATION_TERMS[t].labels(self.ctx)
+            spans.append(np.asarray(OBSERVATION_TERMS[t].span(self.ctx), dtype=float))
+        self.observation_names = tuple(labels)
+        self._obs_span = np.concatenate(spans)
+        self.observation_size = len(labels)
+        self.action_size = len(parts.joint_names)
+        self.obs_noise, self.act_noise = spec.observation.noise, spec.action.noise
+        self._rng = np.random.default_rng(spec.seed)
+        self._last_action = np.zeros((num_envs, self.action_size))
+        self._initial = np.zeros(num_envs)
+        self._default_qpos = m.qpos0.copy()
+        self._default_qpos[self.qpos_idx] = parts.default_qpos
+
+    # ------------------------------------------------------------ protocol
+
+    def reset(self, seed: int, init_angle: float | None = None) -> np.ndarray:
+        import mujoco
+
+        self._rng = np.random.default_rng(seed)
+        n = self.num_envs
+        if self.randomizer.active:
+            self.randomizer.apply(self._rng)
+        lo, hi = self.spec.object.initial_angle.low, self.spec.object.initial_angle.high
+        angle = np.full(n, float(init_angle)) if init_angle is not None else self._rng.uniform(lo, hi, size=n)
+        self.batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        self._qpos[:] = self._default_qpos
+        self._qpos[:, self.obj_qpos] = angle
+        self._initial = angle.copy()
+        self._ctrl[:] = 0.0
+        self._ctrl[:, self.act_ids] = self.mapper.reset(self._qpos[:, self.qpos_idx])
+        self._last_action[:] = 0.0
+        if self._stage != mujoco.mjtStage.mjSTAGE_NONE:
+            self.batch.forward(stage=self._stage)
+        return self._observe(self._state())
+
+    def step(self, action: np.ndarray) -> StepResult:
+        a = np.clip(np.asarray(action, dtype=float).reshape(self.num_envs, self.action_size), -1.0, 1.0)
+        applied = a
+        if self.act_noise > 0:
+            applied = np.clip(a + self._rng.uniform(-2 * self.act_noise, 2 * self.act_noise, size=a.shape), -1, 1)
+        self._ctrl[:, self.act_ids] = self.mapper(applied)
+        self.batch.step(nstep=self.frame_skip, stage=self._stage)
+        self._last_action[:] = a
+        state = self._state()
+        terms = np.empty((self.num_envs, len(self._reward)))
+        for k, (fn, weight, params) in enumerate(self._reward):
+            terms[:, k] = weight * fn(state, a, params)
+        return StepResult(
+            observation=self._observe(state),
+            reward=terms.sum(axis=1),
+            reward_terms=terms,
+            success_signal=self._signal(state),
+            info={"object_angle": state.object_angle.copy(), "object_opening": state.object_angle - self._initial},
+        )
+
+    def episode_success(self, success_signals: np.ndarray) -> np.ndarray:
+        s = self.spec.success
+        return episode_success(success_signals, s.criterion, s.threshold, s.min_fraction)
+
+    def set_noise(self, observation: float, action: float) -> None:
+        if not (0 <= observation <= 1 and 0 <= action <= 1):
+            raise ValueError(f"noise fractions must lie in [0, 1], got observation={observation}, action={action}")
+        self.obs_noise, self.act_noise = float(observation), float(action)
+
+    def close(self) -> None:
+        self.batch = None  # type: ignore[assignment]
+
+    # ------------------------------------------------------------ helpers
+
+    def _state(self) -> BatchState:
+        sites = {}
+        if self._site_xpos is not None:
+            sites = {r: self._site_xpos[:, i].copy() for r, i in self._site_ids.items()}
+        return BatchState(
+            qpos=self._qpos[:, self.qpos_idx],
+            qvel=self._qvel[:, self.dof_idx],
+            object_angle=self._qpos[:, self.obj_qpos].copy(),
+            object_initial=self._initial,
+            goal=self.ctx.goal,
+            last_action=self._last_action.copy(),
+            sites=sites,
+        )
+
+    def _observe(self, state: BatchState) -> np.ndarray:
+        obs = np.concatenate([OBSERVATION_TERMS[t].fn(state) for t in self.obs_terms], axis=1)
+        if self.obs_noise > 0:
+            amp = self.obs_noise * self._obs_span
+            obs = obs + self._rng.uniform(-1.0, 1.0, size=obs.shape) * amp
+        return obs
+
+    @property
+    def warnings(self) -> int:
+        """Total MuJoCo warning count over all simulations since the batch was made."""
+        return int(np.asarray(self.batch.warning).sum())
+
+    @property
+    def physics_parameters(self) -> dict[str, np.ndarray]:
+        """The randomization multipliers drawn at the last reset, (N,) each."""
+        return dict(self.randomizer.last)

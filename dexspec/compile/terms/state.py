@@ -1,0 +1,42 @@
+"""The numbers every term reads: the task state of N environments after a control step."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class TermContext:
+    """Constants of a compiled task that terms need (sizes, ranges, names)."""
+
+    joint_names: tuple[str, ...]  # unprefixed, action order
+    joint_range: np.ndarray  # (n, 2) physical range, for noise scaling
+    max_velocity: np.ndarray  # (n,)
+    object_angle_range: tuple[float, float]
+    goal: float  # theta_goal, radians
+    workspace: float = 0.4  # m, scale of Cartesian positions for noise
+
+
+@dataclass
+class BatchState:
+    """Joint, object and action state of N environments; arrays are (N, ...) views or copies, never written."""
+
+    qpos: np.ndarray  # (N, n) commanded joints' angles
+    qvel: np.ndarray  # (N, n)
+    object_angle: np.ndarray  # (N,)
+    object_initial: np.ndarray  # (N,) the object angle at reset
+    goal: float
+    last_action: np.ndarray  # (N, n) the previous normalized action (the one that produced this state)
+    sites: dict[str, np.ndarray] = field(default_factory=dict)  # role -> (N, 3) world position
+
+    @property
+    def goal_distance(self) -> np.ndarray:
+        """d_theta = theta_object - theta_goal, (N,)."""
+        return self.object_angle - self.goal
+
+    def site(self, role: str) -> np.ndarray:
+        if role not in self.sites:
+            raise KeyError(f"this model has no '{role}' site (known: {', '.join(self.sites) or 'none'})")
+        return self.sites[role]
