@@ -76,17 +76,20 @@ class TermInfo:
     params: dict[str, str] = field(default_factory=dict)  # param name -> kind ("angle", "float", "int")
     needs_any: tuple[str, ...] = ()
     objects: tuple[str, ...] = OBJECTS
+    # Observation terms only: dimensions in the observation vector, an int or "joints" (one per robot joint) or
+    # "action" (one per action dimension). Demo files are checked against the sum of these.
+    size: int | str = 1
 
 
 OBSERVATION_TERMS: dict[str, TermInfo] = {
-    "joint_angles": TermInfo("all joint angles of the hand (and arm joints), radians"),
-    "joint_velocities": TermInfo("joint velocities, rad/s"),
-    "object_angle": TermInfo("angle of the object's sensing servo (valve, box or door), radians"),
-    "object_angle_sincos": TermInfo("sin and cos of the object angle"),
-    "goal_distance": TermInfo("d_theta = theta_object - theta_goal, radians"),
-    "last_action": TermInfo("the previous action, normalized to [-1, 1]"),
-    "arm_position": TermInfo("Cartesian position of the wrist, metres", objects=("door",)),
-    "handle_position": TermInfo("Cartesian position of the door handle, metres", objects=("door",)),
+    "joint_angles": TermInfo("all joint angles of the hand (and arm joints), radians", size="joints"),
+    "joint_velocities": TermInfo("joint velocities, rad/s", size="joints"),
+    "object_angle": TermInfo("angle of the object's sensing servo (valve, box or door), radians", size=1),
+    "object_angle_sincos": TermInfo("sin and cos of the object angle", size=2),
+    "goal_distance": TermInfo("d_theta = theta_object - theta_goal, radians", size=1),
+    "last_action": TermInfo("the previous action, normalized to [-1, 1]", size="action"),
+    "arm_position": TermInfo("Cartesian position of the wrist, metres", objects=("door",), size=3),
+    "handle_position": TermInfo("Cartesian position of the door handle, metres", objects=("door",), size=3),
 }
 
 _OBJECT_STATE = ("object_angle", "goal_distance", "object_angle_sincos")
@@ -101,7 +104,9 @@ REWARD_TERMS: dict[str, TermInfo] = {
         "(theta_object - theta_initial)^2: the paper's literal door term, measured from the closed angle",
         needs_any=_OBJECT_STATE,
     ),
-    "joint_velocity_norm": TermInfo("||q_dot||_2 of the hand joints (r3's control cost)", needs_any=("joint_angles",)),
+    "joint_velocity_norm": TermInfo(
+        "||q_dot||_2 of the hand joints (r3's control cost)", needs_any=("joint_angles", "joint_velocities")
+    ),
     "action_norm": TermInfo("||a||_2 of the normalized action", needs_any=("last_action", "joint_angles")),
     "arm_handle_distance": TermInfo(
         "x_arm - x_door: horizontal distance from the wrist to the handle, metres",
@@ -112,11 +117,25 @@ REWARD_TERMS: dict[str, TermInfo] = {
 
 SUCCESS_SIGNALS: dict[str, TermInfo] = {
     "object_angle_error": TermInfo("|d_theta| to the goal, radians", needs_any=_OBJECT_STATE),
-    "object_opening": TermInfo("theta_object - theta_initial (door: opening from closed), radians",
-                               needs_any=_OBJECT_STATE),
+    "object_opening": TermInfo(
+        "theta_object - theta_initial (door: opening from closed), radians", needs_any=_OBJECT_STATE
+    ),
 }
 
 SUCCESS_CRITERIA = ("fraction_below", "any_above")
+
+
+def action_size(robot: str) -> int:
+    """Dimensions of the normalized action: one per commanded joint (sawyer_dclaw: 9 hand joints + wrist = 10)."""
+    return len(ROBOTS[robot].joints)
+
+
+def term_size(term: str, robot: str) -> int:
+    """Dimensions an observation term adds for ``robot`` (see ``TermInfo.size``)."""
+    size = OBSERVATION_TERMS[term].size
+    if size == "joints" or size == "action":
+        return action_size(robot)
+    return int(size)
 
 # ---------------------------------------------------------------- hardware bus
 

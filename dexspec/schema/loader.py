@@ -1,43 +1,311 @@
-"""Load a spec file (a Hydra primary config) into a validated `Spec`.
+"""Load a spec file (a Hydra primary config) into a validated `Spec`, or report every problem with its position.
 
-INTERIM: the foundation issue replaces this with line-number-aware error reporting; the signature stays.
+Pipeline: parse every file the spec pulls in (syntax errors, duplicate keys) -> compose with Hydra's compose API
+(defaults lists, config groups, overrides) -> validate with pydantic -> semantic checks (``semantic.py``). Problems
+of one phase are all reported together; positions come from ``provenance.SourceMap``, which is only built when
+there is something to report, so a valid spec costs one Hydra compose and one pydantic validation.
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
+from pydantic import ValidationError
+
+from .errors import Problem, SpecError, describe, strip_union_tags, suggest, unknown_field_message
 from .models import Spec
+from .provenance import SourceMap, display_name, node_sources, parse_file
+
+__all__ = ["CheckResult", "Problem", "SpecError", "check_spec", "compose_spec_dict", "load_spec"]
 
 
-class SpecError(Exception):
-    """An invalid spec; ``errors`` holds one human-readable line per problem (FILE:LINE:COL: path: message)."""
+@dataclass
+class CheckResult:
+    """What `check_spec` found: the spec (None if invalid) and every problem, warnings included."""
 
-    def __init__(self, errors: list[str]):
-        super().__init__("\n".join(errors))
-        self.errors = errors
+    spec: Spec | None
+    problems: list[Problem] = field(default_factory=list)
 
+    @property
+    def errors(self) -> list[Problem]:
+        return [p for p in self.problems if p.severity == "error"]
 
-def compose_spec_dict(path: str | Path, overrides: Sequence[str] = ()) -> dict:
-    """Resolve the spec's Hydra defaults and the overrides into one plain dict."""
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-    from omegaconf import OmegaConf
-
-    path = Path(path).resolve()
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(path.parent), version_base=None):
-        cfg = compose(config_name=path.stem, overrides=list(overrides))
-    return OmegaConf.to_container(cfg, resolve=True)
+    @property
+    def warnings(self) -> list[Problem]:
+        return [p for p in self.problems if p.severity == "warning"]
 
 
-def load_spec(path: str | Path, overrides: Sequence[str] = ()) -> Spec:
-    """Compose, validate, and make relative file references (demos) absolute against the spec's folder."""
-    path = Path(path).resolve()
-    data = compose_spec_dict(path, overrides)
-    spec = Spec.model_validate(data)
+def load_spec(path: str | Path, overrides: Sequence[str] = (), *, require_demos: bool = True) -> Spec:
+    """Compose, validate, and make relative file references (demos) absolute against the spec's folder.
+
+    Raises `SpecError` with every problem found. ``require_demos=False`` turns a missing demo file into a warning
+    (demos are generated from the spec, so `dexspec validate` must not insist on them); a demo file that exists
+    but does not match the spec is always an error.
+    """
+    result = check_spec(path, overrides, require_demos=require_demos)
+    if result.errors or result.spec is None:
+        raise SpecError(result.errors or result.problems, usage=_is_usage(result))
+    return result.spec
+
+
+def check_spec(path: str | Path, overrides: Sequence[str] = (), *, require_demos: bool = True) -> CheckResult:
+    """Like `load_spec` but returns problems (errors and warnings) instead of raising."""
+    path = Path(path)
+    name = display_name(path)
+    if not path.is_file():
+        return CheckResult(None, [Problem("no such spec file", file=name, line=0, col=0, severity="usage")])
+    if path.suffix != ".yaml":
+        return CheckResult(None, [Problem("spec files must end in .yaml (Hydra config names)", file=name,
+                                          line=1, col=1, severity="usage")])
+    path = path.resolve()
+    problems = _syntax_problems(path, overrides)
+    if problems:
+        return CheckResult(None, problems)
+    try:
+        data = compose_spec_dict(path, overrides)
+    except SpecError as exc:
+        return CheckResult(None, exc.items)
+    try:
+        spec = Spec.model_validate(data)
+    except ValidationError as exc:
+        sources = build_source_map(path, overrides)
+        return CheckResult(None, _validation_problems(exc, data, sources))
+    from .semantic import check as semantic_check
+
+    issues = semantic_check(spec, path.parent, require_demos=require_demos)
+    problems = []
+    if issues:
+        sources = build_source_map(path, overrides)
+        problems = [sources.problem(i.loc, i.message, at_key=i.at_key, severity=i.severity) for i in issues]
     demos = spec.algorithm.dapg.demos
     if demos and not Path(demos).is_absolute():
         spec.algorithm.dapg.demos = str((path.parent / demos).resolve())
-    return spec
+    return CheckResult(None if any(p.severity == "error" for p in problems) else spec, problems)
+
+
+def _is_usage(result: CheckResult) -> bool:
+    return any(p.severity == "usage" for p in result.problems)
+
+
+# ---------------------------------------------------------------- composition
+
+
+def _hydra_dir(path: Path):  # type: ignore[no-untyped-def]
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    GlobalHydra.instance().clear()
+    return initialize_config_dir(config_dir=str(path.parent), version_base=None)
+
+
+def compose_spec_dict(path: str | Path, overrides: Sequence[str] = ()) -> dict:
+    """Resolve the spec's Hydra defaults and the overrides into one plain dict.
+
+    Raises `SpecError` naming the bad override (``reward=r9``, ``algorithm.stepsize=0.1``) or the defaults entry.
+    """
+    from hydra import compose
+    from hydra.errors import HydraException
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    path = Path(path).resolve()
+    parsed = _parse_overrides(overrides)
+    try:
+        with _hydra_dir(path):
+            cfg = compose(config_name=path.stem, overrides=list(overrides))
+        data = OmegaConf.to_container(cfg, resolve=True)
+    except (HydraException, OmegaConfBaseException) as exc:
+        raise SpecError(_compose_problems(exc, path, parsed)) from None
+    finally:
+        from hydra.core.global_hydra import GlobalHydra
+
+        GlobalHydra.instance().clear()
+    if not isinstance(data, dict):
+        raise SpecError([Problem("the spec must be a mapping of fields", file=display_name(path), line=1, col=1)])
+    data.pop("hydra", None)
+    return data
+
+
+def _parse_overrides(overrides: Sequence[str]) -> list[Any]:
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    parser = OverridesParser.create()
+    out, problems = [], []
+    for text in overrides:
+        try:
+            out.extend(parser.parse_overrides([text]))
+        except HydraException as exc:
+            first = str(exc).splitlines()[1:2] or [str(exc)]
+            problems.append(Problem(f"not a KEY=VALUE override ({first[0].strip()})", override=text))
+    if problems:
+        raise SpecError(problems)
+    return out
+
+
+def _group_options(config_dir: Path, group: str) -> list[str]:
+    folder = config_dir / group
+    return sorted(p.stem for p in folder.glob("*.yaml")) if folder.is_dir() else []
+
+
+def _compose_problems(exc: Exception, path: Path, parsed: list[Any]) -> list[Problem]:
+    """Turn a Hydra composition error into problems at the override or the defaults entry responsible."""
+    text = str(exc)
+    config_dir = path.parent
+    missing = re.search(r"In '([^']+)': Could not find '([^']+)'", text) or re.search(
+        r"Could not find '([^']+)'", text
+    )
+    if missing:
+        parent, target = (missing.group(1), missing.group(2)) if missing.lastindex == 2 else (path.stem,
+                                                                                             missing.group(1))
+        group, _, option = target.rpartition("/")
+        options = _group_options(config_dir, group) if group else sorted(p.stem for p in config_dir.glob("*.yaml"))
+        what = f"no option '{option}' in config group '{group}'" if group else f"no spec named '{option}'"
+        message = f"{what}{suggest(option, options)} (available: {', '.join(options) or 'none'})"
+        for ov in parsed:
+            if ov.key_or_group == group and str(ov.value()) == option:
+                return [Problem(message, path=group, override=ov.input_line)]
+        return [_defaults_problem(config_dir / f"{parent}.yaml", group, option, message)]
+    could_not = re.search(r"Could not (?:override|append to config)[^']*'([^']+)'", text)
+    if could_not:
+        key = could_not.group(1)
+        for ov in parsed:
+            if ov.key_or_group == key:
+                if ov.is_add():
+                    msg = f"'{key}' is already set; drop the '+' to change it"
+                elif "Key '" in text or "not in struct" in text or "To append" in text:
+                    msg = unknown_field_message(Spec, tuple(key.split(".")))
+                else:
+                    msg = text.splitlines()[0]
+                return [Problem(msg, path=key, override=ov.input_line)]
+    first = next((line for line in text.splitlines() if line.strip()), type(exc).__name__)
+    return [Problem(f"cannot compose the spec: {first}", file=display_name(path), line=1, col=1)]
+
+
+def _defaults_problem(file: Path, group: str, option: str, message: str) -> Problem:
+    """Place a problem on the ``defaults:`` entry of ``file`` that names ``group``/``option``."""
+    import yaml
+
+    name = display_name(file)
+    node, _ = parse_file(file) if file.is_file() else (None, [])
+    if isinstance(node, yaml.MappingNode):
+        for key, value in node.value:
+            if key.value == "defaults" and isinstance(value, yaml.SequenceNode):
+                for i, item in enumerate(value.value):
+                    text = _entry_text(item)
+                    if (group and group in text) or (not group and option in text):
+                        m = item.start_mark
+                        return Problem(message, path=f"defaults[{i}]", file=name, line=m.line + 1,
+                                       col=m.column + 1)
+    return Problem(message, path="defaults", file=name, line=1, col=1)
+
+
+def _entry_text(item: Any) -> str:
+    import yaml
+
+    if isinstance(item, yaml.ScalarNode):
+        return str(item.value)
+    if isinstance(item, yaml.MappingNode):
+        return " ".join(f"{k.value}:{getattr(v, 'value', '')}" for k, v in item.value)
+    return ""
+
+
+# ---------------------------------------------------------------- positions
+
+
+def _static_files(path: Path, overrides: Sequence[str]) -> list[Path]:
+    """The files a spec pulls in, found by reading ``defaults:`` lists directly (before Hydra, so that a YAML
+    syntax error is reported at its own position rather than as a Hydra failure)."""
+    import yaml
+
+    choices = {}
+    for text in overrides:
+        key, eq, value = text.partition("=")
+        if eq and (path.parent / key.lstrip("+~")).is_dir():
+            choices[key.lstrip("+~")] = value
+    seen: list[Path] = []
+    todo = [path]
+    while todo:
+        file = todo.pop()
+        if file in seen or not file.is_file():
+            continue
+        seen.append(file)
+        node, problems = parse_file(file)
+        if problems or not isinstance(node, yaml.MappingNode):
+            continue
+        for key, value in node.value:
+            if key.value != "defaults" or not isinstance(value, yaml.SequenceNode):
+                continue
+            for item in value.value:
+                if isinstance(item, yaml.ScalarNode) and item.value != "_self_":
+                    todo.append(path.parent / f"{item.value}.yaml")
+                elif isinstance(item, yaml.MappingNode):
+                    for k, v in item.value:
+                        group = str(k.value).removeprefix("override ").strip()
+                        option = choices.get(group, getattr(v, "value", None))
+                        if isinstance(option, str):
+                            todo.append(path.parent / group / f"{option}.yaml")
+    return seen
+
+
+def _syntax_problems(path: Path, overrides: Sequence[str]) -> list[Problem]:
+    problems: list[Problem] = []
+    for file in _static_files(path, overrides):
+        problems.extend(parse_file(file)[1])
+    return problems
+
+
+def build_source_map(path: Path, overrides: Sequence[str] = ()) -> SourceMap:
+    """Positions of every value of the composed spec, from Hydra's own defaults list (the real merge order)."""
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.types import RunMode
+
+    sources = SourceMap(display_name(path))
+    try:
+        with _hydra_dir(path):
+            loader = GlobalHydra.instance().config_loader()
+            defaults = loader.compute_defaults_list(path.stem, list(overrides), RunMode.RUN).defaults
+    except Exception:  # noqa: BLE001 - positions are best effort; compose already succeeded
+        defaults = []
+    finally:
+        GlobalHydra.instance().clear()
+    for entry in defaults:
+        config_path = entry.config_path or ""
+        if not config_path or config_path.startswith("hydra/") or entry.parent == "hydra/config":
+            continue
+        file = path.parent / f"{config_path}.yaml"
+        if not file.is_file():
+            continue
+        node, _ = parse_file(file)
+        if node is None:
+            continue
+        prefix = tuple(p for p in (entry.package or "").split(".") if p)
+        sources.apply(node_sources(node, display_name(file), prefix))
+    for ov in _parse_overrides(overrides):
+        if ov.is_delete() or (path.parent / ov.key_or_group).is_dir() or ov.key_or_group.startswith("hydra"):
+            continue
+        sources.set_override(tuple(_key_parts(ov.key_or_group)), ov.input_line)
+    return sources
+
+
+def _key_parts(key: str) -> list[str | int]:
+    return [int(p) if p.isdigit() else p for p in key.split(".")]
+
+
+def _validation_problems(exc: ValidationError, data: dict, sources: SourceMap) -> list[Problem]:
+    out: list[Problem] = []
+    seen: set[tuple[str, str]] = set()
+    for err in exc.errors():
+        loc = strip_union_tags(tuple(err["loc"]), data)
+        err = dict(err, loc=loc)
+        problem = sources.problem(loc, describe(err, Spec), at_key=err["type"] in ("extra_forbidden", "missing"))
+        if (problem.path, problem.where) in seen:
+            continue  # one message per field: union members fail together
+        seen.add((problem.path, problem.where))
+        out.append(problem)
+    return out
+

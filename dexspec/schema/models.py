@@ -7,12 +7,14 @@ that needs an observation the spec does not produce, DAPG without demos, ...) li
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, GetJsonSchemaHandler, field_validator, model_validator
+from pydantic.json_schema import JsonSchemaValue
+from pydantic_core import core_schema as cs
 
 from .catalog import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGNALS
-from .units import Angle, Frequency
+from .units import _ANGLE_SCHEMA, Angle, Frequency
 
 PositiveFloat = Annotated[float, Field(gt=0)]
 UnitInterval = Annotated[float, Field(ge=0, le=1)]
@@ -45,12 +47,29 @@ class Range(StrictModel):
             raise ValueError(f"low ({self.low}) must not exceed high ({self.high})")
         return self
 
+    _END_SCHEMA: ClassVar[dict[str, Any]] = {"type": "number"}
+
+    @classmethod
+    def __get_pydantic_json_schema__(cls, schema: cs.CoreSchema, handler: GetJsonSchemaHandler) -> JsonSchemaValue:
+        # The YAML forms `[low, high]` and a bare number are accepted too; say so, or editors flag `[0.5, 1.5]`.
+        mapping = handler.resolve_ref_schema(handler(schema))
+        end = cls._END_SCHEMA
+        return {
+            "anyOf": [
+                {"type": "array", "items": end, "minItems": 2, "maxItems": 2},
+                end,
+                mapping,
+            ],
+            "description": cls.__doc__.strip().splitlines()[0] if cls.__doc__ else "",
+        }
+
 
 class AngleRange(Range):
-    """An interval of angles; each end accepts units (``-45deg``)."""
+    """An interval of angles ``[low, high]``; each end accepts units (``-45deg``)."""
 
     low: Angle
     high: Angle
+    _END_SCHEMA: ClassVar[dict[str, Any]] = _ANGLE_SCHEMA
 
 
 # ---------------------------------------------------------------- robot and object

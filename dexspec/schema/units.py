@@ -11,7 +11,7 @@ import math
 import re
 from typing import Annotated, Any
 
-from pydantic import BeforeValidator, PlainSerializer
+from pydantic import BeforeValidator, PlainSerializer, WithJsonSchema
 
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _QUANTITY = re.compile(rf"^\s*({_NUMBER})\s*([a-zA-Z]*)\s*$")
@@ -55,12 +55,61 @@ def parse_frequency(value: Any) -> float:
 
 
 def format_angle(radians: float) -> str:
-    """The canonical written form: degrees, since that is what people read."""
+    """The canonical written form: degrees, since that is what people read (6 significant digits)."""
     return f"{math.degrees(radians):.6g}deg"
 
 
-Angle = Annotated[float, BeforeValidator(parse_angle)]
-Duration = Annotated[float, BeforeValidator(parse_duration)]
-Frequency = Annotated[float, BeforeValidator(parse_frequency)]
+def format_angle_exact(radians: float) -> str | float:
+    """Degrees when that reads back to the same float (``180deg``), else the bare radian value (``0.1``).
+
+    ``dexspec show`` output must load back to the identical spec, so a rounded degree string is only used when it
+    round-trips exactly; otherwise the plain number (radians) is written.
+    """
+    for digits in range(0, 10):
+        text = f"{math.degrees(radians):.{digits}f}"
+        if "." in text:
+            text = text.rstrip("0").rstrip(".")
+        if text == "-0":
+            text = "0"
+        if parse_angle(f"{text}deg") == radians:
+            return f"{text}deg"
+    return float(radians)
+
+
+def format_frequency(hertz: float) -> str:
+    """``10Hz``; reads back exactly (the number is written with full precision)."""
+    return f"{hertz!r}".removesuffix(".0") + "Hz"
+
+
+def _quantity_schema(units: dict[str, float], kind: str, examples: str) -> dict[str, Any]:
+    """JSON Schema of a quantity: a number, or a string with one of the units (editors then accept ``180deg``)."""
+    # ECMA-262 regexes (what editors run) have no inline (?i): spell each letter as [dD]-style classes.
+    alternatives = "|".join(
+        "".join(f"[{c.lower()}{c.upper()}]" for c in unit)
+        for unit in sorted((u for u in units if u), key=len, reverse=True)
+    )
+    return {
+        "anyOf": [
+            {"type": "number"},
+            {"type": "string", "pattern": rf"^\s*{_NUMBER}\s*(?:{alternatives})?\s*$"},
+        ],
+        "description": f"{kind}: {examples}",
+    }
+
+
+_ANGLE_SCHEMA = _quantity_schema(ANGLE_UNITS, "an angle", "180deg, 3.14159rad, or a number in radians")
+_DURATION_SCHEMA = _quantity_schema(DURATION_UNITS, "a duration", "4s, 250ms, or a number in seconds")
+_FREQUENCY_SCHEMA = _quantity_schema(FREQUENCY_UNITS, "a frequency", "10Hz, 1kHz, or a number in hertz")
+
+Angle = Annotated[float, BeforeValidator(parse_angle), WithJsonSchema(_ANGLE_SCHEMA)]
+Duration = Annotated[float, BeforeValidator(parse_duration), WithJsonSchema(_DURATION_SCHEMA)]
+Frequency = Annotated[float, BeforeValidator(parse_frequency), WithJsonSchema(_FREQUENCY_SCHEMA)]
 # The same, but serialized back with units (used for round-trips in `dexspec show`).
-AngleOut = Annotated[float, BeforeValidator(parse_angle), PlainSerializer(format_angle, when_used="json")]
+AngleOut = Annotated[
+    float,
+    BeforeValidator(parse_angle),
+    PlainSerializer(format_angle, when_used="json"),
+    WithJsonSchema(_ANGLE_SCHEMA),
+]
+
+UNIT_PARSERS = {parse_angle: format_angle_exact, parse_frequency: format_frequency, parse_duration: None}

@@ -1,0 +1,180 @@
+"""Checks that need the whole spec: consistency between sections, the catalogue, the bus and the demo file.
+
+Each check yields an `Issue` with the field path it concerns; the loader turns the path into the file position
+that set it, so these read like any other spec error. Nothing here imports a simulator or torch.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import catalog
+from .errors import suggest
+from .models import Spec
+from .provenance import display_name
+from .sizes import action_size, observation_size, observed_terms
+
+Loc = tuple[str | int, ...]
+
+
+@dataclass(frozen=True)
+class Issue:
+    loc: Loc
+    message: str
+    at_key: bool = False  # point at the key (e.g. a section that is wrong as a whole) rather than its value
+    severity: str = "error"
+
+
+def check(spec: Spec, spec_dir: Path, *, require_demos: bool = True) -> list[Issue]:
+    """Every semantic problem of ``spec``; demo paths are relative to ``spec_dir``."""
+    issues: list[Issue] = []
+    for rule in (_observations, _terms, _success, _algorithm, _joint_limits, _hardware):
+        issues.extend(rule(spec))
+    issues.extend(_demos(spec, spec_dir, require_demos))
+    return issues
+
+
+def _names(items: object) -> str:
+    return ", ".join(str(i) for i in items)  # type: ignore[union-attr]
+
+
+def _observations(spec: Spec) -> Iterator[Issue]:
+    seen: set[str] = set()
+    obj = spec.object.type
+    for i, name in enumerate(spec.observation.names):
+        if name in seen:
+            yield Issue(("observation", "terms", i), f"observation term '{name}' is listed twice")
+        seen.add(name)
+        info = catalog.OBSERVATION_TERMS[name]
+        if obj not in info.objects:
+            yield Issue(("observation", "terms", i),
+                        f"observation term '{name}' exists only for object {_names(info.objects)}, not '{obj}'")
+
+
+def _needs(what: str, name: str, info: catalog.TermInfo, spec: Spec) -> str | None:
+    observed = observed_terms(spec)
+    if info.needs_any and not any(n in observed for n in info.needs_any):
+        return (f"{what} '{name}' needs the observation {' or '.join(info.needs_any)}, which the spec does not "
+                f"observe (observation.terms: {_names(observed)}); add one to observation.terms")
+    if spec.object.type not in info.objects:
+        return f"{what} '{name}' applies to object {_names(info.objects)} only, not to '{spec.object.type}'"
+    return None
+
+
+def _terms(spec: Spec) -> Iterator[Issue]:
+    for key, term in spec.reward.items():
+        problem = _needs("reward term", term.term, catalog.REWARD_TERMS[term.term], spec)
+        if problem:
+            yield Issue(("reward", key, "term"), problem)
+
+
+def _success(spec: Spec) -> Iterator[Issue]:
+    s = spec.success
+    problem = _needs("success signal", s.signal, catalog.SUCCESS_SIGNALS[s.signal], spec)
+    if problem:
+        yield Issue(("success", "signal"), problem)
+    if s.threshold <= 0:
+        yield Issue(("success", "threshold"), f"must be > 0, got {s.threshold:g} rad: "
+                    + ("|d_theta| is never below it" if s.criterion == "fraction_below" else
+                       "every episode would count as a success"))
+    if s.criterion == "fraction_below":
+        if s.signal == "object_angle_error" and s.threshold >= 3.141592653589793:
+            yield Issue(("success", "threshold"), f"{s.threshold:g} rad is at least 180deg: |d_theta| is always "
+                        "below it, so every episode would count as a success; expected e.g. 20deg")
+        if s.min_fraction <= 0:
+            yield Issue(("success", "min_fraction"), "must be > 0 for criterion fraction_below (0 makes every "
+                        "episode a success); the paper uses 0.2")
+    elif "min_fraction" in s.model_fields_set:
+        yield Issue(("success", "min_fraction"), "is only used by criterion fraction_below; remove it or set "
+                    "success.criterion: fraction_below", severity="warning")
+
+
+def _algorithm(spec: Spec) -> Iterator[Issue]:
+    algo = spec.algorithm
+    if algo.name in ("dapg", "bc") and not algo.dapg.demos:
+        yield Issue(("algorithm", "name"), f"algorithm '{algo.name}' learns from demonstrations but "
+                    "algorithm.dapg.demos is not set; expected the path of an MCAP demo file "
+                    "(e.g. demos/valve_20.mcap, made with `dexspec demos generate`)")
+    if spec.evaluation.rollouts < 1:  # also a Field constraint; kept for specs built in code with model_construct
+        yield Issue(("evaluation", "rollouts"), "must be >= 1: success is measured on evaluation rollouts")
+
+
+def _joint_limits(spec: Spec) -> Iterator[Issue]:
+    robot = catalog.ROBOTS[spec.robot.type]
+    joints = {j.name: j for j in robot.joints}
+    for name, rng in spec.robot.joint_limits.items():
+        loc = ("robot", "joint_limits", name)
+        if name not in joints:
+            yield Issue(loc, f"unknown joint '{name}' of robot {robot.name}{suggest(name, joints)} "
+                        f"(joints: {_names(joints)})", at_key=True)
+            continue
+        j = joints[name]
+        if rng.low < j.low - 1e-9 or rng.high > j.high + 1e-9:
+            yield Issue(loc, f"[{rng.low:.4g}, {rng.high:.4g}] rad is outside the physical range of {robot.name} "
+                        f"joint {name}, [{j.low:.4g}, {j.high:.4g}] rad")
+
+
+def _hardware(spec: Spec) -> Iterator[Issue]:
+    if spec.backend != "hardware":
+        return
+    robot = catalog.ROBOTS[spec.robot.type]
+    available = [r for r, info in catalog.ROBOTS.items() if info.hardware_available]
+    if not robot.hardware_available:
+        yield Issue(("robot", "type"), f"the hardware backend for {robot.name} is not available yet "
+                    f"(only {_names(available)})")
+    hw = spec.hardware
+    if hw is None:
+        yield Issue(("backend",), "backend 'hardware' needs a 'hardware' section (port, baud, motor_ids, ...)")
+        return
+    if hw.baud not in catalog.DYNAMIXEL_BAUDS:
+        yield Issue(("hardware", "baud"), f"{hw.baud} is not a Dynamixel baud rate; expected one of: "
+                    f"{_names(catalog.DYNAMIXEL_BAUDS)}")
+    n = len(robot.joints)
+    if len(hw.motor_ids) != n:
+        yield Issue(("hardware", "motor_ids"), f"{len(hw.motor_ids)} motor ids for the {n} joints of "
+                    f"{robot.name}; expected one id per joint")
+    dupes = sorted({i for i in hw.motor_ids if hw.motor_ids.count(i) > 1})
+    if dupes:
+        yield Issue(("hardware", "motor_ids"), f"motor ids must be unique, repeated: {_names(dupes)}")
+    if hw.object_motor_id in hw.motor_ids:
+        yield Issue(("hardware", "object_motor_id"), f"id {hw.object_motor_id} is also a finger motor id")
+    for part in ("scale", "offset"):
+        values = getattr(hw.calibration, part)
+        if values is not None and len(values) != n:
+            yield Issue(("hardware", "calibration", part), f"{len(values)} values for the {n} joints of "
+                        f"{robot.name}; expected one per joint")
+    if hw.baud in catalog.DYNAMIXEL_BAUDS:
+        limit = catalog.max_bus_rate_hz(hw.baud, len(hw.motor_ids) + 1)
+        if spec.robot.control_rate > limit:
+            yield Issue(("robot", "control_rate"), f"{spec.robot.control_rate:g} Hz is faster than the Dynamixel "
+                        f"bus can serve at {hw.baud} baud with {len(hw.motor_ids) + 1} motors (at most "
+                        f"{limit:.0f} Hz); lower robot.control_rate or raise hardware.baud")
+
+
+def _demos(spec: Spec, spec_dir: Path, require: bool) -> Iterator[Issue]:
+    demos = spec.algorithm.dapg.demos
+    if not demos or spec.algorithm.name not in ("dapg", "bc"):
+        return
+    loc = ("algorithm", "dapg", "demos")
+    file = Path(demos) if Path(demos).is_absolute() else spec_dir / demos
+    if not file.is_file():
+        yield Issue(loc, f"demo file {display_name(file)} does not exist; record or generate it first "
+                    "(`dexspec demos generate SPEC`)", severity="error" if require else "warning")
+        return
+    from .demo_meta import DemoMetaError, read_demo_meta
+
+    try:
+        meta = read_demo_meta(file)
+    except DemoMetaError as exc:
+        yield Issue(loc, f"{file}: {exc}")
+        return
+    want_obs, want_act = observation_size(spec), action_size(spec)
+    if meta["observation_size"] != want_obs:
+        yield Issue(loc, f"the demos have observations of size {meta['observation_size']} but this spec observes "
+                    f"{want_obs} values ({_names(observed_terms(spec))} on {spec.robot.type}); record the demos "
+                    "with this spec's observation terms")
+    if meta["action_size"] != want_act:
+        yield Issue(loc, f"the demos have actions of size {meta['action_size']} but {spec.robot.type} takes "
+                    f"{want_act}; record the demos with this robot")
