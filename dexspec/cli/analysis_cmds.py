@@ -1,9 +1,56 @@
-"""Commands of this group (filled in by its owner)."""
+"""`dexspec diff` and `dexspec report`: compare specs / runs / sweeps, and plot them."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import typer
 
 
+def _fail(errors: list[str]) -> None:
+    for line in errors:
+        typer.echo(line, err=True)
+    raise typer.Exit(1)
+
+
+def diff(
+    a: str = typer.Argument(..., help="spec file, SPEC@GITREV, run folder or sweep folder"),
+    b: str = typer.Argument(..., help="spec file, SPEC@GITREV, run folder or sweep folder"),
+    fmt: str = typer.Option("text", "--format", help="text | md | json"),
+    include_meta: bool = typer.Option(False, "--include-meta", help="also compare name and description"),
+) -> None:
+    """Spec changes A -> B (dotted paths, defaults resolved, units normalized) and, for runs, the result deltas
+    (mean and 95% bootstrap CI over seeds, difference, whether the intervals overlap)."""
+    from ..analysis.diff import diff as run_diff
+    from ..analysis.diff import render
+    from ..schema.loader import SpecError
+
+    if fmt not in ("text", "md", "json"):
+        _fail([f"--format {fmt}: expected one of text, md, json"])
+    try:
+        result = run_diff(a, b, include_meta=include_meta)
+    except SpecError as exc:
+        _fail(exc.errors)
+    typer.echo(render(result, fmt))
+
+
+def report(
+    paths: list[Path] = typer.Argument(..., help="run folder(s) or sweep folder(s)"),
+    out: Path = typer.Option(..., "--out", help="folder for the PNG plots, their CSV data and report.md"),
+) -> None:
+    """Learning curves (normalized score), success vs iterations, per-term reward curves and the training-time
+    table, as PNG + CSV, embedded in report.md."""
+    from ..analysis.report import build_report
+    from ..schema.loader import SpecError
+
+    try:
+        path = build_report(list(paths), out)
+    except SpecError as exc:
+        _fail(exc.errors)
+    typer.echo(f"report: {path}")
+
+
 def register(app: typer.Typer) -> None:
     """Add this module's commands to the app."""
+    app.command("diff")(diff)
+    app.command("report")(report)

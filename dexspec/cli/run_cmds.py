@@ -1,9 +1,69 @@
-"""Commands of this group (filled in by its owner)."""
+"""`dexspec run`: train a spec through Hydra (one run, a `-m` sweep, or resuming a run folder)."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import typer
 
 
+def _fail(errors: list[str]) -> None:
+    for line in errors:
+        typer.echo(line, err=True)
+    raise typer.Exit(1)
+
+
+def run(
+    spec: str = typer.Argument(None, help="spec file (a Hydra primary config); omit with --resume"),
+    overrides: list[str] = typer.Argument(
+        None, help="Hydra overrides: reward=r1 algorithm.step_size=0.05 +randomization.friction=[0.8,1.2] ..."
+    ),
+    multirun: bool = typer.Option(False, "-m", "--multirun", help="sweep: reward=r1,r2,r3 seed=0,1,2"),
+    resume: Path = typer.Option(None, "--resume", help="continue the run in this folder (its spec.yaml)"),
+    quiet: bool = typer.Option(False, "--quiet", help="no per-iteration console output"),
+) -> None:
+    """Train SPEC with Hydra overrides; run folders go to outputs/ (sweeps to outputs/multirun/) in Hydra's layout.
+
+    Every job of a sweep is validated before any simulation starts; errors name the file line or the override.
+    """
+    from ..schema.loader import SpecError
+
+    overrides = list(overrides or [])
+    if resume is not None:
+        if spec is not None or overrides or multirun:
+            _fail(["--resume takes only the run folder: its spec.yaml is the spec (no SPEC, overrides or -m)"])
+        _resume(resume, quiet)
+        return
+    if spec is None:
+        _fail(["missing SPEC: dexspec run SPEC [KEY=VALUE...] [-m]  (or dexspec run --resume RUN_DIR)"])
+
+    from ..analysis.hydra_app import launch
+
+    try:
+        run_dirs = launch(Path(spec), overrides, multirun=multirun, quiet=quiet)
+    except SpecError as exc:
+        _fail(exc.errors)
+    for run_dir in run_dirs:
+        typer.echo(f"run folder: {run_dir}")
+
+
+def _resume(run_dir: Path, quiet: bool) -> None:
+    """Reload RUN_DIR/spec.yaml (validated as a Spec) and continue training in that same folder."""
+    from ..analysis.hydra_app import validate_jobs
+    from ..runtime import trainer
+    from ..schema.loader import SpecError
+
+    spec_file = run_dir / "spec.yaml"
+    if not spec_file.is_file():
+        _fail([f"{spec_file}: no such file; --resume expects a run folder written by dexspec run"])
+    try:
+        (spec,) = validate_jobs(spec_file, [[]])
+    except SpecError as exc:
+        _fail(exc.errors)
+    trainer.train(spec, run_dir.resolve(), resume=True, quiet=quiet)
+    typer.echo(f"run folder: {run_dir}")
+
+
 def register(app: typer.Typer) -> None:
     """Add this module's commands to the app."""
+    app.command("run", context_settings={"allow_interspersed_args": True})(run)

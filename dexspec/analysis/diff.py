@@ -1,0 +1,325 @@
+"""`dexspec diff A B`: what changed between two specs / runs / sweeps, and what it did to the results.
+
+Both sides are validated into a Spec and dumped with ``model_dump`` before comparing, so Hydra defaults are
+resolved, units are normalized (``180deg`` == ``3.14159rad``) and key order or comments cannot show up as changes.
+A side may be a spec file, ``SPEC@GITREV`` (the spec and its config groups as committed at that revision), a run
+folder or a sweep folder (several runs: seeds, or groups).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .runs import SUMMARY_METRICS, Run, RunFolderError, find_runs, flatten, spec_dump
+from .stats import Estimate, estimate, intervals_overlap
+
+#: Fields that describe rather than define an experiment; compared only with include_meta.
+META_FIELDS = ("name", "description")
+_REL_TOL = 1e-5  # 3.14159rad vs 180deg differ by 8e-7 relative: a rounding of the same value, not a change
+
+
+class _Unset:
+    def __repr__(self) -> str:
+        return "unset"
+
+
+UNSET = _Unset()
+
+
+@dataclass
+class Side:
+    """One side of a diff: the specs of its runs (one spec for a spec file) and the runs themselves."""
+
+    label: str
+    specs: list[dict]
+    runs: list[Run] = field(default_factory=list)
+
+
+@dataclass
+class Change:
+    path: str
+    old: object
+    new: object
+
+    def to_dict(self) -> dict:
+        return {"path": self.path, "old": None if self.old is UNSET else self.old,
+                "new": None if self.new is UNSET else self.new}
+
+
+# ---------------------------------------------------------------- resolving the arguments
+
+
+def resolve(arg: str) -> Side:
+    """A spec file, SPEC@GITREV, a run folder or a sweep folder -> Side."""
+    from .hydra_app import validate_jobs
+
+    path = Path(arg)
+    if not path.exists() and "@" in arg:
+        file_part, rev = arg.rsplit("@", 1)
+        return Side(label=arg, specs=[spec_at_revision(Path(file_part), rev)])
+    if path.is_file():
+        (spec,) = validate_jobs(path, [[]], require_demos=False)
+        return Side(label=arg, specs=[spec_dump(spec)])
+    if path.is_dir():
+        runs = find_runs(path)
+        return Side(label=arg, specs=[r.spec for r in runs], runs=runs)
+    raise RunFolderError([f"{arg}: no such spec file, run folder or sweep folder (or SPEC@GITREV)"])
+
+
+def _git(cwd: Path, *args: str) -> bytes:
+    result = subprocess.run(["git", *args], cwd=cwd, capture_output=True)
+    if result.returncode != 0:
+        message = result.stderr.decode(errors="replace").strip().splitlines()
+        raise RunFolderError([f"git {' '.join(args)}: {message[-1] if message else 'failed'}"])
+    return result.stdout
+
+
+def spec_at_revision(path: Path, rev: str) -> dict:
+    """The spec as committed at ``rev``: its whole folder (config groups, parent specs) materialized from git."""
+    from .hydra_app import validate_jobs
+
+    path = path.resolve()
+    if not path.parent.is_dir():
+        raise RunFolderError([f"{path.parent}: no such folder (for {path.name}@{rev})"])
+    top = Path(_git(path.parent, "rev-parse", "--show-toplevel").decode().strip())
+    rel_dir = path.parent.relative_to(top).as_posix()
+    listing = _git(top, "ls-tree", "-r", "--name-only", rev, "--", rel_dir if rel_dir != "." else ".")
+    files = [line for line in listing.decode().splitlines() if line]
+    rel_spec = (path.parent.relative_to(top) / path.name).as_posix()
+    if rel_spec not in files:
+        raise RunFolderError([f"{rel_spec}@{rev}: the spec does not exist at that revision"])
+    with tempfile.TemporaryDirectory(prefix="dexspec-diff-") as tmp:
+        for name in files:
+            target = Path(tmp) / name
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(_git(top, "show", f"{rev}:{name}"))
+        try:
+            (spec,) = validate_jobs(Path(tmp) / rel_spec, [[]], require_demos=False)
+        except RunFolderError:
+            raise
+        except Exception as exc:  # SpecError: point at the committed file, not the temp copy
+            errors = [line.replace(str(Path(tmp) / rel_spec), f"{rel_spec}@{rev}").replace(tmp + "/", "")
+                      for line in getattr(exc, "errors", [str(exc)])]
+            raise RunFolderError(errors) from None
+    return spec_dump(spec)
+
+
+# ---------------------------------------------------------------- spec diff
+
+
+def same_value(a: object, b: object) -> bool:
+    """Equal up to float rounding (units converted from different spellings), lists element-wise."""
+    if isinstance(a, bool) or isinstance(b, bool):
+        return a is b
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return math.isclose(a, b, rel_tol=_REL_TOL, abs_tol=1e-12)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(same_value(x, y) for x, y in zip(a, b, strict=False))
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(same_value(a[k], b[k]) for k in a)
+    return a == b
+
+
+def consensus(specs: list[dict]) -> tuple[dict[str, object], dict[str, list]]:
+    """Fields equal in every spec of a side, and the fields that vary within it (with their distinct values)."""
+    flats = [flatten(s) for s in specs]
+    common: dict[str, object] = {}
+    varies: dict[str, list] = {}
+    for path in sorted(set().union(*flats)):
+        values = [f.get(path, UNSET) for f in flats]
+        if all(same_value(values[0], v) for v in values[1:]):
+            common[path] = values[0]
+        else:
+            distinct: list = []
+            for v in values:
+                v = None if v is UNSET else v
+                if not any(same_value(v, d) for d in distinct):
+                    distinct.append(v)
+            varies[path] = distinct
+    return common, varies
+
+
+def diff_flat(a: dict[str, object], b: dict[str, object], skip: set[str] = frozenset(),
+              include_meta: bool = False) -> list[Change]:
+    changes = []
+    for path in sorted(set(a) | set(b)):
+        if path in skip or (not include_meta and path in META_FIELDS):
+            continue
+        old, new = a.get(path, UNSET), b.get(path, UNSET)
+        if old is UNSET and new is UNSET:
+            continue
+        if old is UNSET or new is UNSET or not same_value(old, new):
+            changes.append(Change(path, old, new))
+    return _collapse(changes, a, b)
+
+
+def _absent_root(path: str, other: dict[str, object]) -> str:
+    """The shortest prefix of ``path`` under which ``other`` has nothing (a whole added/removed subtree)."""
+    parts = path.split(".")
+    for i in range(1, len(parts) + 1):
+        prefix = ".".join(parts[:i])
+        if not any(p == prefix or p.startswith(prefix + ".") for p in other):
+            return prefix
+    return path
+
+
+def _collapse(changes: list[Change], a: dict[str, object], b: dict[str, object]) -> list[Change]:
+    """An added or removed reward term is one change holding its mapping, not one line per leaf."""
+    out: list[Change] = []
+    merged: dict[tuple[str, bool], Change] = {}
+    for change in changes:
+        if change.old is UNSET or change.new is UNSET:
+            added = change.old is UNSET
+            root = _absent_root(change.path, a if added else b)
+            if root != change.path:
+                key = (root, added)
+                if key not in merged:
+                    merged[key] = Change(root, UNSET if added else {}, {} if added else UNSET)
+                    out.append(merged[key])
+                tree = merged[key].new if added else merged[key].old
+                node = tree
+                rest = change.path[len(root) + 1 :].split(".")
+                for part in rest[:-1]:
+                    node = node.setdefault(part, {})
+                node[rest[-1]] = change.new if added else change.old
+                continue
+        out.append(change)
+    return out
+
+
+def diff_specs(a: dict, b: dict, include_meta: bool = False) -> list[Change]:
+    """Dotted field paths whose value differs between two spec dumps."""
+    return diff_flat(flatten(a), flatten(b), include_meta=include_meta)
+
+
+# ---------------------------------------------------------------- results
+
+
+def compare_results(a: list[Run], b: list[Run]) -> list[dict]:
+    """Per metric: mean and 95% bootstrap CI over each side's runs, the difference B - A and CI overlap."""
+    names = list(SUMMARY_METRICS)
+    for runs in (a, b):
+        for run in runs:
+            for term in run.reward_terms:
+                if f"reward.{term}" not in names:
+                    names.append(f"reward.{term}")
+    values_a = [r.metric_values() for r in a]
+    values_b = [r.metric_values() for r in b]
+    rows = []
+    for name in names:
+        ea = estimate([v.get(name) for v in values_a])
+        eb = estimate([v.get(name) for v in values_b])
+        diff = None if ea.mean is None or eb.mean is None else eb.mean - ea.mean
+        unit = SUMMARY_METRICS[name][1] if name in SUMMARY_METRICS else "mean episode sum"
+        rows.append({"metric": name, "unit": unit, "a": ea.to_dict(), "b": eb.to_dict(), "difference": diff,
+                     "overlap": intervals_overlap(ea, eb), "trained_a": _trained(a), "trained_b": _trained(b)})
+    return rows
+
+
+def _trained(runs: list[Run]) -> str:
+    return f"{sum(bool(r.summary.get('trained')) for r in runs)}/{len(runs)}"
+
+
+def diff(arg_a: str, arg_b: str, include_meta: bool = False) -> dict:
+    """The whole comparison as plain data (what --format json prints)."""
+    side_a, side_b = resolve(arg_a), resolve(arg_b)
+    common_a, varies_a = consensus(side_a.specs)
+    common_b, varies_b = consensus(side_b.specs)
+    skip = set(varies_a) | set(varies_b)
+    out = {
+        "a": {"label": side_a.label, "runs": len(side_a.runs)},
+        "b": {"label": side_b.label, "runs": len(side_b.runs)},
+        "spec_changes": [c.to_dict() for c in diff_flat(common_a, common_b, skip, include_meta)],
+        "varies_within": {"a": varies_a, "b": varies_b},
+        "results": compare_results(side_a.runs, side_b.runs) if side_a.runs and side_b.runs else [],
+    }
+    return out
+
+
+# ---------------------------------------------------------------- formatting
+
+
+def _value(v: object) -> str:
+    if v is None:
+        return "unset"
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, (list, dict)):
+        return json.dumps(v)
+    return str(v)
+
+
+def _num(v: float | None) -> str:
+    if v is None:
+        return "-"
+    return f"{v:.4g}" if abs(v) < 1e5 else f"{v:.4e}"
+
+
+def _est(e: dict) -> str:
+    if e["n"] == 0:
+        return "-"
+    if e["low"] is None:
+        return f"{_num(e['mean'])} (n=1)"
+    return f"{_num(e['mean'])} [{_num(e['low'])}, {_num(e['high'])}] (n={e['n']})"
+
+
+def _overlap(v: bool | None) -> str:
+    return "n/a" if v is None else ("yes" if v else "NO")
+
+
+def format_text(result: dict) -> str:
+    a, b = result["a"]["label"], result["b"]["label"]
+    lines = [f"spec: {a} -> {b}"]
+    changes = result["spec_changes"]
+    lines += [f"  {c['path']}: {_value(c['old'])} -> {_value(c['new'])}" for c in changes] or ["  (no changes)"]
+    for side in ("a", "b"):
+        for path, values in result["varies_within"][side].items():
+            lines.append(f"  varies within {side.upper()}: {path} in {{{', '.join(_value(v) for v in values)}}}")
+    if result["results"]:
+        lines.append("")
+        lines.append(f"results: mean [95% bootstrap CI] over seeds; A = {a} ({result['a']['runs']} runs), "
+                     f"B = {b} ({result['b']['runs']} runs)")
+        rows = [("metric", "A", "B", "B - A", "CIs overlap")]
+        rows += [(r["metric"], _est(r["a"]), _est(r["b"]), _num(r["difference"]), _overlap(r["overlap"]))
+                 for r in result["results"]]
+        widths = [max(len(row[i]) for row in rows) for i in range(5)]
+        for row in rows:
+            lines.append("  " + "  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=False)).rstrip())
+        first = result["results"][0]
+        lines.append(f"  trained: A {first['trained_a']}, B {first['trained_b']} (*_to_trained over trained runs)")
+    return "\n".join(lines)
+
+
+def format_markdown(result: dict) -> str:
+    a, b = result["a"]["label"], result["b"]["label"]
+    lines = [f"## Spec diff: `{a}` -> `{b}`", ""]
+    if result["spec_changes"]:
+        lines += ["| field | A | B |", "|---|---|---|"]
+        lines += [f"| `{c['path']}` | {_value(c['old'])} | {_value(c['new'])} |" for c in result["spec_changes"]]
+    else:
+        lines.append("No spec changes.")
+    for side in ("a", "b"):
+        for path, values in result["varies_within"][side].items():
+            lines.append(f"\n- varies within {side.upper()}: `{path}` in {{{', '.join(_value(v) for v in values)}}}")
+    if result["results"]:
+        lines += ["", "## Results (mean [95% bootstrap CI] over seeds)", "",
+                  "| metric | unit | A | B | B - A | CIs overlap |", "|---|---|---|---|---|---|"]
+        lines += [f"| {r['metric']} | {r['unit']} | {_est(r['a'])} | {_est(r['b'])} | {_num(r['difference'])} | "
+                  f"{_overlap(r['overlap'])} |" for r in result["results"]]
+    return "\n".join(lines) + "\n"
+
+
+def render(result: dict, fmt: str) -> str:
+    if fmt == "json":
+        return json.dumps(result, indent=2, default=str)
+    if fmt == "md":
+        return format_markdown(result)
+    return format_text(result)
+
+
+__all__ = ["Change", "Estimate", "diff", "diff_specs", "render", "resolve", "spec_at_revision"]

@@ -1,0 +1,257 @@
+"""`dexspec report RUN_OR_SWEEP --out DIR`: plots and a Markdown summary of one run, a sweep or several.
+
+Every plot is saved with the data behind it as a CSV next to it (same stem), so numbers can be checked and
+re-plotted without re-reading run folders. Runs are grouped by what differs other than the seed (see runs.py); each
+group is drawn as the mean over its seeds with a min-max band.
+
+Normalized score (the paper's learning-progress plots): a random policy scores 0, the best return across the
+compared runs scores 1. Runs with different reward functions (reward=r1 vs r2) have returns on different scales,
+so the normalization is done per reward definition: random = mean summary ``random_return`` of the runs with that
+reward, best = the highest iteration ``return_mean`` among them. Runs that stopped early because they were trained
+keep their last value for the remaining iterations (they are done, not failing).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from .runs import Run, find_runs, group_runs
+from .stats import median_spread
+
+
+def _series(run: Run, column: str) -> np.ndarray:
+    """A metrics.csv column with gaps (iterations not evaluated) forward-filled."""
+    values = np.asarray(run.metrics.get(column, []), dtype=float)
+    for i in range(1, values.size):
+        if math.isnan(values[i]):
+            values[i] = values[i - 1]
+    return values
+
+
+def _stack(curves: list[np.ndarray]) -> np.ndarray:
+    """(runs, iterations), shorter runs padded with their last value (stop_when_trained ends runs early)."""
+    length = max((c.size for c in curves), default=0)
+    out = np.full((len(curves), length), np.nan)
+    for i, c in enumerate(curves):
+        if c.size:
+            out[i, : c.size] = c
+            out[i, c.size :] = c[-1]
+    return out
+
+
+def _reward_key(run: Run) -> str:
+    return json.dumps(run.spec.get("reward", {}), sort_keys=True)
+
+
+def normalizers(runs: list[Run]) -> dict[str, tuple[float, float]]:
+    """Per reward definition: (random return -> 0, best return across the compared runs -> 1)."""
+    out: dict[str, tuple[float, float]] = {}
+    by_reward: dict[str, list[Run]] = {}
+    for run in runs:
+        by_reward.setdefault(_reward_key(run), []).append(run)
+    for key, group in by_reward.items():
+        randoms = [float(r.summary["random_return"]) for r in group if r.summary.get("random_return") is not None]
+        returns = [np.nanmax(_series(r, "return_mean")) for r in group if _series(r, "return_mean").size]
+        random = float(np.mean(randoms)) if randoms else float(min(returns, default=0.0))
+        out[key] = (random, float(max(returns, default=random + 1.0)))
+    return out
+
+
+def normalized_curve(run: Run, norm: tuple[float, float]) -> np.ndarray:
+    random, best = norm
+    scale = best - random if abs(best - random) > 1e-12 else 1.0
+    return (_series(run, "return_mean") - random) / scale
+
+
+def _write_csv(path: Path, header: list[str], rows: list[list]) -> None:
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        for row in rows:
+            writer.writerow(["" if (isinstance(v, float) and math.isnan(v)) or v is None else v for v in row])
+
+
+def _band_rows(label: str, stacked: np.ndarray, extra: list | None = None) -> list[list]:
+    rows = []
+    for i in range(stacked.shape[1]):
+        column = stacked[:, i]
+        rows.append([label, i + 1, float(np.nanmean(column)), float(np.nanmin(column)), float(np.nanmax(column)),
+                     int(np.sum(~np.isnan(column)))] + (extra or []))
+    return rows
+
+
+def _plot_bands(ax, groups: dict[str, np.ndarray]) -> None:
+    for label, stacked in groups.items():
+        x = np.arange(1, stacked.shape[1] + 1)
+        mean = np.nanmean(stacked, axis=0)
+        short = label if len(label) <= 48 else label[:45] + "..."
+        (line,) = ax.plot(x, mean, label=f"{short} (n={stacked.shape[0]})", linewidth=1.8)
+        if stacked.shape[0] > 1:
+            ax.fill_between(x, np.nanmin(stacked, axis=0), np.nanmax(stacked, axis=0), color=line.get_color(),
+                            alpha=0.2, linewidth=0)
+
+
+def _figure():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def learning_curves(groups: dict[str, list[Run]], norms: dict, out: Path) -> Path:
+    plt = _figure()
+    stacks = {g: _stack([normalized_curve(r, norms[_reward_key(r)]) for r in runs]) for g, runs in groups.items()}
+    raw = {g: _stack([_series(r, "return_mean") for r in runs]) for g, runs in groups.items()}
+    rows = []
+    for g, stacked in stacks.items():
+        band = _band_rows(g, stacked)
+        for row, ret in zip(band, np.nanmean(raw[g], axis=0), strict=False):
+            rows.append(row + [float(ret)])
+    _write_csv(out / "learning_curves.csv",
+               ["group", "iteration", "score_mean", "score_min", "score_max", "n_runs", "return_mean"], rows)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    _plot_bands(ax, stacks)
+    ax.axhline(0.0, color="grey", linestyle=":", linewidth=1)
+    ax.axhline(1.0, color="grey", linestyle=":", linewidth=1)
+    ax.set_xlabel("NPG iteration")
+    ax.set_ylabel("normalized score (random policy = 0, best = 1)")
+    ax.set_title("Learning progress (mean over seeds, band: min-max)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "learning_curves.png", dpi=120)
+    plt.close(fig)
+    return out / "learning_curves.png"
+
+
+def success_curves(groups: dict[str, list[Run]], out: Path) -> Path:
+    plt = _figure()
+    stacks, sources = {}, {}
+    for g, runs in groups.items():
+        has_eval = all(not np.all(np.isnan(np.asarray(r.metrics.get("eval_success", [math.nan])))) for r in runs)
+        sources[g] = "eval_success" if has_eval else "success_rate"
+        stacks[g] = _stack([_series(r, sources[g]) * 100.0 for r in runs])
+    rows = [row for g, s in stacks.items() for row in _band_rows(g, s, [sources[g]])]
+    _write_csv(out / "success.csv",
+               ["group", "iteration", "success_pct_mean", "success_pct_min", "success_pct_max", "n_runs", "source"],
+               rows)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    _plot_bands(ax, stacks)
+    ax.set_xlabel("NPG iteration")
+    ax.set_ylabel("success rate (%)")
+    ax.set_ylim(-3, 103)
+    which = sorted(set(sources.values()))
+    ax.set_title(f"Success vs iterations ({', '.join(which)}; mean over seeds, band: min-max)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "success.png", dpi=120)
+    plt.close(fig)
+    return out / "success.png"
+
+
+def reward_term_curves(groups: dict[str, list[Run]], out: Path) -> Path:
+    plt = _figure()
+    terms: list[str] = []
+    for runs in groups.values():
+        for run in runs:
+            terms += [t for t in run.reward_terms if t not in terms]
+    rows = []
+    fig, axes = plt.subplots(1, max(len(terms), 1), figsize=(4.2 * max(len(terms), 1), 4), squeeze=False)
+    for ax, term in zip(axes[0], terms, strict=False):
+        stacks = {g: _stack([_series(r, f"reward.{term}") for r in runs]) for g, runs in groups.items()
+                  if all(f"reward.{term}" in r.metrics for r in runs)}
+        for g, stacked in stacks.items():
+            rows += [[term] + row for row in _band_rows(g, stacked)]
+        _plot_bands(ax, stacks)
+        ax.set_title(f"reward term: {term}")
+        ax.set_xlabel("NPG iteration")
+        ax.set_ylabel("mean episode sum (weighted)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    _write_csv(out / "reward_terms.csv", ["term", "group", "iteration", "mean", "min", "max", "n_runs"], rows)
+    fig.tight_layout()
+    fig.savefig(out / "reward_terms.png", dpi=110)
+    plt.close(fig)
+    return out / "reward_terms.png"
+
+
+TIME_METRICS = (("env_steps_to_trained", "env steps"), ("wall_s_to_trained", "wall s"),
+                ("robot_hours_to_trained", "robot hours"))
+
+
+def training_time(groups: dict[str, list[Run]], out: Path) -> list[list]:
+    """Median and min-max over seeds of the time to 'trained', per group (untrained runs counted, not averaged)."""
+    header = ["group", "runs", "trained"]
+    for key, _ in TIME_METRICS:
+        header += [f"{key}_median", f"{key}_min", f"{key}_max"]
+    header += ["final_eval_success_median"]
+    rows = []
+    for g, runs in groups.items():
+        row: list = [g, len(runs), sum(bool(r.summary.get("trained")) for r in runs)]
+        for key, _ in TIME_METRICS:
+            median, low, high, _n = median_spread([r.summary.get(key) for r in runs])
+            row += [median, low, high]
+        row.append(median_spread([r.summary.get("final_eval_success") for r in runs])[0])
+        rows.append(row)
+    _write_csv(out / "training_time.csv", header, rows)
+    return rows
+
+
+def _fmt(v: float | None, digits: int = 4) -> str:
+    return "-" if v is None else f"{v:.{digits}g}"
+
+
+def _time_table(rows: list[list]) -> list[str]:
+    lines = ["| group | trained | env steps to trained | wall s to trained | robot hours to trained | "
+             "final eval success |", "|---|---|---|---|---|---|"]
+    for row in rows:
+        cells = [f"{row[0]}", f"{row[2]}/{row[1]}"]
+        for i in range(len(TIME_METRICS)):
+            median, low, high = row[3 + 3 * i : 6 + 3 * i]
+            cells.append("-" if median is None else f"{_fmt(median)} ({_fmt(low)} - {_fmt(high)})")
+        cells.append(_fmt(row[-1], 3))
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def build_report(paths: list[Path], out: Path) -> Path:
+    """Write the plots, their CSVs and report.md into ``out``; returns the report path."""
+    runs = [run for p in paths for run in find_runs(Path(p))]
+    out.mkdir(parents=True, exist_ok=True)
+    with warnings.catch_warnings():  # all-NaN columns (iterations nobody evaluated) are expected, written empty
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return _build(runs, out)
+
+
+def _build(runs: list[Run], out: Path) -> Path:
+    groups = group_runs(runs)
+    norms = normalizers(runs)
+    learning_curves(groups, norms, out)
+    success_curves(groups, out)
+    reward_term_curves(groups, out)
+    time_rows = training_time(groups, out)
+    lines = ["# dexspec report", "", f"{len(runs)} runs in {len(groups)} groups "
+             "(grouped by the overrides / spec fields that differ, seeds pooled).", ""]
+    for g, members in groups.items():
+        lines.append(f"- **{g}**: " + ", ".join(f"`{r.path}` (seed {r.seed})" for r in members))
+    lines += ["", "## Learning progress", "", "![learning curves](learning_curves.png)", "",
+              "Normalized score: random policy = 0 (summary `random_return`), best return among the compared runs "
+              "with the same reward = 1; mean over seeds, band min-max. Data: `learning_curves.csv`.", "",
+              "## Success rate", "", "![success](success.png)", "", "Data: `success.csv`.", "",
+              "## Reward terms", "", "![reward terms](reward_terms.png)", "", "Data: `reward_terms.csv`.", "",
+              "## Training time (median (min - max) over seeds)", ""]
+    lines += _time_table(time_rows)
+    lines += ["", "Data: `training_time.csv`. Robot hours = env steps x control period + resets (RUN_FOLDER.md).",
+              ""]
+    report = out / "report.md"
+    report.write_text("\n".join(lines))
+    return report

@@ -1,0 +1,204 @@
+"""Read run folders (dexspec/runtime/RUN_FOLDER.md) and sweeps of them, and group runs for comparison.
+
+A run folder is recognised by ``spec.yaml`` + ``summary.json``; a sweep (Hydra multirun folder) is any folder
+holding run folders below it. Runs are grouped by what differs between them other than the seed: the Hydra
+overrides of the job when ``.hydra/overrides.yaml`` exists (``reward=r1`` reads better than a list of reward
+fields), otherwise the spec fields that differ.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from ..schema import Spec
+from ..schema.loader import SpecError
+
+#: Metrics compared by `dexspec diff` and tabulated by `dexspec report`: name -> (summary key, unit).
+SUMMARY_METRICS: dict[str, tuple[str, str]] = {
+    "success_rate": ("final_eval_success", "fraction of eval rollouts"),
+    "env_steps_to_trained": ("env_steps_to_trained", "steps"),
+    "wall_s_to_trained": ("wall_s_to_trained", "s"),
+    "robot_hours_to_trained": ("robot_hours_to_trained", "h"),
+    "final_return": ("final_return", "return"),
+}
+
+
+class RunFolderError(SpecError):
+    """A folder that is not a run folder (or sweep of them): same error style as specs."""
+
+
+@dataclass
+class Run:
+    path: Path
+    spec: dict  # Spec.model_dump(mode="json"): defaults resolved, units normalized
+    summary: dict
+    metrics: dict[str, list[float]]  # metrics.csv column -> values (NaN where empty)
+    overrides: list[str] = field(default_factory=list)  # .hydra/overrides.yaml (the job's overrides)
+
+    @property
+    def seed(self) -> int:
+        return int(self.spec.get("seed", 0))
+
+    @property
+    def reward_terms(self) -> list[str]:
+        return list(self.summary.get("reward_terms") or self.spec.get("reward", {}).keys())
+
+    def final_term(self, key: str) -> float | None:
+        """Last logged value of ``reward.<key>`` (mean episode sum of that weighted term)."""
+        values = [v for v in self.metrics.get(f"reward.{key}", []) if not math.isnan(v)]
+        return values[-1] if values else None
+
+    def metric_values(self) -> dict[str, float | None]:
+        """The per-run numbers `diff` compares: summary metrics plus the final value of every reward term."""
+        out: dict[str, float | None] = {}
+        for name, (key, _) in SUMMARY_METRICS.items():
+            value = self.summary.get(key)
+            out[name] = None if value is None else float(value)
+        for term in self.reward_terms:
+            out[f"reward.{term}"] = self.final_term(term)
+        return out
+
+
+def spec_dump(spec: Spec) -> dict:
+    """The normalized form compared by diff: every default filled in, units converted to SI."""
+    return spec.model_dump(mode="json")
+
+
+def load_spec_file(path: Path) -> dict:
+    """A resolved spec.yaml (no defaults list) validated as a Spec; a spec with a defaults list goes through Hydra."""
+    from .hydra_app import validate_jobs
+
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise RunFolderError([f"{path}: not valid YAML ({' '.join(str(exc).split())})"]) from None
+    if isinstance(data, dict) and "defaults" not in data:
+        try:
+            return spec_dump(Spec.model_validate(data))
+        except Exception:
+            pass  # fall through to the loader for its file/line error messages
+    (spec,) = validate_jobs(path, [[]], require_demos=False)
+    return spec_dump(spec)
+
+
+def read_metrics(path: Path) -> dict[str, list[float]]:
+    """metrics.csv as columns of floats (empty cells -> NaN, e.g. eval_success on iterations not evaluated)."""
+    if not path.is_file():
+        return {}
+    with path.open(newline="") as handle:
+        reader = csv.DictReader(handle)
+        columns: dict[str, list[float]] = {name: [] for name in reader.fieldnames or []}
+        for row in reader:
+            for name in columns:
+                cell = (row.get(name) or "").strip()
+                try:
+                    columns[name].append(float(cell) if cell else math.nan)
+                except ValueError:
+                    columns[name].append(math.nan)
+    return columns
+
+
+def is_run_folder(path: Path) -> bool:
+    return (path / "spec.yaml").is_file() and (path / "summary.json").is_file()
+
+
+def load_run(path: Path) -> Run:
+    path = Path(path)
+    if not is_run_folder(path):
+        raise RunFolderError([f"{path}: not a run folder (expected spec.yaml and summary.json in it)"])
+    try:
+        summary = json.loads((path / "summary.json").read_text())
+    except json.JSONDecodeError as exc:
+        where = f"{path / 'summary.json'}:{exc.lineno}:{exc.colno}"
+        raise RunFolderError([f"{where}: not valid JSON ({exc.msg})"]) from None
+    overrides_file = path / ".hydra" / "overrides.yaml"
+    overrides = yaml.safe_load(overrides_file.read_text()) if overrides_file.is_file() else []
+    return Run(
+        path=path,
+        spec=load_spec_file(path / "spec.yaml"),
+        summary=summary,
+        metrics=read_metrics(path / "metrics.csv"),
+        overrides=[str(o) for o in overrides or []],
+    )
+
+
+def _job_order(path: Path) -> tuple:
+    """Sort sweep jobs numerically (Hydra names them 0, 1, ..., 10), other folders by name."""
+    return tuple((0, int(p), "") if p.isdigit() else (1, 0, p) for p in path.parts)
+
+
+def find_runs(path: Path) -> list[Run]:
+    """The run folder itself, or every run folder below a sweep folder, in job order."""
+    path = Path(path)
+    if is_run_folder(path):
+        return [load_run(path)]
+    if not path.is_dir():
+        raise RunFolderError([f"{path}: no such run folder or sweep folder"])
+    found = sorted({p.parent for p in path.rglob("summary.json") if is_run_folder(p.parent)}, key=_job_order)
+    if not found:
+        raise RunFolderError([f"{path}: no run folders below it (a run folder holds spec.yaml and summary.json)"])
+    return [load_run(p) for p in found]
+
+
+def _is_seed_override(override: str) -> bool:
+    return override.split("=", 1)[0].lstrip("+~") == "seed"
+
+
+def _is_hydra_override(override: str) -> bool:
+    key = override.split("=", 1)[0].lstrip("+~")
+    return key == "hydra" or key.startswith(("hydra.", "hydra/"))
+
+
+def flatten(data: object, prefix: str = "") -> dict[str, object]:
+    """Dotted paths -> leaf values. Lists and {low, high} ranges are leaves; None and empty mappings are dropped,
+    so an unset optional field and a missing one compare equal."""
+    if isinstance(data, dict) and data and set(data) != {"low", "high"}:
+        out: dict[str, object] = {}
+        for key, value in data.items():
+            out.update(flatten(value, f"{prefix}.{key}" if prefix else str(key)))
+        return out
+    if data is None or data == {}:
+        return {}
+    if isinstance(data, dict):  # a Range
+        return {prefix: [data["low"], data["high"]]}
+    if isinstance(data, list):
+        return {prefix: [v["name"] if isinstance(v, dict) and set(v) == {"name"} else v for v in data]}
+    return {prefix: data}
+
+
+def group_label(run: Run, varying: list[str], shared: set[str] = frozenset()) -> str:
+    """What distinguishes this run's group: its non-seed overrides not shared by every run, else the varying
+    non-seed spec fields."""
+    if run.overrides:
+        parts = [o for o in run.overrides
+                 if not _is_seed_override(o) and not _is_hydra_override(o) and o not in shared]
+        return " ".join(parts) if parts else "defaults"
+    flat = flatten(run.spec)
+    parts = [f"{p}={flat.get(p)}" for p in varying if p != "seed"]
+    if len(parts) > 3:
+        parts = parts[:3] + [f"(+{len(parts) - 3} more)"]
+    return " ".join(parts) if parts else run.spec.get("name", "run")
+
+
+def varying_fields(runs: list[Run]) -> list[str]:
+    """Dotted spec paths whose value is not the same in every run."""
+    flats = [flatten(r.spec) for r in runs]
+    paths = sorted(set().union(*flats)) if flats else []
+    return [p for p in paths if len({json.dumps(f.get(p), sort_keys=True) for f in flats}) > 1]
+
+
+def group_runs(runs: list[Run]) -> dict[str, list[Run]]:
+    """Runs grouped by everything but the seed, groups in order of first appearance."""
+    varying = varying_fields(runs)
+    with_overrides = [set(r.overrides) for r in runs if r.overrides]
+    shared = set.intersection(*with_overrides) if len(with_overrides) == len(runs) and len(runs) > 1 else set()
+    groups: dict[str, list[Run]] = {}
+    for run in runs:
+        groups.setdefault(group_label(run, varying, shared), []).append(run)
+    return groups
