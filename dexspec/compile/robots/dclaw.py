@@ -22,10 +22,10 @@ from dexspec.schema.catalog import ROBOTS
 
 from .base import RobotParts, commanded_ranges
 
-MOUNT_RADIUS = 0.075  # m, plate centre to the finger's base axis
+MOUNT_RADIUS = 0.06  # m, plate centre to the finger's base axis
 LINK1 = 0.05  # m, base axis -> mid axis
 LINK2 = 0.07  # m, mid axis -> tip axis
-LINK3 = 0.075  # m, tip axis -> fingertip centre
+LINK3 = 0.08  # m, tip axis -> fingertip centre
 TIP_RADIUS = 0.011
 FINGER_LENGTH = LINK1 + LINK2 + LINK3
 KP = 8.0  # N m / rad
@@ -114,5 +114,32 @@ def build(spec) -> RobotParts:
         max_velocity=np.full(n, MAX_VELOCITY),
         default_qpos=np.clip(np.tile(DEFAULT_POSE, 3), ctrl[:, 0], ctrl[:, 1]),
         fingertip_sites=tuple(f"f{i}_tip_site" for i in range(3)),
-        attach_pos=(0.0, 0.0, FINGER_LENGTH + 0.03),
+        attach_pos=(0.0, 0.0, FINGER_LENGTH + TIP_RADIUS + 0.002),  # a straight finger just clears the floor
     )
+
+
+def base_height() -> float:
+    """World height of the base joint axes (the robot frame) when attached at ``attach_pos``."""
+    return FINGER_LENGTH + TIP_RADIUS + 0.002
+
+
+def inverse_kinematics(azimuth: np.ndarray, radius: np.ndarray, height: np.ndarray) -> np.ndarray:
+    """Joint angles that put each finger tip at world polar ``(radius, azimuth)``, ``height`` above the floor.
+
+    Arrays are (N, 3), one column per finger, the polar coordinates centred on the plate's axis; returns (N, 9) in
+    catalog joint order. Unreachable points are clamped to the finger's reach (knee-out solution).
+    """
+    phi = np.array([finger_azimuth(i) for i in range(3)])
+    rel = azimuth - phi
+    x = radius * np.cos(rel) - MOUNT_RADIUS  # radial, finger frame
+    y = radius * np.sin(rel)  # tangential
+    z = height - base_height()  # negative: below the base axis
+    q0 = np.arctan2(y, -z)
+    d = np.sqrt(y**2 + z**2)
+    u, v = x, -d + LINK1  # tip relative to the mid axis, in the swung plane
+    dist = np.clip(np.sqrt(u**2 + v**2), 1e-6, LINK2 + LINK3 - 1e-6)
+    cos_q2 = (dist**2 - LINK2**2 - LINK3**2) / (2 * LINK2 * LINK3)
+    q2 = np.arccos(np.clip(cos_q2, -1.0, 1.0))
+    psi = np.arctan2(-u, -v)
+    q1 = psi - np.arctan2(LINK3 * np.sin(q2), LINK2 + LINK3 * np.cos(q2))
+    return np.stack([q0, q1, q2], axis=2).reshape(azimuth.shape[0], 9)

@@ -1,0 +1,152 @@
+"""Scripted controllers: slow, suboptimal, but successful, like kinesthetic demonstrations.
+
+They read only the ``VectorTask`` observation (so they can drive the hardware task too) and return normalized
+position actions; ``make_scripted_controller(spec)`` picks one by object type through ``CONTROLLERS`` (the door's
+controller registers itself there from its own module). ``dexspec demos generate`` reuses them.
+
+The D'Claw valve gait: every finger repeats lift -> move behind the next spoke -> lower -> push it counter-clockwise
+along a circle around the hinge, using the claw's analytic inverse kinematics; it holds the fingers up once the
+valve is within a few degrees of the goal. The box push: the fingers press down on the top face off the hinge axis,
+then sweep across it, rolling the box over its hinge.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from .robots import dclaw
+from .sim_task import observation_term_names
+
+_SIZES = {"object_angle": 1, "object_angle_sincos": 2, "goal_distance": 1, "arm_position": 3,
+          "handle_position": 3}
+
+
+def observation_slices(spec, n_joints: int) -> dict[str, slice]:
+    """Where each observation term sits in the observation vector of the spec's task."""
+    out, k = {}, 0
+    for name in observation_term_names(spec):
+        size = _SIZES.get(name, n_joints)
+        out[name] = slice(k, k + size)
+        k += size
+    return out
+
+
+def object_angle_from(obs: np.ndarray, spec, slices: dict[str, slice]) -> np.ndarray:
+    """The object angle from whichever object term the observation has (angle, goal distance or sin/cos)."""
+    if "object_angle" in slices:
+        return obs[:, slices["object_angle"]][:, 0]
+    if "goal_distance" in slices:
+        return obs[:, slices["goal_distance"]][:, 0] + spec.goal.angle
+    if "object_angle_sincos" in slices:
+        sc = obs[:, slices["object_angle_sincos"]]
+        return np.arctan2(sc[:, 0], sc[:, 1])
+    raise ValueError(f"spec '{spec.name}': a scripted controller needs an object term in the observation")
+
+
+class _PositionController:
+    """Shared plumbing: joint targets (radians) -> normalized position actions."""
+
+    def __init__(self, spec):
+        if spec.action.mode != "position":
+            raise ValueError(
+                f"spec '{spec.name}': scripted controllers command joint positions; action.mode is "
+                f"'{spec.action.mode}' (use action=position for demos)"
+            )
+        parts = dclaw.build(spec)
+        self.spec, self.low, self.high = spec, parts.ctrl_range[:, 0], parts.ctrl_range[:, 1]
+        self.slices = observation_slices(spec, len(parts.joint_names))
+        self.action_size = len(parts.joint_names)
+        self.rng = np.random.default_rng(0)
+
+    def normalize(self, q: np.ndarray) -> np.ndarray:
+        return np.clip(2.0 * (q - self.low) / (self.high - self.low) - 1.0, -1.0, 1.0)
+
+    def reset(self, seed: int) -> None:
+        self.rng = np.random.default_rng(seed)
+
+
+class ValveGait(_PositionController):
+    """Finger gait for the D'Claw valve (any spoke count)."""
+
+    RADIUS = 0.07  # m, contact circle around the hinge
+    LOW, HIGH = 0.045, 0.09  # m, tip height pushing / moving over the spokes
+    BEHIND = math.radians(22)  # how far behind (clockwise of) a spoke a tip is lowered
+    REACH = math.radians(85)  # the tips move within +-REACH of their finger's azimuth
+    PUSH_STEPS = 3
+    CONTACT = math.radians(15)  # tip + spoke half-widths, as an angle on the contact circle
+    DONE = math.radians(4)  # stop pushing this close to the goal
+
+    def __init__(self, spec):
+        super().__init__(spec)
+        from .objects.valve import spoke_offset
+
+        self.n_spokes = spec.object.spokes
+        self.offset = spoke_offset(self.n_spokes)
+        self.alpha = np.zeros(0)
+        self.start = np.zeros(0)
+        self.end = np.zeros(0)
+
+    def reset(self, seed: int) -> None:
+        super().reset(seed)
+        self.alpha = np.zeros(0)
+
+    def _spoke_to_push(self, theta: np.ndarray) -> np.ndarray:
+        """Relative azimuth (to each finger, the same for all by symmetry) of the spoke to push next, (N,)."""
+        k = np.arange(self.n_spokes)
+        rel = self.offset + theta[:, None] + 2 * np.pi * k[None, :] / self.n_spokes
+        rel = (rel + np.pi) % (2 * np.pi) - np.pi
+        lowest = -self.REACH + self.BEHIND
+        rel = np.where(rel >= lowest, rel, np.inf)
+        return rel.min(axis=1)
+
+    def act(self, observation: np.ndarray, t: int) -> np.ndarray:
+        n = observation.shape[0]
+        theta = object_angle_from(observation, self.spec, self.slices)
+        if self.alpha.shape != (n,):
+            self.alpha = np.zeros(n)
+            self.start = np.zeros(n)
+            self.end = np.zeros(n)
+        cycle = 3 + self.PUSH_STEPS
+        phase = t % cycle
+        height = np.full(n, self.LOW)
+        if phase == 0:  # lift where the last push ended
+            height[:] = self.HIGH
+        elif phase == 1:  # move behind the next spoke
+            self.start = self._spoke_to_push(theta) - self.BEHIND
+            remaining = np.maximum(self.spec.goal.angle - theta, 0.0)
+            self.end = np.minimum(self.REACH, self.start + self.BEHIND - self.CONTACT + remaining)
+            self.alpha = self.start.copy()
+            height[:] = self.HIGH
+        elif phase == 2:  # lower behind it
+            self.alpha = self.start.copy()
+        else:  # push, in equal angle increments up to the reach
+            k = phase - 2
+            self.alpha = self.start + (self.end - self.start) * k / self.PUSH_STEPS
+        done = np.abs(theta - self.spec.goal.angle) < self.DONE
+        height[done] = self.HIGH
+        az = self.alpha[:, None] + np.array([dclaw.finger_azimuth(i) for i in range(3)])[None, :]
+        q = dclaw.inverse_kinematics(az, np.full((n, 3), self.RADIUS), np.repeat(height[:, None], 3, axis=1))
+        return self.normalize(q)
+
+
+CONTROLLERS: dict[str, Callable[[object], object]] = {"valve": ValveGait}
+
+
+def make_scripted_controller(spec):
+    """A controller with ``reset(seed)`` and ``act(observation (N, obs), t) -> (N, act)`` for the spec's task."""
+    if spec.robot.type != "dclaw" and spec.object.type != "door":
+        raise ValueError(f"spec '{spec.name}': scripted controllers exist for the D'Claw only, not '{spec.robot.type}'")
+    key = spec.object.type
+    if key not in CONTROLLERS and key == "door":
+        try:
+            import importlib
+
+            importlib.import_module("dexspec.compile.objects.door_scripted")
+        except ModuleNotFoundError:
+            pass
+    if key not in CONTROLLERS:
+        raise ValueError(f"no scripted controller for object '{key}' (known: {', '.join(CONTROLLERS)})")
+    return CONTROLLERS[key](spec)
