@@ -35,6 +35,8 @@ class Problem:
         if self.override is not None:
             return f"override '{self.override}'"
         if self.file is not None:
+            if self.line == 0:  # the file as a whole (it does not exist, ...)
+                return self.file
             return f"{self.file}:{self.line or 1}:{self.col or 1}"
         return "<spec>"
 

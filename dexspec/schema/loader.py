@@ -9,6 +9,7 @@ there is something to report, so a valid spec costs one Hydra compose and one py
 from __future__ import annotations
 
 import re
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -73,14 +74,16 @@ def check_spec(path: str | Path, overrides: Sequence[str] = (), *, require_demos
         spec = Spec.model_validate(data)
     except ValidationError as exc:
         sources = build_source_map(path, overrides)
-        return CheckResult(None, _validation_problems(exc, data, sources))
+        return CheckResult(None, _in_file_order(_validation_problems(exc, data, sources)))
     from .semantic import check as semantic_check
 
     issues = semantic_check(spec, path.parent, require_demos=require_demos)
     problems = []
     if issues:
         sources = build_source_map(path, overrides)
-        problems = [sources.problem(i.loc, i.message, at_key=i.at_key, severity=i.severity) for i in issues]
+        problems = _in_file_order(
+            [sources.problem(i.loc, i.message, at_key=i.at_key, severity=i.severity) for i in issues]
+        )
     demos = spec.algorithm.dapg.demos
     if demos and not Path(demos).is_absolute():
         spec.algorithm.dapg.demos = str((path.parent / demos).resolve())
@@ -115,7 +118,8 @@ def compose_spec_dict(path: str | Path, overrides: Sequence[str] = ()) -> dict:
     path = Path(path).resolve()
     parsed = _parse_overrides(overrides)
     try:
-        with _hydra_dir(path):
+        with warnings.catch_warnings(), _hydra_dir(path):
+            warnings.simplefilter("ignore")  # Hydra's upgrade notes (missing _self_, ...) are not spec errors
             cfg = compose(config_name=path.stem, overrides=list(overrides))
         data = OmegaConf.to_container(cfg, resolve=True)
     except (HydraException, OmegaConfBaseException) as exc:
@@ -266,7 +270,8 @@ def build_source_map(path: Path, overrides: Sequence[str] = ()) -> SourceMap:
 
     sources = SourceMap(display_name(path))
     try:
-        with _hydra_dir(path):
+        with warnings.catch_warnings(), _hydra_dir(path):
+            warnings.simplefilter("ignore")
             loader = GlobalHydra.instance().config_loader()
             defaults = loader.compute_defaults_list(path.stem, list(overrides), RunMode.RUN).defaults
     except Exception:  # noqa: BLE001 - positions are best effort; compose already succeeded
@@ -309,3 +314,8 @@ def _validation_problems(exc: ValidationError, data: dict, sources: SourceMap) -
         out.append(problem)
     return out
 
+
+
+def _in_file_order(problems: list[Problem]) -> list[Problem]:
+    """Sort by file and line (overrides last), as a reader goes through the files; stable otherwise."""
+    return sorted(problems, key=lambda p: (p.file is None, p.file or "", p.line or 0, p.col or 0))

@@ -52,7 +52,10 @@ def parse_file(path: Path) -> tuple[yaml.Node | None, list[Problem]]:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
-        what = " ".join(p for p in (exc.context, exc.problem) if p) or "invalid YAML"
+        what = exc.problem or "invalid YAML"
+        if exc.context:
+            started = f" that starts on line {exc.context_mark.line + 1}" if exc.context_mark else ""
+            what += f" ({exc.context}{started})"
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
         return None, [Problem(f"invalid YAML: {what}", file=name, line=line, col=col)]
     except yaml.YAMLError as exc:

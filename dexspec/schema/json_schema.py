@@ -1,0 +1,68 @@
+"""The JSON Schema of a spec, for editors (YAML language server) and for other tools.
+
+Pydantic's schema is adjusted where the YAML accepts more than the model's canonical form: quantities with units
+(``180deg``, see ``units.py``), ranges as ``[low, high]``, observation terms as bare names; term names are enums so
+an editor completes them. ``editor=True`` describes a spec *file* rather than a composed spec: it allows the Hydra
+``defaults:`` list and requires nothing, since any field may come from an included file.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from . import catalog
+from .models import Spec
+
+SCHEMA_ID = "urn:dexspec:schema:spec"
+
+
+def _enum(names: dict[str, catalog.TermInfo]) -> dict[str, Any]:
+    return {"type": "string", "enum": list(names)}
+
+
+def _drop_required(node: Any) -> None:
+    if isinstance(node, dict):
+        node.pop("required", None)
+        for value in node.values():
+            _drop_required(value)
+    elif isinstance(node, list):
+        for value in node:
+            _drop_required(value)
+
+
+def spec_json_schema(editor: bool = False, section: str | None = None) -> dict[str, Any]:
+    """JSON Schema (draft 2020-12) of `Spec`; see the module docstring for ``editor``. ``section`` (e.g.
+    ``reward``, ``action``) gives the schema of one top-level field, for config-group files such as
+    ``specs/reward/r1.yaml``."""
+    schema = Spec.model_json_schema()
+    defs = schema["$defs"]
+    term = defs["ObservationTerm"]
+    term["properties"]["name"] = {**_enum(catalog.OBSERVATION_TERMS), "title": "Name"}
+    defs["ObservationTerm"] = {"anyOf": [_enum(catalog.OBSERVATION_TERMS), term]}
+    defs["RewardTerm"]["properties"]["term"] = {**_enum(catalog.REWARD_TERMS), "title": "Term"}
+    defs["Success"]["properties"]["signal"] = {
+        **_enum(catalog.SUCCESS_SIGNALS),
+        "title": "Signal",
+        "default": defs["Success"]["properties"]["signal"].get("default"),
+    }
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["$id"] = SCHEMA_ID
+    if editor:
+        schema["properties"]["defaults"] = {
+            "type": "array",
+            "description": "Hydra defaults list: other specs (valve_npg), config groups ({reward: r3}), _self_",
+            "items": {
+                "anyOf": [
+                    {"type": "string"},
+                    {"type": "object", "additionalProperties": {"type": ["string", "null", "array"]}},
+                ]
+            },
+        }
+        _drop_required(schema)
+    if section is not None:
+        if section not in schema["properties"]:
+            raise KeyError(section)
+        sub = dict(schema["properties"][section])
+        sub.pop("default", None)
+        schema = {"$schema": schema["$schema"], "$id": f"urn:dexspec:schema:{section}", **sub, "$defs": defs}
+    return schema
