@@ -13,6 +13,7 @@ from __future__ import annotations
 import os
 import random
 import select
+import sys
 import threading
 import time
 import tty
@@ -34,7 +35,7 @@ class Faults:
     crc_error_rate: float = 0.0  # share of replies sent with a corrupted CRC
     late_rate: float = 0.0  # share of replies delayed by late_s
     late_s: float = 0.0
-    dead: bool = False  # the bus stops answering entirely (unplugged adapter, power loss)
+    dead: bool = False  # no reply reaches the host any more (broken return line); servos still obey commands
     missing_ids: set[int] = field(default_factory=set)  # servos not on the bus
     overload_ids: set[int] = field(default_factory=set)  # report overload (torque off, alert bit)
     overheat_ids: set[int] = field(default_factory=set)  # report overheating (temperature, torque off)
@@ -148,6 +149,10 @@ class Emulator:
     # ------------------------------------------------------------ lifecycle
 
     def start(self) -> str:
+        # The driver busy-polls the port while it waits for a reply; with the default 5 ms GIL switch interval the
+        # emulator thread (same process) would answer too late for the driver's timeout. Restored by stop().
+        self._switch_interval = sys.getswitchinterval()
+        sys.setswitchinterval(min(self._switch_interval, 1e-4))
         self._master, self._slave = os.openpty()
         tty.setraw(self._slave)
         self.port = os.ttyname(self._slave)
@@ -166,6 +171,9 @@ class Emulator:
                 except OSError:
                     pass
         self._master = self._slave = -1
+        if getattr(self, "_switch_interval", None) is not None:
+            sys.setswitchinterval(self._switch_interval)
+            self._switch_interval = None
 
     def __enter__(self) -> Emulator:
         self.start()
@@ -310,10 +318,14 @@ class Emulator:
     def _handle(self, pkt: P.Packet | None, raw: object) -> list[bytes]:
         self.packets_received += 1
         f = self.faults
-        if pkt is None or f.dead:
+        if pkt is None:
             return []  # a servo ignores a corrupt packet (the driver times out)
         if f.drop_rate and self.rng.random() < f.drop_rate:
-            return []
+            return []  # lost on the way to the servos
+        replies = self._dispatch(pkt)
+        return [] if f.dead else replies
+
+    def _dispatch(self, pkt: P.Packet) -> list[bytes]:
         inst, prm = pkt.instruction, pkt.params
         if inst == P.SYNC_WRITE:
             self._sync_write(prm)

@@ -95,40 +95,27 @@ class MujocoPlant:
     def __init__(self, spec: object, q0: np.ndarray):
         import mujoco
 
-        from ..model import build_model  # the simulation compiler's assembler
-
-        from ...schema.catalog import ROBOTS
+        from ..actions import configure_actuators
+        from ..model import build, compile_model, joint_dof_index, joint_qpos_index
 
         self._mj = mujoco
-        self.model = build_model(spec)
-        self.data = mujoco.MjData(self.model)
-        names = ROBOTS[spec.robot.type].joint_names
-        self.n_joints = len(names)
-        m = self.model
-        self._qadr = np.zeros(self.n_joints, dtype=int)
-        self._dadr = np.zeros(self.n_joints, dtype=int)
-        self._act = np.full(self.n_joints, -1, dtype=int)
-        for i, name in enumerate(names):
-            jid = _find(m, mujoco.mjtObj.mjOBJ_JOINT, name)
-            self._qadr[i] = m.jnt_qposadr[jid]
-            self._dadr[i] = m.jnt_dofadr[jid]
-            for a in range(m.nu):
-                if m.actuator_trnid[a, 0] == jid:
-                    self._act[i] = a
-            if self._act[i] < 0:
-                raise RuntimeError(f"compiled model has no actuator on joint '{name}'")
-        obj = [j for j in range(m.njnt) if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or "").startswith(
-            "object/") and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
-        if not obj:
-            raise RuntimeError("compiled model has no object hinge joint ('object/...')")
-        self._obj_q = int(m.jnt_qposadr[obj[0]])
-        self._obj_d = int(m.jnt_dofadr[obj[0]])
-        self._force_limit = np.maximum(np.abs(m.actuator_forcerange[self._act]).max(axis=1), 1e-6)
-        self._force_limit = np.where(self._force_limit > 1e-6, self._force_limit, 1.0)
+        info = build(spec)
+        self.model = m = compile_model(info)
+        self.data = mujoco.MjData(m)
+        parts = info.robot
+        self.n_joints = len(info.joint_names)
+        self._act = np.array([m.actuator(a).id for a in info.actuator_names], dtype=int)
+        # the servos run their own position PD whatever the spec's action mode is (the task maps actions to goals)
+        configure_actuators(m, self._act, "position", parts.ctrl_range, parts.kp, parts.kd, parts.max_torque)
+        m.actuator_ctrlrange[self._act] = np.array([[-np.pi, np.pi]] * self.n_joints)
+        self._qadr = joint_qpos_index(m, info.joint_names)
+        self._dadr = joint_dof_index(m, info.joint_names)
+        self._obj_q = int(joint_qpos_index(m, (info.object_joint,))[0])
+        self._obj_d = int(joint_dof_index(m, (info.object_joint,))[0])
+        self._force_limit = np.asarray(parts.max_torque, dtype=float)
         self.data.qpos[self._qadr] = q0
         self.data.ctrl[self._act] = q0
         mujoco.mj_forward(m, self.data)
-        self._hold = np.array(q0, dtype=float)
         self._frac = 0.0
 
     def advance(self, dt: float, goals: np.ndarray, torque: np.ndarray, obj_goal: float, obj_torque: bool) -> None:
@@ -170,27 +157,13 @@ class MujocoPlant:
         self._mj.mj_forward(self.model, self.data)
 
 
-def _find(model: object, kind: object, name: str) -> int:
-    import mujoco
-
-    for candidate in (f"robot/{name}", name):
-        idx = mujoco.mj_name2id(model, kind, candidate)
-        if idx >= 0:
-            return idx
-    for j in range(model.njnt):
-        full = mujoco.mj_id2name(model, kind, j) or ""
-        if full.endswith("/" + name):
-            return j
-    raise RuntimeError(f"compiled model has no joint named '{name}'")
-
-
 def make_plant(spec: object, q0: np.ndarray, kind: str = "auto") -> PlantModel:
     """``kind``: "mujoco", "first_order", or "auto" (MuJoCo when the compiler provides ``build_model``)."""
     if kind == "first_order":
         return FirstOrderPlant(q0)
     try:
         return MujocoPlant(spec, q0)
-    except (ImportError, AttributeError):
+    except ImportError:
         if kind == "mujoco":
             raise
         return FirstOrderPlant(q0)

@@ -1,0 +1,240 @@
+"""The D'Claw on its Dynamixel bus as a `dexspec.task.VectorTask` (num_envs = 1), for the same runtime as simulation.
+
+Observation, reward and success come from the simulation's term registries (`dexspec.compile.terms`) applied to a
+`BatchState` built from bus readings, and actions go through the simulation's `ActionMapper`, so a policy cannot
+tell the backends apart. A control step is: map the action to goals -> safety layer (clamp, rate limit) -> sync
+write -> sleep until the next tick of a fixed-rate schedule -> sync read of the state and of torque/error flags ->
+safety checks -> terms. The loop records when every tick actually happened (``timing``) and logs its jitter.
+
+``hardware.port: emulator`` (or ``emulator://mujoco``, ``emulator://first_order``) starts the Protocol 2.0 emulator
+of `emulator.py` in this process and drives it exactly as it would a robot ("hardware in the loop").
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+
+from ...schema.catalog import ROBOTS
+from ...task import StepResult
+from ..actions import ActionMapper
+from ..terms import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGNALS, BatchState, TermContext, episode_success
+from .bus import BusError, DynamixelBus, Reading
+from .reset import Resetter, read_until_ok
+from .safety import SafetyLayer, SafetyStop
+from .timing import LoopTimer
+
+log = logging.getLogger("dexspec.hardware")
+
+HARDWARE_ACTION_MODES = ("position", "velocity", "acceleration")
+EMULATOR_LATENCY_MS = 2.0
+
+
+def is_emulator_port(port: str) -> bool:
+    return port == "emulator" or port.startswith("emulator://")
+
+
+def start_port(spec: object) -> tuple[str, float | None, object | None]:
+    """(device path, adapter latency ms, emulator or None) for ``spec.hardware.port``."""
+    port = spec.hardware.port
+    if not is_emulator_port(port):
+        return port, None, None
+    from .emulator import Emulator
+
+    plant = port.split("://", 1)[1] if "://" in port else ""
+    emu = Emulator(spec, plant=plant or "auto", seed=spec.seed, q0=start_pose(spec))
+    return emu.start(), EMULATOR_LATENCY_MS, emu
+
+
+def start_pose(spec: object) -> np.ndarray:
+    """The pose a reset puts the fingers in: the simulation's default pose (robot module), clamped to limits."""
+    from ..model import build
+
+    return np.asarray(build(spec).robot.default_qpos, dtype=float)
+
+
+def check_supported(spec: object) -> None:
+    robot = ROBOTS[spec.robot.type]
+    if not robot.hardware_available:
+        raise BusError(f"robot.type '{spec.robot.type}': the hardware backend is not available yet (D'Claw only)")
+    if spec.hardware is None:
+        raise BusError("backend: hardware needs a 'hardware' section (port, baud, motor_ids, ...)")
+    if spec.action.mode not in HARDWARE_ACTION_MODES:
+        raise BusError(f"action.mode '{spec.action.mode}' is not supported on hardware "
+                       f"(expected one of: {', '.join(HARDWARE_ACTION_MODES)})")
+    if len(spec.hardware.motor_ids) != len(robot.joints):
+        raise BusError(f"hardware.motor_ids: {len(robot.joints)} ids expected (one per joint, order "
+                       f"{', '.join(robot.joint_names)}), got {len(spec.hardware.motor_ids)}")
+
+
+class HardwareTask:
+    """One D'Claw (+ object station) driven in real time; see module docstring."""
+
+    num_envs = 1
+
+    def __init__(self, spec: object, port: str | None = None, emulator: object | None = None):
+        from ..model import build
+
+        check_supported(spec)
+        self.spec = spec
+        info = build(spec)  # robot/object parts: the same ranges and defaults as the simulation
+        parts = info.robot
+        self.emulator = emulator
+        latency = None
+        if port is None:
+            port, latency, self.emulator = start_port(spec)
+        elif emulator is not None:
+            latency = EMULATOR_LATENCY_MS
+        self.control_period = 1.0 / spec.robot.control_rate
+        self.bus = DynamixelBus(spec, port, latency)
+        self.bus.open()
+        self.safety = SafetyLayer(spec, self.bus)
+        self.safety.start()
+        lim = self.safety.limits
+        ctrl = np.stack([np.maximum(parts.ctrl_range[:, 0], lim.low), np.minimum(parts.ctrl_range[:, 1], lim.high)], 1)
+        self.mapper = ActionMapper(spec.action.mode, spec.action.scale, self.control_period, ctrl,
+                                   parts.max_velocity, np.zeros(len(ctrl)), 1)
+        self.ctx = TermContext(
+            joint_names=parts.joint_names,
+            joint_range=np.stack([lim.low, lim.high], axis=1),
+            max_velocity=parts.max_velocity,
+            object_angle_range=info.object.angle_range,
+            goal=float(spec.goal.angle),
+        )
+        from ..sim_task import observation_term_names
+
+        self.obs_terms = observation_term_names(spec)
+        needs_sites = [t for t in self.obs_terms if OBSERVATION_TERMS[t].sites]
+        if needs_sites:
+            raise BusError(f"observation terms {needs_sites} need positions the D'Claw bus cannot measure")
+        self.reward_term_names = tuple(spec.reward)
+        self._reward = [(REWARD_TERMS[t.term], t.weight, dict(t.params)) for t in spec.reward.values()]
+        self._signal = SUCCESS_SIGNALS[spec.success.signal]
+        labels: list[str] = []
+        spans = []
+        for t in self.obs_terms:
+            labels += OBSERVATION_TERMS[t].labels(self.ctx)
+            spans.append(np.asarray(OBSERVATION_TERMS[t].span(self.ctx), dtype=float))
+        self.observation_names = tuple(labels)
+        self._obs_span = np.concatenate(spans)
+        self.observation_size = len(labels)
+        self.action_size = len(parts.joint_names)
+        self.obs_noise, self.act_noise = spec.observation.noise, spec.action.noise
+        self._rng = np.random.default_rng(spec.seed)
+        self._last_action = np.zeros((1, self.action_size))
+        self._initial = np.zeros(1)
+        self.timer = LoopTimer(self.control_period)
+        self.resetter = Resetter(spec, self.bus, self.safety, parts.default_qpos, self.timer.wait)
+        self.reset_duration = 0.0
+        self.resets = 0
+        self.reboots: list[int] = []
+        self._reading: Reading | None = None
+
+    # ------------------------------------------------------------ VectorTask
+
+    def reset(self, seed: int, init_angle: float | None = None) -> np.ndarray:
+        self._rng = np.random.default_rng(seed)
+        lo, hi = self.spec.object.initial_angle.low, self.spec.object.initial_angle.high
+        angle = float(init_angle) if init_angle is not None else float(self._rng.uniform(lo, hi))
+        t0 = time.monotonic()
+        self.timer.restart()
+        reading, attempts = self.resetter(angle)
+        took = time.monotonic() - t0
+        self.resets += 1
+        # the runtime charges reset_duration per reset: keep the running mean of what resets really cost
+        self.reset_duration += (took - self.reset_duration) / self.resets
+        self._initial[:] = reading.object_angle
+        self._last_action[:] = 0.0
+        self.safety.sync_to(reading.positions)
+        self.mapper.reset(self.safety.last_command[None])
+        self.timer.restart()
+        self._reading = reading
+        return self._observe(self._state(reading))
+
+    def step(self, action: np.ndarray) -> StepResult:
+        a = np.clip(np.asarray(action, dtype=float).reshape(1, self.action_size), -1.0, 1.0)
+        applied = a
+        if self.act_noise > 0:
+            applied = np.clip(a + self._rng.uniform(-2 * self.act_noise, 2 * self.act_noise, size=a.shape), -1, 1)
+        target = self.mapper(applied)[0]
+        self.safety.command(target)
+        self.timer.wait()
+        reading = read_until_ok(self.bus, self.safety)
+        errors = self.bus.read_hardware_errors()
+        self.safety.check(reading, errors)
+        self._recover_reboots(reading)
+        self._reading = reading
+        self._last_action[:] = a
+        state = self._state(reading)
+        terms = np.empty((1, len(self._reward)))
+        for k, (fn, weight, params) in enumerate(self._reward):
+            terms[:, k] = weight * fn(state, a, params)
+        return StepResult(
+            observation=self._observe(state),
+            reward=terms.sum(axis=1),
+            reward_terms=terms,
+            success_signal=self._signal(state),
+            info={"object_angle": state.object_angle.copy(), "object_opening": state.object_angle - self._initial},
+        )
+
+    def episode_success(self, success_signals: np.ndarray) -> np.ndarray:
+        s = self.spec.success
+        return episode_success(success_signals, s.criterion, s.threshold, s.min_fraction)
+
+    def set_noise(self, observation: float, action: float) -> None:
+        if not (0 <= observation <= 1 and 0 <= action <= 1):
+            raise ValueError(f"noise fractions must lie in [0, 1], got observation={observation}, action={action}")
+        self.obs_noise, self.act_noise = float(observation), float(action)
+
+    def close(self) -> None:
+        """Torque off, stop the watchdog, close the port (and the in-process emulator); log the loop's timing."""
+        if self.bus._port is not None:
+            self.bus.torque_off_all()
+        self.safety.stop()
+        self.bus.close()
+        if self.emulator is not None:
+            self.emulator.stop()
+        stats = self.timer.stats()
+        if stats["ticks"]:
+            log.info("control loop: %s", ", ".join(f"{k}={v:.4g}" for k, v in stats.items()))
+
+    # ------------------------------------------------------------ helpers
+
+    def _recover_reboots(self, reading: Reading) -> None:
+        """A finger servo that rebooted (torque off, position kept) is re-armed at its present angle."""
+        off = [i for i in self.bus.ids if not self.bus.torque_flags.get(i, True)]
+        for dxl_id in off:
+            k = self.bus.ids.index(dxl_id)
+            self.safety.last_command[k] = np.clip(reading.positions[k], self.safety.limits.low[k],
+                                                  self.safety.limits.high[k])
+            self.bus.write_goals(self.safety.last_command)
+            if self.bus.set_torque([dxl_id], True):
+                self.safety.emergency_stop(f"servo {dxl_id} rebooted and refuses torque; torque is off")
+            self.reboots.append(dxl_id)
+            log.warning("servo %d rebooted during an episode; torque re-enabled at its present angle", dxl_id)
+
+    def _state(self, r: Reading) -> BatchState:
+        return BatchState(
+            qpos=r.positions[None].copy(),
+            qvel=r.velocities[None].copy(),
+            object_angle=np.array([r.object_angle]),
+            object_initial=self._initial.copy(),
+            goal=self.ctx.goal,
+            last_action=self._last_action.copy(),
+        )
+
+    def _observe(self, state: BatchState) -> np.ndarray:
+        obs = np.concatenate([OBSERVATION_TERMS[t].fn(state) for t in self.obs_terms], axis=1)
+        if self.obs_noise > 0:
+            obs = obs + self._rng.uniform(-1.0, 1.0, size=obs.shape) * (self.obs_noise * self._obs_span)
+        return obs
+
+
+def build_hardware_task(spec: object) -> HardwareTask:
+    """`make_task`'s entry for ``backend: hardware``; raises `BusError`/`SafetyStop` with the reason."""
+    return HardwareTask(spec)
+
+
+__all__ = ["HardwareTask", "build_hardware_task", "SafetyStop", "BusError"]
