@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from dexspec.schema.catalog import ROBOTS
+from dexspec.schema.sizes import observed_terms
 from dexspec.task import StepResult
 
 from .actions import PD_MODES, ActionMapper, configure_actuators
@@ -22,11 +23,9 @@ from .terms.reward import REWARD_SITES
 
 
 def observation_term_names(spec) -> list[str]:
-    """The spec's observation terms, plus ``last_action`` when sim2real C asks for it and it is missing."""
-    names = list(spec.observation.names)
-    if spec.randomization.previous_action_in_state and "last_action" not in names:
-        names.append("last_action")
-    return names
+    """The observed terms in order (the schema's definition, ``sizes.observed_terms``: sim2real C appends
+    ``last_action``)."""
+    return observed_terms(spec)
 
 
 class SimVectorTask:
