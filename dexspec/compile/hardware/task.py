@@ -41,10 +41,10 @@ def start_port(spec: object) -> tuple[str, float | None, object | None]:
     port = spec.hardware.port
     if not is_emulator_port(port):
         return port, None, None
-    from .emulator import Emulator
+    from .emulator import Emulator, parse_emulator_url
 
-    plant = port.split("://", 1)[1] if "://" in port else ""
-    emu = Emulator(spec, plant=plant or "auto", seed=spec.seed, q0=start_pose(spec))
+    plant, faults = parse_emulator_url(port)
+    emu = Emulator(spec, plant=plant, faults=faults, seed=spec.seed, q0=start_pose(spec))
     return emu.start(), EMULATOR_LATENCY_MS, emu
 
 
