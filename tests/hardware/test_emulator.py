@@ -1,0 +1,95 @@
+"""The emulator answers the unmodified ROBOTIS SDK like a bus of X-series servos."""
+
+from __future__ import annotations
+
+from dynamixel_sdk import (
+    COMM_SUCCESS,
+    GroupBulkRead,
+    GroupSyncRead,
+    GroupSyncWrite,
+    PacketHandler,
+    PortHandler,
+)
+
+from dexspec.compile.hardware import protocol as P
+
+
+def _open(emu):
+    port = PortHandler(emu.port)
+    assert port.openPort() and port.setBaudRate(1_000_000)
+    return port, PacketHandler(2.0)
+
+
+def test_ping_read_write_via_sdk(emulator):
+    port, ph = _open(emulator)
+    model, result, error = ph.ping(port, 10)
+    assert (model, result, error) == (P.DEFAULT_MODEL_NUMBER, COMM_SUCCESS, 0)
+    assert ph.ping(port, 99)[1] != COMM_SUCCESS  # no such servo: timeout
+    assert ph.read2ByteTxRx(port, 50, P.XTable.MODEL_NUMBER.address)[0] == P.DEFAULT_MODEL_NUMBER
+    assert ph.write1ByteTxRx(port, 11, P.XTable.TORQUE_ENABLE.address, 1) == (COMM_SUCCESS, 0)
+    assert emulator.torque_enabled()[11] and not emulator.torque_enabled()[10]
+    # EEPROM is locked while torque is on (Access error), as on a real servo
+    assert ph.write1ByteTxRx(port, 11, P.XTable.OPERATING_MODE.address, 1)[1] == P.ERR_ACCESS
+    port.closePort()
+
+
+def test_sync_write_moves_servos_and_sync_read_sees_it(emulator):
+    port, ph = _open(emulator)
+    for i in emulator.ids:
+        ph.write1ByteTxRx(port, i, P.XTable.TORQUE_ENABLE.address, 1)
+    write = GroupSyncWrite(port, ph, P.XTable.GOAL_POSITION.address, 4)
+    for k, i in enumerate(emulator.ids):
+        write.addParam(i, list(P.to_bytes(2048 + 10 * (k + 1), 4)))
+    assert write.txPacket() == COMM_SUCCESS
+    import time
+
+    time.sleep(0.3)  # first-order servos settle in ~5 time constants
+    read = GroupSyncRead(port, ph, P.XTable.PRESENT_POSITION.address, 4)
+    for i in emulator.ids:
+        read.addParam(i)
+    assert read.txRxPacket() == COMM_SUCCESS
+    got = [read.getData(i, P.XTable.PRESENT_POSITION.address, 4) for i in emulator.ids]
+    assert got == [2048 + 10 * (k + 1) for k in range(len(emulator.ids))]
+    assert [g.ticks for g in emulator.goal_log] == got
+    bulk = GroupBulkRead(port, ph)
+    assert bulk.addParam(10, P.XTable.PRESENT_POSITION.address, 4)
+    assert bulk.addParam(50, P.XTable.MODEL_NUMBER.address, 2)
+    assert bulk.txRxPacket() == COMM_SUCCESS
+    assert bulk.getData(10, P.XTable.PRESENT_POSITION.address, 4) == got[0]
+    assert bulk.getData(50, P.XTable.MODEL_NUMBER.address, 2) == P.DEFAULT_MODEL_NUMBER
+    port.closePort()
+
+
+def test_out_of_range_goal_is_logged_and_rejected(emulator):
+    port, ph = _open(emulator)
+    result, error = ph.write4ByteTxRx(port, 10, P.XTable.GOAL_POSITION.address, 4000)  # past f0_base's 1.35 rad
+    assert result == COMM_SUCCESS and error == P.ERR_DATA_LIMIT
+    assert emulator.goal_log[-1].ticks == 4000 and not emulator.goal_log[-1].accepted
+    port.closePort()
+
+
+def test_overload_fault_sets_alert_and_cuts_torque(emulator):
+    port, ph = _open(emulator)
+    ph.write1ByteTxRx(port, 20, P.XTable.TORQUE_ENABLE.address, 1)
+    emulator.faults.overload_ids.add(20)
+    bits, result, error = ph.read1ByteTxRx(port, 20, P.XTable.HARDWARE_ERROR_STATUS.address)
+    assert bits & P.HW_OVERLOAD and error & P.ERR_ALERT
+    assert not emulator.torque_enabled()[20]
+    # a servo in error refuses torque until it is rebooted
+    assert ph.write1ByteTxRx(port, 20, P.XTable.TORQUE_ENABLE.address, 1)[1] & 0x7F == P.ERR_RESULT_FAIL
+    emulator.faults.overload_ids.clear()
+    assert ph.reboot(port, 20)[0] == COMM_SUCCESS
+    import time
+
+    time.sleep(0.01)
+    assert ph.read1ByteTxRx(port, 20, P.XTable.HARDWARE_ERROR_STATUS.address)[0] == 0
+    port.closePort()
+
+
+def test_crc_fault_makes_sdk_report_corrupt(emulator):
+    port, ph = _open(emulator)
+    emulator.faults.crc_error_rate = 1.0
+    assert ph.ping(port, 10)[1] != COMM_SUCCESS
+    emulator.faults.crc_error_rate = 0.0
+    assert ph.ping(port, 10)[1] == COMM_SUCCESS
+    port.closePort()
