@@ -160,8 +160,8 @@ def _compose_problems(exc: Exception, path: Path, parsed: list[Any]) -> list[Pro
     """Turn a Hydra composition error into problems at the override or the defaults entry responsible."""
     text = str(exc)
     config_dir = path.parent
-    missing = re.search(r"In '([^']+)': Could not find '([^']+)'", text) or re.search(
-        r"Could not find '([^']+)'", text
+    missing = re.search(r"In '([^']+)': Could not (?:find|load) '([^']+)'", text) or re.search(
+        r"Could not (?:find|load) '([^']+)'", text
     )
     if missing:
         parent, target = (missing.group(1), missing.group(2)) if missing.lastindex == 2 else (path.stem,

@@ -9,7 +9,15 @@ from __future__ import annotations
 
 from typing import Annotated, Any, ClassVar, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, GetJsonSchemaHandler, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    GetJsonSchemaHandler,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 from pydantic.json_schema import JsonSchemaValue
 from pydantic_core import core_schema as cs
 
@@ -148,21 +156,27 @@ class RewardTerm(StrictModel):
     def _known(cls, term: str) -> str:
         return _check_name(term, REWARD_TERMS, "reward term")
 
-    @model_validator(mode="after")
-    def _params(self) -> RewardTerm:
+    @field_validator("params")
+    @classmethod
+    def _params(cls, params: dict[str, float | int | str], info: ValidationInfo) -> dict[str, float | int | str]:
+        # A field validator (not a model validator) so the error points at `params`, not the whole term.
         from .units import parse_angle
 
-        expected = REWARD_TERMS[self.term].params
-        for key, value in list(self.params.items()):
+        term = info.data.get("term")
+        if term not in REWARD_TERMS:
+            return params  # the term name itself is the error, reported on `term`
+        expected = REWARD_TERMS[term].params
+        params = dict(params)
+        for key, value in params.items():
             if key not in expected:
                 allowed = ", ".join(expected) or "none"
-                raise ValueError(f"unknown param '{key}' for reward term '{self.term}'; expected: {allowed}")
+                raise ValueError(f"unknown param '{key}' for reward term '{term}'; expected: {allowed}")
             if expected[key] == "angle":
-                self.params[key] = parse_angle(value)
-        missing = [k for k in expected if k not in self.params]
+                params[key] = parse_angle(value)
+        missing = [k for k in expected if k not in params]
         if missing:
-            raise ValueError(f"reward term '{self.term}' needs params: {', '.join(missing)}")
-        return self
+            raise ValueError(f"reward term '{term}' needs params: {', '.join(missing)}")
+        return params
 
 
 class Success(StrictModel):
