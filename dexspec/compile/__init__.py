@@ -13,7 +13,7 @@ if TYPE_CHECKING:
     from dexspec.schema.models import Spec
     from dexspec.task import VectorTask
 
-__all__ = ["make_task", "build_mjcf", "build_model"]
+__all__ = ["make_task", "build_mjcf", "build_model", "build_env", "gym_env"]
 
 
 def make_task(spec: Spec, num_envs: int, num_threads: int = 2) -> VectorTask:
@@ -41,3 +41,17 @@ def build_model(spec: Spec):
     from .model import build_model as _build
 
     return _build(spec)
+
+
+def build_env(spec: Spec, seed: int | None = None):
+    """The spec's ``dm_control.composer.Environment`` (dm_env API; viewer-ready), same terms as ``make_task``."""
+    from .composer_env import build_env as _build
+
+    return _build(spec, seed=seed)
+
+
+def gym_env(spec: Spec, render_mode: str | None = None):
+    """The spec's task as a ``gymnasium.Env`` (over ``build_env``)."""
+    from .gym_env import gym_env as _gym
+
+    return _gym(spec, render_mode=render_mode)
