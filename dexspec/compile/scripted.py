@@ -125,14 +125,77 @@ class ValveGait(_PositionController):
         else:  # push, in equal angle increments up to the reach
             k = phase - 2
             self.alpha = self.start + (self.end - self.start) * k / self.PUSH_STEPS
-        done = np.abs(theta - self.spec.goal.angle) < self.DONE
+        done = theta > self.spec.goal.angle - self.DONE
         height[done] = self.HIGH
         az = self.alpha[:, None] + np.array([dclaw.finger_azimuth(i) for i in range(3)])[None, :]
         q = dclaw.inverse_kinematics(az, np.full((n, 3), self.RADIUS), np.repeat(height[:, None], 3, axis=1))
         return self.normalize(q)
 
 
-CONTROLLERS: dict[str, Callable[[object], object]] = {"valve": ValveGait}
+class BoxPush(_PositionController):
+    """Finger 0 (the one on the box's long axis: its base joint swings it across the box) rolls the box.
+
+    The tip travels on circles around the box's hinge (the x axis): lift outside the box's sweep, move behind the
+    next corner, move in, then sweep the corner over in the rolling direction. Fingers 1 and 2 stay tucked up.
+    """
+
+    PUSH_RADIUS = 0.044  # m from the hinge axis: the tip overlaps the corners (0.036) but not the faces (0.03)
+    CLEAR_HEIGHT = 0.125  # m above the floor: over the box's highest corner
+    CONTACT = math.radians(20)  # how far before the corner the tip touches it
+    BEHIND = math.radians(30)
+    REACH = math.radians(70)
+    PUSH_STEPS = 3
+    DONE = math.radians(4)
+
+    def __init__(self, spec):
+        super().__init__(spec)
+        from .objects import box
+
+        self.box = box
+        half_y, half_z = box.HALF_SIZE[1], box.HALF_SIZE[2]
+        c = math.atan2(half_y, half_z)
+        self.corners = np.array([c, math.pi - c, math.pi + c, 2 * math.pi - c])  # beta of each corner at angle 0
+        self.start = np.zeros(0)
+        self.end = np.zeros(0)
+        self.beta = np.zeros(0)
+
+    def reset(self, seed: int) -> None:
+        super().reset(seed)
+        self.beta = np.zeros(0)
+
+    def act(self, observation: np.ndarray, t: int) -> np.ndarray:
+        n = observation.shape[0]
+        theta = object_angle_from(observation, self.spec, self.slices)
+        if self.beta.shape != (n,):
+            self.beta, self.start, self.end = np.zeros(n), np.zeros(n), np.zeros(n)
+        phase = t % (3 + self.PUSH_STEPS)
+        if phase == 1:
+            rel = (self.corners[None, :] + theta[:, None] + np.pi) % (2 * np.pi) - np.pi
+            rel = np.where(rel >= -self.REACH + self.BEHIND, rel, np.inf).min(axis=1)
+            self.start = rel - self.BEHIND
+            remaining = np.maximum(self.spec.goal.angle - theta, 0.0)
+            self.end = np.minimum(self.REACH, self.start + self.BEHIND - self.CONTACT + remaining)
+        if phase >= 2:
+            k = max(phase - 2, 0)
+            self.beta = self.start + (self.end - self.start) * k / self.PUSH_STEPS
+        # beta is measured from +z towards -y (the box's positive roll moves its top towards -y)
+        y0 = -self.PUSH_RADIUS * np.sin(self.beta)
+        z0 = self.box.AXIS_HEIGHT + self.PUSH_RADIUS * np.cos(self.beta)
+        if phase == 1:  # over the box, above where the next push starts
+            y0 = -self.PUSH_RADIUS * np.sin(self.start)
+        if phase < 2:  # straight up from the last push's end, then across above the box
+            z0 = np.full(n, self.CLEAR_HEIGHT)
+        done = theta > self.spec.goal.angle - self.DONE
+        z0 = np.where(done, self.CLEAR_HEIGHT, z0)
+        x0 = dclaw.MOUNT_RADIUS
+        az = np.stack([np.arctan2(y0, x0), np.full(n, dclaw.finger_azimuth(1)),
+                       np.full(n, dclaw.finger_azimuth(2))], axis=1)
+        radius = np.stack([np.hypot(x0, y0), np.full(n, 0.1), np.full(n, 0.1)], axis=1)
+        height = np.stack([z0, np.full(n, 0.13), np.full(n, 0.13)], axis=1)
+        return self.normalize(dclaw.inverse_kinematics(az, radius, height))
+
+
+CONTROLLERS: dict[str, Callable[[object], object]] = {"valve": ValveGait, "box": BoxPush}
 
 
 def make_scripted_controller(spec):

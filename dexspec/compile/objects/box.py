@@ -9,9 +9,9 @@ from __future__ import annotations
 import math
 
 HINGE = "hinge"
-AXIS_HEIGHT = 0.06  # m above the floor
-HALF_SIZE = (0.08, 0.04, 0.025)  # long axis x, width y, height z
-DAMPING = 0.01
+AXIS_HEIGHT = 0.045  # m above the floor
+HALF_SIZE = (0.08, 0.03, 0.02)  # long axis x, width y, height z
+DAMPING = 0.02
 FRICTIONLOSS = 0.003
 
 

@@ -35,7 +35,7 @@ MAX_VELOCITY = 6.0  # rad/s, the servo's no-load speed
 ARMATURE = 0.004  # kg m^2
 JOINT_DAMPING = 0.05
 FRICTIONLOSS = 0.005
-DEFAULT_POSE = (0.0, -0.5, 1.0)  # base, mid, tip: knee out, tip at the mount radius, raised from straight
+DEFAULT_POSE = (0.0, -0.9, 1.6)  # base, mid, tip: knee out, tip curled up ~6 cm above the floor at the mount radius
 
 
 def finger_azimuth(i: int) -> float:
