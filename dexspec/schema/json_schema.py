@@ -12,6 +12,7 @@ from typing import Any
 
 from . import catalog
 from .models import Spec
+from .units import _ANGLE_SCHEMA, _DURATION_SCHEMA, _FREQUENCY_SCHEMA
 
 SCHEMA_ID = "urn:dexspec:schema:spec"
 
@@ -30,6 +31,25 @@ def _drop_required(node: Any) -> None:
             _drop_required(value)
 
 
+def _unit_hints(node: Any) -> None:
+    """Field descriptions replace the quantity's own one; add the accepted units back (editors show it)."""
+    if isinstance(node, dict):
+        for alt in node.get("anyOf", []):
+            hint = _UNIT_HINTS.get(alt.get("pattern", "")) if isinstance(alt, dict) else None
+            if hint and hint not in node.get("description", ""):
+                node["description"] = f"{node['description']} ({hint})" if node.get("description") else hint
+        for value in node.values():
+            _unit_hints(value)
+    elif isinstance(node, list):
+        for value in node:
+            _unit_hints(value)
+
+
+_UNIT_HINTS = {
+    s["anyOf"][1]["pattern"]: s["description"] for s in (_ANGLE_SCHEMA, _DURATION_SCHEMA, _FREQUENCY_SCHEMA)
+}
+
+
 def spec_json_schema(editor: bool = False, section: str | None = None) -> dict[str, Any]:
     """JSON Schema (draft 2020-12) of `Spec`; see the module docstring for ``editor``. ``section`` (e.g.
     ``reward``, ``action``) gives the schema of one top-level field, for config-group files such as
@@ -45,6 +65,7 @@ def spec_json_schema(editor: bool = False, section: str | None = None) -> dict[s
         "title": "Signal",
         "default": defs["Success"]["properties"]["signal"].get("default"),
     }
+    _unit_hints(schema)
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["$id"] = SCHEMA_ID
     if editor:

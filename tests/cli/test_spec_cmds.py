@@ -1,0 +1,156 @@
+"""`dexspec validate | show | schema` as a user runs them: exit codes, messages, no traceback, no torch/MuJoCo."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import jsonschema
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from dexspec.cli import app
+
+REPO = Path(__file__).resolve().parents[2]
+SPECS = REPO / "specs"
+runner = CliRunner()
+
+
+def run(*args: str):
+    result = runner.invoke(app, list(args))
+    assert result.exception is None or isinstance(result.exception, SystemExit), result.exception
+    return result
+
+
+@pytest.fixture
+def bad_spec(tmp_path: Path) -> Path:
+    path = SPECS / f"_test_bad_{tmp_path.name}.yaml"  # next to valve_npg so the defaults list resolves
+    path.write_text("defaults:\n  - valve_npg\n  - _self_\nname: bad\nalgorithm:\n  stepsize: 0.1\n"
+                    "goal:\n  angle: 180dg\n")
+    yield path
+    path.unlink()
+
+
+def test_validate_all_shipped_specs_exit_0() -> None:
+    shipped = sorted(str(p) for p in SPECS.glob("*.yaml"))
+    result = run("validate", *shipped)
+    assert result.exit_code == 0, result.output
+    assert [line.split()[-1] for line in result.stdout.splitlines()] == shipped
+
+
+def test_validate_invalid_spec_exit_1_with_positions(bad_spec: Path) -> None:
+    result = run("validate", str(bad_spec))
+    assert result.exit_code == 1
+    lines = [line for line in result.stderr.splitlines() if line]
+    assert [":".join(line.split(":")[1:3]) + " " + line.split(": ")[1] for line in lines] == [
+        "6:3 algorithm.stepsize", "8:10 goal.angle"]
+    assert "did you mean 'step_size'?" in lines[0]
+    assert "Traceback" not in result.output
+
+
+def test_validate_json(bad_spec: Path) -> None:
+    result = run("validate", "--json", str(bad_spec), str(SPECS / "valve_npg.yaml"))
+    assert result.exit_code == 1
+    data = json.loads(result.stdout)
+    assert data["valid"] is False
+    bad, good = data["specs"]
+    assert (bad["valid"], good["valid"]) == (False, True)
+    assert [(p["line"], p["col"], p["path"]) for p in bad["problems"]] == [(6, 3, "algorithm.stepsize"),
+                                                                          (8, 10, "goal.angle")]
+
+
+def test_validate_overrides_and_bad_override() -> None:
+    assert run("validate", str(SPECS / "valve_npg.yaml"), "reward=r3", "sim2real=C").exit_code == 0
+    result = run("validate", str(SPECS / "valve_npg.yaml"), "reward=r9")
+    assert result.exit_code == 1
+    assert result.stderr.startswith("override 'reward=r9': reward: no option 'r9' in config group 'reward'")
+
+
+def test_validate_usage_errors_exit_2() -> None:
+    result = run("validate", "specs/does_not_exist.yaml")
+    assert result.exit_code == 2 and "no such spec file" in result.stderr
+    assert run("validate").exit_code == 2
+    assert run("validate", "reward=r3").exit_code == 2
+
+
+def test_validate_strict_makes_missing_demos_an_error() -> None:
+    path = str(SPECS / "valve_dapg.yaml")
+    if (SPECS / "demos" / "valve_20.mcap").exists():
+        pytest.skip("demos already generated")
+    assert run("validate", path).exit_code == 0
+    strict = run("validate", "--strict", path)
+    assert strict.exit_code == 1 and "does not exist" in strict.stderr
+
+
+def test_validate_hardware_flag_runs_or_reports_preflight() -> None:
+    result = run("validate", "--hardware", str(SPECS / "valve_npg.yaml"))
+    try:
+        import dexspec.compile.hardware.preflight  # noqa: F401
+    except ImportError:
+        assert result.exit_code == 0 and "hardware preflight not available" in result.stderr
+    else:
+        assert result.exit_code in (0, 1) and "Traceback" not in result.output
+
+
+def test_show_resolves_overrides_with_units() -> None:
+    result = run("show", str(SPECS / "valve_npg.yaml"), "reward=r3")
+    assert result.exit_code == 0, result.output
+    data = yaml.safe_load(result.stdout)
+    assert data["reward"]["velocity_cost"] == {"term": "joint_velocity_norm", "weight": -1.0}
+    assert set(data["reward"]) == {"angle_error", "near_bonus", "close_bonus", "velocity_cost"}
+    assert (data["goal"]["angle"], data["success"]["threshold"], data["robot"]["control_rate"]) == (
+        "180deg", "20deg", "10Hz")
+    assert data["evaluation"]["rollouts"] == 10  # defaults are filled in
+
+
+def test_show_json_and_errors(bad_spec: Path) -> None:
+    result = run("show", "--json", str(SPECS / "door_npg.yaml"))
+    assert json.loads(result.stdout)["success"]["criterion"] == "any_above"
+    bad = run("show", str(bad_spec))
+    assert bad.exit_code == 1 and "algorithm.stepsize" in bad.stderr and "Traceback" not in bad.output
+    assert run("show", str(SPECS / "valve_npg.yaml"), str(SPECS / "box_npg.yaml")).exit_code == 2
+
+
+def test_schema_command_prints_a_valid_schema(tmp_path: Path) -> None:
+    result = run("schema")
+    schema = json.loads(result.stdout)
+    jsonschema.Draft202012Validator.check_schema(schema)
+    assert "180deg" in json.dumps(schema["$defs"]["Goal"])  # unit strings are documented and accepted
+    out = tmp_path / "s.json"
+    assert run("schema", "--editor", "--section", "reward", "-o", str(out)).exit_code == 0
+    assert json.loads(out.read_text())["additionalProperties"] == {"$ref": "#/$defs/RewardTerm"}
+    assert run("schema", "--section", "nope").exit_code == 2
+
+
+def test_help_has_examples() -> None:
+    for command in ("validate", "show", "schema"):
+        result = run(command, "--help")
+        assert result.exit_code == 0 and "Examples:" in result.stdout and "dexspec " + command in result.stdout
+
+
+def test_validate_subprocess_imports_neither_torch_nor_mujoco() -> None:
+    code = (
+        "import sys\n"
+        "from dexspec.cli import app\n"
+        "try:\n"
+        f"    app(['validate', {str(SPECS / 'valve_dapg.yaml')!r}])\n"
+        "except SystemExit as e:\n"
+        "    code = e.code\n"
+        "heavy = sorted(m for m in sys.modules if m.split('.')[0] in ('torch', 'mujoco', 'dm_control'))\n"
+        "print('EXIT', code, 'HEAVY', heavy)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, timeout=120)
+    assert "EXIT 0 HEAVY []" in out.stdout, out.stdout + out.stderr
+
+
+def test_console_script_exit_codes_and_no_traceback(tmp_path: Path) -> None:
+    bad = tmp_path / "broken.yaml"
+    bad.write_text("name: x\nobservation: {terms: [joint_angles\n")
+    main = "import sys; from dexspec.cli import main; sys.argv[0] = 'dexspec'; main()"
+    out = subprocess.run([sys.executable, "-c", main, "validate", str(bad)], capture_output=True, text=True,
+                         cwd=REPO, timeout=120)
+    assert out.returncode == 1, out.stderr
+    assert "Traceback" not in out.stderr and "broken.yaml:3:1: invalid YAML" in out.stderr
