@@ -14,7 +14,9 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from mcap.reader import NonSeekingReader
+from mcap.exceptions import EndOfFile
+from mcap.records import Channel, Message
+from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 STEP_SCHEMA = {
@@ -77,18 +79,20 @@ class JsonMcapWriter:
 
 
 def read_messages(path: Path, topics: set[str] | None = None) -> Iterator[tuple[str, dict[str, Any]]]:
-    """(topic, message) pairs in file order; a truncated file yields everything up to its last complete chunk."""
+    """(topic, message) pairs in file order; a truncated file yields everything up to its last complete chunk.
+
+    Streams records rather than using the indexed reader, which needs the footer and, without one, buffers
+    messages it then never yields.
+    """
+    channels: dict[int, str] = {}
     with open(path, "rb") as f:
-        reader = NonSeekingReader(f)
         try:
-            for _schema, channel, message in reader.iter_messages(topics=list(topics) if topics else None):
-                yield channel.topic, json.loads(message.data)
-        except Exception as error:  # noqa: BLE001 - a torn tail is expected after a kill
-            if not _is_truncation(error):
-                raise
-
-
-def _is_truncation(error: Exception) -> bool:
-    text = f"{type(error).__name__} {error}".lower()
-    return any(word in text for word in ("end of", "eof", "truncat", "insufficient", "expected", "unpack",
-                                         "magic", "invalid"))
+            for record in StreamReader(f).records:
+                if isinstance(record, Channel):
+                    channels[record.id] = record.topic
+                elif isinstance(record, Message):
+                    topic = channels[record.channel_id]
+                    if topics is None or topic in topics:
+                        yield topic, json.loads(record.data)
+        except EndOfFile:  # a torn tail after a kill: everything before it has been yielded
+            return

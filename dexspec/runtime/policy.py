@@ -12,11 +12,14 @@ import math
 import torch
 from torch import nn
 
+DTYPE = torch.float64  # CG and the Fisher products are better conditioned in double; the nets are tiny
+
 
 def mlp(sizes: list[int], activation: type[nn.Module] = nn.Tanh) -> nn.Sequential:
+    """Layers are created in DTYPE directly, so initialization does not depend on torch's global default dtype."""
     layers: list[nn.Module] = []
     for i in range(len(sizes) - 1):
-        layers.append(nn.Linear(sizes[i], sizes[i + 1]))
+        layers.append(nn.Linear(sizes[i], sizes[i + 1], dtype=DTYPE))
         if i < len(sizes) - 2:
             layers.append(activation())
     return nn.Sequential(*layers)
@@ -34,7 +37,7 @@ class GaussianMLPPolicy(nn.Module):
         assert isinstance(last, nn.Linear)
         nn.init.uniform_(last.weight, -1e-2, 1e-2)
         nn.init.zeros_(last.bias)
-        self.log_std = nn.Parameter(torch.full((act_dim,), float(init_log_std)))
+        self.log_std = nn.Parameter(torch.full((act_dim,), float(init_log_std), dtype=DTYPE))
         self.min_log_std = float(min_log_std)
 
     def clamped_log_std(self) -> torch.Tensor:
@@ -73,7 +76,7 @@ class ValueBaseline(nn.Module):
         self.horizon = horizon
         self.optimizer = torch.optim.Adam(self.net.parameters(), lr=lr)
         # Returns are regressed at unit scale; the scale is fixed at the first fit so the weights keep their meaning.
-        self.register_buffer("return_scale", torch.zeros(()))
+        self.register_buffer("return_scale", torch.zeros((), dtype=DTYPE))
 
     def features(self, obs: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
         return torch.cat([obs, (t.to(obs.dtype) / self.horizon).unsqueeze(-1)], dim=-1)

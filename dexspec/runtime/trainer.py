@@ -161,7 +161,7 @@ def _npg_iteration(spec: Spec, policy: GaussianMLPPolicy, baseline: ValueBaselin
     row: dict[str, Any] = {
         "iteration": k, "return_mean": float(episode_returns.mean()), "return_std": float(episode_returns.std()),
         "return_min": float(episode_returns.min()), "return_max": float(episode_returns.max()),
-        "success_rate": float(ro.success.mean()), "policy_std": float(torch.exp(policy.clamped_log_std()).mean()),
+        "success_rate": float(ro.success.mean()), "policy_std": float(policy.clamped_log_std().detach().exp().mean()),
         "kl": stats.kl, "step_size": stats.step_size, "value_loss": value_loss, "demo_weight": stats.demo_weight,
     }
     for j, key in enumerate(spec.reward):

@@ -7,12 +7,13 @@ import torch
 from dexspec.runtime import npg
 from dexspec.runtime.policy import GaussianMLPPolicy
 
-torch.set_default_dtype(torch.float64)
+F64 = torch.float64
+
 
 
 def tiny_policy(seed: int = 0) -> GaussianMLPPolicy:
     torch.manual_seed(seed)
-    policy = GaussianMLPPolicy(3, 2, [4], init_log_std=-0.3).double()
+    policy = GaussianMLPPolicy(3, 2, [4], init_log_std=-0.3)
     torch.nn.init.normal_(policy.mean_net[-1].weight, std=0.5)  # not the near-zero init: a generic point
     return policy
 
@@ -21,7 +22,7 @@ def explicit_fisher(policy: GaussianMLPPolicy, obs: torch.Tensor) -> torch.Tenso
     """F = E_s[J_mu^T Sigma^-1 J_mu] + 2 I on the log-std block: the Gaussian's Fisher, built densely."""
     params = list(policy.parameters())
     n = sum(p.numel() for p in params)
-    fisher = torch.zeros(n, n)
+    fisher = torch.zeros(n, n, dtype=F64)
     inv_var = torch.exp(-2 * policy.log_std.detach())
     for s in obs:
         rows = []
@@ -29,7 +30,7 @@ def explicit_fisher(policy: GaussianMLPPolicy, obs: torch.Tensor) -> torch.Tenso
             mean = policy.mean_net(s)[j]
             grads = torch.autograd.grad(mean, params, allow_unused=True)
             rows.append(torch.cat([(g if g is not None else torch.zeros_like(p)).reshape(-1)
-                                   for g, p in zip(grads, params)]))
+                                   for g, p in zip(grads, params, strict=False)]))
         J = torch.stack(rows)
         fisher += J.T @ torch.diag(inv_var) @ J
     fisher /= obs.shape[0]
@@ -39,25 +40,25 @@ def explicit_fisher(policy: GaussianMLPPolicy, obs: torch.Tensor) -> torch.Tenso
             break
         start += p.numel()
     k = policy.log_std.numel()
-    fisher[start:start + k, start:start + k] += 2 * torch.eye(k)
+    fisher[start:start + k, start:start + k] += 2 * torch.eye(k, dtype=F64)
     return fisher
 
 
 def test_fisher_vector_product_matches_explicit_fisher():
     policy = tiny_policy()
-    obs = torch.randn(7, 3)
+    obs = torch.randn(7, 3, dtype=torch.float64)
     fisher = explicit_fisher(policy, obs)
     fvp = npg.fisher_vector_product(policy, obs, damping=0.0)
     for seed in range(3):
-        v = torch.randn(fisher.shape[0], generator=torch.Generator().manual_seed(seed))
+        v = torch.randn(fisher.shape[0], generator=torch.Generator().manual_seed(seed), dtype=torch.float64)
         assert torch.allclose(fvp(v), fisher @ v, atol=1e-9, rtol=1e-7)
 
 
 def test_conjugate_gradient_matches_dense_solve():
     policy = tiny_policy(1)
-    obs = torch.randn(20, 3)
-    fisher = explicit_fisher(policy, obs) + 1e-3 * torch.eye(sum(p.numel() for p in policy.parameters()))
-    b = torch.randn(fisher.shape[0])
+    obs = torch.randn(20, 3, dtype=torch.float64)
+    fisher = explicit_fisher(policy, obs) + 1e-3 * torch.eye(sum(p.numel() for p in policy.parameters()), dtype=F64)
+    b = torch.randn(fisher.shape[0], dtype=torch.float64)
     x = npg.conjugate_gradient(lambda v: fisher @ v, b, iters=200, tol=1e-20)
     assert torch.allclose(x, torch.linalg.solve(fisher, b), atol=1e-6, rtol=1e-6)
 
@@ -65,8 +66,8 @@ def test_conjugate_gradient_matches_dense_solve():
 def test_normalized_step_spends_the_kl_budget():
     """alpha = sqrt(delta / g^T F^-1 g) makes the quadratic KL of the step equal to delta/2 (eq. 4)."""
     policy = tiny_policy(2)
-    obs, act = torch.randn(200, 3), torch.randn(200, 2)
-    adv = torch.randn(200)
+    obs, act = torch.randn(200, 3, dtype=F64), torch.randn(200, 2, dtype=F64)
+    adv = torch.randn(200, dtype=F64)
     stats = npg.npg_update(policy, npg.Batch(obs, act, adv), step_size=0.01, cg_iters=10, cg_damping=1e-4)
     assert 0.3 * 0.005 < stats.kl < 2.0 * 0.005
 
@@ -79,9 +80,9 @@ def test_dapg_weight_follows_lambda0_lambda1_k_max_advantage():
 
 def test_demo_term_pulls_the_policy_towards_demo_actions():
     policy = tiny_policy(3)
-    obs = torch.randn(64, 3)
-    demo_act = torch.full((64, 2), 0.7)
-    zero_adv = npg.Batch(obs, policy.act(obs, None, True), torch.zeros(64))
+    obs = torch.randn(64, 3, dtype=F64)
+    demo_act = torch.full((64, 2), 0.7, dtype=F64)
+    zero_adv = npg.Batch(obs, policy.act(obs, None, True), torch.zeros(64, dtype=F64))
     before = ((policy.mean_net(obs) - demo_act) ** 2).mean().item()
     for _ in range(5):
         npg.npg_update(policy, zero_adv, 0.05, 10, 1e-4, npg.Demos(obs, demo_act), demo_weight=1.0)
@@ -91,8 +92,8 @@ def test_demo_term_pulls_the_policy_towards_demo_actions():
 
 def test_behaviour_cloning_drives_the_policy_onto_demo_actions():
     torch.manual_seed(0)
-    obs = torch.randn(256, 3)
-    demo_act = torch.tanh(obs @ torch.tensor([[0.5, -0.2], [0.1, 0.9], [-0.7, 0.3]]))
+    obs = torch.randn(256, 3, dtype=F64)
+    demo_act = torch.tanh(obs @ torch.tensor([[0.5, -0.2], [0.1, 0.9], [-0.7, 0.3]], dtype=F64))
     policy = tiny_policy(4)
     before = ((policy.mean_net(obs) - demo_act) ** 2).mean().item()
     mse = npg.behaviour_clone(policy, npg.Demos(obs, demo_act), epochs=200, lr=1e-2, batch_size=64,
@@ -103,8 +104,8 @@ def test_behaviour_cloning_drives_the_policy_onto_demo_actions():
 
 
 def test_gae_with_lambda_one_is_return_minus_value():
-    rewards = torch.tensor([[1.0], [2.0], [3.0]])
-    values = torch.tensor([[0.5], [0.5], [0.5]])
+    rewards = torch.tensor([[1.0], [2.0], [3.0]], dtype=F64)
+    values = torch.tensor([[0.5], [0.5], [0.5]], dtype=F64)
     adv, ret = npg.gae(rewards, values, gamma=1.0, lam=1.0)
-    assert torch.allclose(ret[:, 0], torch.tensor([6.0, 5.0, 3.0]))
-    assert torch.allclose(adv[:, 0], torch.tensor([5.5, 4.5, 2.5]))
+    assert torch.allclose(ret[:, 0], torch.tensor([6.0, 5.0, 3.0], dtype=F64))
+    assert torch.allclose(adv[:, 0], torch.tensor([5.5, 4.5, 2.5], dtype=F64))

@@ -1,0 +1,126 @@
+"""`dexspec demos generate|show|record` and `dexspec eval`: the runtime's commands besides `run`."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+
+demos_app = typer.Typer(help="Demonstrations for DAPG: generate from scripted controllers, record, inspect.",
+                        no_args_is_help=True)
+
+
+def _fail(message: str, code: int = 1) -> None:
+    typer.secho(message, err=True, fg=typer.colors.RED)
+    raise typer.Exit(code)
+
+
+def _load(spec_path: Path, overrides: list[str]):
+    from ..schema.loader import SpecError, load_spec
+
+    if not spec_path.exists():
+        _fail(f"{spec_path}: no such spec file", 2)
+    try:
+        return load_spec(spec_path, overrides)
+    except SpecError as error:
+        _fail("\n".join(error.errors))
+
+
+@demos_app.command("generate")
+def generate(
+    spec: Path = typer.Argument(..., help="spec file, e.g. specs/valve_dapg.yaml"),
+    overrides: list[str] = typer.Argument(None, help="KEY=VALUE overrides"),
+    n: int = typer.Option(20, "--n", help="number of successful demos to keep"),
+    out: Path = typer.Option(..., "--out", help="output .mcap file"),
+    seed: int = typer.Option(0, help="seed of the initial states"),
+) -> None:
+    """Roll the task's scripted controller (slow, suboptimal, successful) and save N demos.
+
+    Example: dexspec demos generate specs/valve_dapg_wide.yaml --n 20 --out specs/demos/valve_wide_20.mcap
+    """
+    from ..runtime.demos import DemoFileError, generate_demos, write_demos
+
+    loaded = _load(spec, overrides or [])
+    try:
+        episodes = generate_demos(loaded, n, seed=seed)
+    except DemoFileError as error:
+        _fail(str(error))
+    write_demos(out, loaded, episodes, source=f"scripted controller, seed {seed}")
+    typer.echo(f"wrote {len(episodes)} demos ({sum(len(e.actions) for e in episodes)} steps) to {out}")
+
+
+@demos_app.command("show")
+def show(file: Path = typer.Argument(..., help="demo .mcap file"),
+         as_json: bool = typer.Option(False, "--json", help="machine-readable output")) -> None:
+    """Summarize a demo file: header, episode count, lengths, returns, success.
+
+    Example: dexspec demos show specs/demos/valve_20.mcap
+    """
+    import numpy as np
+
+    from ..runtime.demos import DemoFileError, read_demos
+
+    try:
+        meta, episodes = read_demos(file)
+    except DemoFileError as error:
+        _fail(str(error))
+    returns = [float(e.rewards.sum()) for e in episodes if e.rewards is not None]
+    info = {**meta, "episodes": len(episodes), "steps": int(sum(len(e.actions) for e in episodes)),
+            "mean_return": float(np.mean(returns)) if returns else None,
+            "success": int(sum(e.success for e in episodes))}
+    if as_json:
+        typer.echo(json.dumps(info, indent=2))
+        return
+    for key, value in info.items():
+        typer.echo(f"{key:>18}: {value}")
+
+
+@demos_app.command("record")
+def record(
+    spec: Path = typer.Argument(..., help="spec file with backend: hardware"),
+    overrides: list[str] = typer.Argument(None, help="KEY=VALUE overrides"),
+    n: int = typer.Option(20, "--n", help="number of demos"),
+    out: Path = typer.Option(..., "--out", help="output .mcap file"),
+) -> None:
+    """Kinesthetic teaching on the robot: finger torque off, a person moves the fingers; Enter starts/stops a demo.
+
+    Example: dexspec demos record specs/valve_hw.yaml --n 20 --out demos/valve_kinesthetic.mcap
+    """
+    loaded = _load(spec, overrides or [])
+    try:
+        from ..compile.hardware.record import record_demos_interactive
+    except ImportError:
+        _fail("kinesthetic recording needs the hardware backend (dexspec.compile.hardware.record)")
+    count = record_demos_interactive(loaded, n, out)
+    typer.echo(f"wrote {count} demos to {out}")
+
+
+def eval_command(
+    run_dir: Path = typer.Argument(..., help="run folder (outputs/...)"),
+    rollouts: int = typer.Option(None, "--rollouts", help="rollouts per condition (default: the spec's)"),
+    sweep: list[str] = typer.Option(None, "--sweep",
+                                    help="init_angle=-45deg:45deg:7 or noise=0:0.2:5 (repeatable)"),
+    seed: int = typer.Option(0, help="evaluation seed"),
+) -> None:
+    """Evaluate a trained run; with --sweep, the paper's robustness study (initial angle, uniform noise).
+
+    Example: dexspec eval outputs/2026-12-14/18-00-00 --sweep init_angle=-45deg:45deg:7 --sweep noise=0:0.2:5
+    """
+    from ..runtime.evaluate import evaluate_run, parse_sweep
+    from ..runtime.run_folder import RunFolderError
+
+    try:
+        sweeps = [parse_sweep(s) for s in sweep or []]
+        rows = evaluate_run(run_dir, rollouts, sweeps, seed)
+    except (ValueError, RunFolderError) as error:
+        _fail(str(error), 2 if isinstance(error, ValueError) else 1)
+    typer.echo(f"{'sweep':>10} {'value':>10} {'success':>8} {'return':>10}")
+    for r in rows:
+        typer.echo(f"{r['sweep']:>10} {r['value']:>10.4g} {r['success_rate']:>8.2f} {r['return_mean']:>10.3f}")
+    typer.echo(f"wrote {run_dir / 'eval' / 'robustness.csv'}")
+
+
+def register(app: typer.Typer) -> None:
+    app.add_typer(demos_app, name="demos")
+    app.command("eval")(eval_command)

@@ -1,0 +1,65 @@
+"""A run killed with SIGKILL mid-training resumes and ends exactly like an uninterrupted run (real simulation)."""
+
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from dexspec.runtime.mcap_io import read_messages
+from dexspec.runtime.trainer import train
+from dexspec.schema.loader import load_spec
+
+SPEC = Path(__file__).parents[2] / "specs" / "valve_npg.yaml"
+OVERRIDES = ["algorithm.iterations=8", "algorithm.trajectories_per_iter=12", "algorithm.horizon=12",
+             "evaluation.rollouts=2", "evaluation.every=2", "++evaluation.stop_when_trained=false", "seed=5"]
+
+CHILD = """
+import sys
+from pathlib import Path
+from dexspec.runtime.trainer import train
+from dexspec.schema.loader import load_spec
+spec = load_spec(sys.argv[1], sys.argv[3:])
+train(spec, Path(sys.argv[2]), quiet=True)
+"""
+
+
+def rows_without_time(run: Path) -> list[dict[str, str]]:
+    with open(run / "metrics.csv") as f:
+        return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]
+
+
+def episode_messages(run: Path) -> list[tuple[str, dict]]:
+    return list(read_messages(run / "episodes.mcap"))
+
+
+def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path):
+    spec = load_spec(SPEC, OVERRIDES)
+    reference = tmp_path / "reference"
+    train(spec, reference, quiet=True)
+
+    killed = tmp_path / "killed"
+    child = subprocess.Popen([sys.executable, "-c", CHILD, str(SPEC), str(killed), *OVERRIDES],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline:  # wait until a few iterations are committed, then kill without warning
+        metrics = killed / "metrics.csv"
+        if metrics.exists() and len(metrics.read_text().splitlines()) >= 4:
+            break
+        time.sleep(0.05)
+    os.kill(child.pid, signal.SIGKILL)
+    child.wait()
+    done_before_kill = len(rows_without_time(killed))
+    assert 3 <= done_before_kill < 8, "the kill must land mid-run for this test to mean anything"
+
+    # The torn MCAP file is readable up to its last complete chunk.
+    assert len(episode_messages(killed)) > 0
+
+    summary = train(spec, killed, resume=True, quiet=True)
+    assert summary["finished"] and summary["iterations"] == 8
+    assert rows_without_time(killed) == rows_without_time(reference)
+    assert episode_messages(killed) == episode_messages(reference)
