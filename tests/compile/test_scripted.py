@@ -1,0 +1,59 @@
+"""The scripted controllers really manipulate the objects through contacts, within one episode."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import load
+
+from dexspec.compile import make_task
+from dexspec.compile.scripted import make_scripted_controller
+
+
+def _run(spec, n: int = 2, seed: int = 3, init_angle: float | None = None):
+    task = make_task(spec, n)
+    controller = make_scripted_controller(spec)
+    controller.reset(seed)
+    obs = task.reset(seed, init_angle=init_angle)
+    start = task._qpos[:, task.obj_qpos].copy()
+    signals = []
+    for t in range(spec.algorithm.horizon):
+        result = task.step(controller.act(obs, t))
+        obs = result.observation
+        signals.append(result.success_signal)
+    return task, start, result.info["object_angle"], task.episode_success(np.array(signals))
+
+
+@pytest.mark.parametrize("name", ["valve_npg.yaml", "foam_valve_npg.yaml"])
+def test_finger_gait_turns_the_valve_to_the_goal(name):
+    spec = load(name)
+    task, start, end, success = _run(spec)
+    assert np.all(end - start > math.radians(90))
+    assert np.all(success), np.degrees(end)
+    assert task.warnings == 0
+
+
+def test_finger_gait_works_from_the_wide_initial_range():
+    spec = load("valve_dapg_wide.yaml")
+    for angle in (-math.pi / 4, math.pi / 4):
+        _, _, end, success = _run(spec, n=1, init_angle=angle)
+        assert success.all(), (angle, np.degrees(end))
+
+
+def test_gait_under_randomized_physics():
+    _, start, end, success = _run(load("valve_npg.yaml", "sim2real=B"), n=4)
+    assert np.all(end - start > math.radians(90))
+
+
+def test_box_is_rolled_past_90_degrees():
+    spec = load("box_npg.yaml")
+    _, start, end, success = _run(spec)
+    assert np.all(end - start > math.radians(90)), np.degrees(end)
+    assert np.all(success)
+
+
+def test_scripted_controllers_refuse_non_position_actions():
+    with pytest.raises(ValueError, match="action.mode"):
+        make_scripted_controller(load("valve_npg.yaml", "action=torque"))
