@@ -12,10 +12,11 @@ import json
 import math
 import subprocess
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from .runs import SUMMARY_METRICS, Run, RunFolderError, find_runs, flatten, spec_dump
+from ..schema.loader import SpecError
+from .runs import SUMMARY_METRICS, Run, RunFolderError, find_runs, flatten, folder_error, spec_dump
 from .stats import Estimate, estimate, intervals_overlap
 
 #: Fields that describe rather than define an experiment; compared only with include_meta.
@@ -68,14 +69,14 @@ def resolve(arg: str) -> Side:
     if path.is_dir():
         runs = find_runs(path)
         return Side(label=arg, specs=[r.spec for r in runs], runs=runs)
-    raise RunFolderError([f"{arg}: no such spec file, run folder or sweep folder (or SPEC@GITREV)"])
+    raise folder_error(arg, "no such spec file, run folder or sweep folder (or SPEC@GITREV)")
 
 
 def _git(cwd: Path, *args: str) -> bytes:
     result = subprocess.run(["git", *args], cwd=cwd, capture_output=True)
     if result.returncode != 0:
         message = result.stderr.decode(errors="replace").strip().splitlines()
-        raise RunFolderError([f"git {' '.join(args)}: {message[-1] if message else 'failed'}"])
+        raise folder_error(f"git {' '.join(args)}", message[-1] if message else "failed")
     return result.stdout
 
 
@@ -85,14 +86,14 @@ def spec_at_revision(path: Path, rev: str) -> dict:
 
     path = path.resolve()
     if not path.parent.is_dir():
-        raise RunFolderError([f"{path.parent}: no such folder (for {path.name}@{rev})"])
+        raise folder_error(path.parent, f"no such folder (for {path.name}@{rev})")
     top = Path(_git(path.parent, "rev-parse", "--show-toplevel").decode().strip())
     rel_dir = path.parent.relative_to(top).as_posix()
     listing = _git(top, "ls-tree", "-r", "--name-only", rev, "--", rel_dir if rel_dir != "." else ".")
     files = [line for line in listing.decode().splitlines() if line]
     rel_spec = (path.parent.relative_to(top) / path.name).as_posix()
     if rel_spec not in files:
-        raise RunFolderError([f"{rel_spec}@{rev}: the spec does not exist at that revision"])
+        raise folder_error(f"{rel_spec}@{rev}", "the spec does not exist at that revision")
     with tempfile.TemporaryDirectory(prefix="dexspec-diff-") as tmp:
         for name in files:
             target = Path(tmp) / name
@@ -100,12 +101,13 @@ def spec_at_revision(path: Path, rev: str) -> dict:
             target.write_bytes(_git(top, "show", f"{rev}:{name}"))
         try:
             (spec,) = validate_jobs(Path(tmp) / rel_spec, [[]], require_demos=False)
-        except RunFolderError:
-            raise
-        except Exception as exc:  # SpecError: point at the committed file, not the temp copy
-            errors = [line.replace(str(Path(tmp) / rel_spec), f"{rel_spec}@{rev}").replace(tmp + "/", "")
-                      for line in getattr(exc, "errors", [str(exc)])]
-            raise RunFolderError(errors) from None
+        except SpecError as exc:  # point at the committed files, not the temp copy
+            def at_rev(text: str | None) -> str | None:
+                return None if text is None else text.replace(str(Path(tmp)) + "/", "").replace(
+                    rel_spec, f"{rel_spec}@{rev}")
+
+            raise RunFolderError([replace(p, file=at_rev(p.file), message=at_rev(p.message) or "")
+                                  for p in exc.items]) from None
     return spec_dump(spec)
 
 

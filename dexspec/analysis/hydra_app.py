@@ -12,11 +12,12 @@ Hydra launches anything, so a typo in the third value of a sweep fails in a seco
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from ..schema import Spec
+from ..schema.errors import Problem
 from ..schema.loader import SpecError, load_spec
 
 #: Run folders relative to the current directory, in Hydra's layout (the documented default of Hydra >= 1.2).
@@ -38,9 +39,8 @@ def parse_overrides(overrides: Sequence[str]) -> list[Any]:
             parsed.extend(parser.parse_overrides([text]))
         except OverrideParseException as exc:
             detail = str(exc).strip().splitlines()[-1] if str(exc).strip() else "syntax error"
-            errors.append(
-                f"override '{text}': cannot parse it ({detail}); expected KEY=VALUE, +KEY=VALUE or GROUP=OPTION"
-            )
+            errors.append(Problem(f"cannot parse it ({detail}); expected KEY=VALUE, +KEY=VALUE or GROUP=OPTION",
+                                  override=text))
     if errors:
         raise SpecError(errors)
     return parsed
@@ -64,13 +64,12 @@ def expand_jobs(overrides: Sequence[str], multirun: bool) -> list[list[str]]:
     sweeps = [o for o in spec_overrides if o.is_sweep_override()]
     if not multirun:
         if sweeps:
-            names = ", ".join(f"'{o.input_line}'" for o in sweeps)
-            raise SpecError([f"override {names}: a sweep (a,b,...) needs -m/--multirun"])
+            raise SpecError([Problem("a sweep (a,b,...) needs -m/--multirun", override=o.input_line) for o in sweeps])
         return [[o.input_line for o in spec_overrides]]
     bad = [o for o in sweeps if not o.is_discrete_sweep()]
     if bad:
-        names = ", ".join(f"'{o.input_line}'" for o in bad)
-        raise SpecError([f"override {names}: only comma-separated sweeps (a,b,c) are supported by the basic sweeper"])
+        raise SpecError([Problem("only comma-separated sweeps (a,b,c) are supported by the basic sweeper",
+                                 override=o.input_line) for o in bad])
     (batch,) = BasicSweeper.split_arguments(spec_overrides, None)
     return [list(job) for job in batch]
 
@@ -80,22 +79,29 @@ def validate_jobs(spec_path: Path, jobs: Sequence[Sequence[str]], require_demos:
 
     ``require_demos=False`` for reading specs back (diff, report): a moved demo file must not hide a run.
     """
-    specs, errors = [], []
+    specs: list[Spec] = []
+    found: dict[str, tuple[Problem, list[int]]] = {}  # one line per problem, listing the sweep jobs it affects
     for number, job in enumerate(jobs):
         try:
             specs.append(load_spec(spec_path, job, require_demos=require_demos))
         except SpecError as exc:
-            prefix = f"job {number} ({' '.join(job) or 'no overrides'}): " if len(jobs) > 1 else ""
-            errors.extend(prefix + line for line in exc.errors)
-        except Exception as exc:  # composition errors of an interim loader: still name the job, never a traceback
-            prefix = f"job {number} ({' '.join(job) or 'no overrides'}): " if len(jobs) > 1 else ""
-            errors.append(prefix + _describe(exc, job))
-    if errors:
+            for problem in exc.items:
+                found.setdefault(str(problem), (problem, []))[1].append(number)
+        except Exception as exc:  # anything else the loader lets through: still name the job, never a traceback
+            problem = Problem(_describe(exc, job), file=str(spec_path), line=0)
+            found.setdefault(str(problem), (problem, []))[1].append(number)
+    if found:
+        errors = []
+        for problem, numbers in found.values():
+            if len(jobs) > 1:
+                which = "; ".join(f"{n}: {' '.join(jobs[n]) or 'no overrides'}" for n in numbers)
+                problem = replace(problem, message=f"{problem.message} [sweep job {which}]")
+            errors.append(problem)
         raise SpecError(errors)
     return specs
 
 
-def _describe(exc: Exception, job: Sequence[str]) -> str:
+def _describe(exc: Exception, job: Sequence[str]) -> str:  # noqa: ARG001
     """One readable line for an exception that is not a SpecError (Hydra composition, pydantic)."""
     from pydantic import ValidationError
 
@@ -103,8 +109,7 @@ def _describe(exc: Exception, job: Sequence[str]) -> str:
         parts = [f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']}" for e in exc.errors()]
         return "; ".join(parts)
     message = " ".join(str(exc).split())
-    named = [o for o in job if o.split("=", 1)[0].lstrip("+~") in message or o in message]
-    return f"override '{named[0]}': {message}" if named else message
+    return message
 
 
 def spec_from_config(data: dict, spec_dir: Path) -> Spec:
@@ -162,7 +167,7 @@ def launch(spec_path: Path, overrides: Sequence[str], multirun: bool, quiet: boo
 
     spec_path = Path(spec_path).resolve()
     if not spec_path.is_file():
-        raise SpecError([f"{spec_path}: no such spec file"])
+        raise SpecError([Problem("no such spec file", file=str(spec_path), line=0)], usage=True)
     validate_jobs(spec_path, expand_jobs(overrides, multirun))
 
     version.setbase("1.3")

@@ -17,6 +17,7 @@ from pathlib import Path
 import yaml
 
 from ..schema import Spec
+from ..schema.errors import Problem
 from ..schema.loader import SpecError
 
 #: Metrics compared by `dexspec diff` and tabulated by `dexspec report`: name -> (summary key, unit).
@@ -31,6 +32,11 @@ SUMMARY_METRICS: dict[str, tuple[str, str]] = {
 
 class RunFolderError(SpecError):
     """A folder that is not a run folder (or sweep of them): same error style as specs."""
+
+
+def folder_error(where: object, message: str) -> RunFolderError:
+    """``WHERE: message`` in the spec error style (WHERE a path, or path:line:col)."""
+    return RunFolderError([Problem(message, file=str(where), line=0)])
 
 
 @dataclass
@@ -77,7 +83,7 @@ def load_spec_file(path: Path) -> dict:
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
-        raise RunFolderError([f"{path}: not valid YAML ({' '.join(str(exc).split())})"]) from None
+        raise folder_error(path, f"not valid YAML ({' '.join(str(exc).split())})") from None
     if isinstance(data, dict) and "defaults" not in data:
         try:
             return spec_dump(Spec.model_validate(data))
@@ -111,12 +117,12 @@ def is_run_folder(path: Path) -> bool:
 def load_run(path: Path) -> Run:
     path = Path(path)
     if not is_run_folder(path):
-        raise RunFolderError([f"{path}: not a run folder (expected spec.yaml and summary.json in it)"])
+        raise folder_error(path, "not a run folder (expected spec.yaml and summary.json in it)")
     try:
         summary = json.loads((path / "summary.json").read_text())
     except json.JSONDecodeError as exc:
         where = f"{path / 'summary.json'}:{exc.lineno}:{exc.colno}"
-        raise RunFolderError([f"{where}: not valid JSON ({exc.msg})"]) from None
+        raise folder_error(where, f"not valid JSON ({exc.msg})") from None
     overrides_file = path / ".hydra" / "overrides.yaml"
     overrides = yaml.safe_load(overrides_file.read_text()) if overrides_file.is_file() else []
     return Run(
@@ -139,10 +145,10 @@ def find_runs(path: Path) -> list[Run]:
     if is_run_folder(path):
         return [load_run(path)]
     if not path.is_dir():
-        raise RunFolderError([f"{path}: no such run folder or sweep folder"])
+        raise folder_error(path, "no such run folder or sweep folder")
     found = sorted({p.parent for p in path.rglob("summary.json") if is_run_folder(p.parent)}, key=_job_order)
     if not found:
-        raise RunFolderError([f"{path}: no run folders below it (a run folder holds spec.yaml and summary.json)"])
+        raise folder_error(path, "no run folders below it (a run folder holds spec.yaml and summary.json)")
     return [load_run(p) for p in found]
 
 

@@ -1,0 +1,188 @@
+"""The paper's design-choice studies, each one `dexspec run -m` sweep, with the plots committed to docs/results/.
+
+    python bench/ablations.py --study reward      # reward r1 / r2 / r3: learning progress
+    python bench/ablations.py --study action      # action modes: learning progress + vibration metric
+    python bench/ablations.py --study sim2real    # A / B / C: success on a held-out "real" simulator variant
+    python bench/ablations.py --study all --iterations 30 --trajectories 60
+
+Each study runs the documented command line (`dexspec run specs/valve_npg.yaml -m ... hydra/launcher=joblib`) in
+--workdir, then `dexspec report` on the sweep into docs/results/<study>/. The budget flags shorten training (this
+machine has 2 shared cores); the numbers in docs/results/*/README.md say which budget produced them.
+
+The held-out "real" variant for sim2real is the same simulator with the PD position gain scaled by 0.6, the damping
+gain by 1.4 and contact friction by 1.3 (fixed multipliers, not ranges): a plant none of the policies trained on,
+but inside the randomization ranges of B and C ([0.5, 1.5]), as a real robot would be after a careful choice.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+SPEC = REPO / "specs" / "valve_npg.yaml"
+STUDIES = {
+    "reward": ["reward=r1,r2,r3"],
+    "action": ["action=position,velocity,acceleration,torque,torque_rate"],
+    "sim2real": ["sim2real=A,B,C"],
+}
+REAL_VARIANT = {"kp": 0.6, "kd": 1.4, "friction": 1.3}
+
+
+def run_sweep(study: str, args: argparse.Namespace, workdir: Path) -> Path:
+    """The documented one-liner for this study, with the budget overrides; returns the sweep folder."""
+    command = [sys.executable, "-c", "from dexspec.cli import main; main()", "run", str(SPEC), "-m", *STUDIES[study],
+               f"seed={','.join(str(s) for s in args.seeds)}", "hydra/launcher=joblib",
+               f"hydra.launcher.n_jobs={args.jobs}", f"algorithm.iterations={args.iterations}",
+               f"algorithm.trajectories_per_iter={args.trajectories}", f"evaluation.rollouts={args.rollouts}",
+               "--quiet"]
+    print("$ dexspec", " ".join(command[3:]), flush=True)
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    start = time.perf_counter()
+    result = subprocess.run(command, cwd=workdir, env=env, capture_output=True, text=True)
+    if result.returncode != 0:
+        sys.stderr.write(result.stdout[-4000:] + result.stderr[-4000:])
+        raise SystemExit(f"{study}: dexspec run failed ({result.returncode})")
+    folders = [Path(m) for m in re.findall(r"^run folder: (.+)$", result.stdout, flags=re.M)]
+    print(f"{study}: {len(folders)} runs in {time.perf_counter() - start:.0f} s", flush=True)
+    return folders[0].parent
+
+
+def vibration_study(out: Path, episodes: int, horizon: int) -> list[dict]:
+    """Vibration metric per action mode (random actions, no training); CSV + bar plot."""
+    from dexspec.analysis.hydra_app import validate_jobs
+    from dexspec.analysis.vibration import high_frequency_magnitude, random_action_joint_angles, smoothness
+
+    rows = []
+    for mode in STUDIES["action"][0].split("=", 1)[1].split(","):
+        (spec,) = validate_jobs(SPEC, [[f"action={mode}"]])
+        vib = high_frequency_magnitude(random_action_joint_angles(spec, episodes=episodes, horizon=horizon))
+        rows.append({"action_mode": mode, "vibration_rad": vib, "smoothness": smoothness(vib),
+                     "episodes": episodes, "horizon": horizon})
+    _write_csv(out / "vibration.csv", rows)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    ax.bar([r["action_mode"] for r in rows], [r["smoothness"] for r in rows], color="tab:blue")
+    ax.set_ylabel("smoothness = -log10(high-freq. |FFT| sum, rad)\nhigher = fewer vibrations")
+    ax.set_xlabel("action mode (random actions, no training)")
+    ax.set_title("Vibration metric of joint-angle trajectories")
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "vibration.png", dpi=120)
+    plt.close(fig)
+    return rows
+
+
+def sim2real_eval(sweep: Path, out: Path, rollouts: int) -> list[dict]:
+    """Each trained policy evaluated deterministically on its training simulator and on the held-out variant."""
+    import torch
+
+    from dexspec.analysis.runs import find_runs, group_runs
+    from dexspec.compile import make_task
+    from dexspec.runtime.evaluate import load_run
+    from dexspec.runtime.sampler import collect
+    from dexspec.schema.models import Range
+
+    rows = []
+    for label, runs in group_runs(find_runs(sweep)).items():
+        for run in runs:
+            spec, policy = load_run(run.path)
+            nominal = spec.model_copy(deep=True)
+            nominal.randomization.kp = nominal.randomization.kd = nominal.randomization.friction = None
+            real = spec.model_copy(deep=True)
+            for key, value in REAL_VARIANT.items():
+                setattr(real.randomization, key, Range(low=value, high=value))
+            for variant, variant_spec in (("sim (nominal)", nominal), ("held-out real variant", real)):
+                task = make_task(variant_spec, num_envs=rollouts)
+                try:
+                    ro = collect(task, policy, rollouts, spec.algorithm.horizon, seed=10_007 + run.seed,
+                                 deterministic=True, generator=torch.Generator().manual_seed(0))
+                finally:
+                    task.close()
+                rows.append({"strategy": label, "seed": run.seed, "variant": variant, "rollouts": rollouts,
+                             "success_rate": float(ro.success.mean()), "return_mean": float(ro.returns.mean()),
+                             "run": str(run.path)})
+    _write_csv(out / "sim2real_success.csv", rows)
+    plt = _plt()
+    labels = list(dict.fromkeys(r["strategy"] for r in rows))
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    width = 0.38
+    for k, variant in enumerate(("sim (nominal)", "held-out real variant")):
+        means = [100 * sum(r["success_rate"] for r in rows if r["strategy"] == s and r["variant"] == variant)
+                 / max(1, sum(1 for r in rows if r["strategy"] == s and r["variant"] == variant)) for s in labels]
+        ax.bar([i + (k - 0.5) * width for i in range(len(labels))], means, width, label=variant)
+    ax.set_xticks(range(len(labels)), labels)
+    ax.set_ylabel("success rate (%), deterministic rollouts")
+    ax.set_xlabel("sim2real strategy (A: none, B: PID+friction randomized, C: B + previous action)")
+    ax.set_ylim(0, 105)
+    ax.set_title(f"Transfer to a held-out variant (kp x{REAL_VARIANT['kp']}, kd x{REAL_VARIANT['kd']}, "
+                 f"friction x{REAL_VARIANT['friction']})", fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "sim2real_success.png", dpi=120)
+    plt.close(fig)
+    return rows
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _write_csv(path: Path, rows: list[dict]) -> None:
+    with path.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--study", choices=[*STUDIES, "all", "vibration"], default="all")
+    parser.add_argument("--iterations", type=int, default=30)
+    parser.add_argument("--trajectories", type=int, default=60, help="trajectories per NPG iteration")
+    parser.add_argument("--rollouts", type=int, default=10, help="evaluation rollouts per iteration")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0])
+    parser.add_argument("--jobs", type=int, default=3, help="joblib processes")
+    parser.add_argument("--workdir", type=Path, default=Path("/tmp/dexspec-ablations"))
+    parser.add_argument("--out", type=Path, default=REPO / "docs" / "results")
+    args = parser.parse_args()
+    from dexspec.analysis.report import build_report
+
+    args.workdir.mkdir(parents=True, exist_ok=True)
+    studies = list(STUDIES) if args.study == "all" else [args.study]
+    for study in studies:
+        out = args.out / ("action" if study == "vibration" else study)
+        out.mkdir(parents=True, exist_ok=True)
+        record: dict = {"study": study, "budget": {k: (str(v) if isinstance(v, Path) else v)
+                                                   for k, v in vars(args).items() if k != "study"}}
+        if study == "vibration":
+            record["vibration"] = vibration_study(out, episodes=16, horizon=200)
+        else:
+            start = time.perf_counter()
+            sweep = run_sweep(study, args, args.workdir)
+            record["train_wall_s"] = round(time.perf_counter() - start, 1)
+            record["sweep"] = str(sweep)
+            build_report([sweep], out)
+            if study == "action":
+                record["vibration"] = vibration_study(out, episodes=16, horizon=200)
+            if study == "sim2real":
+                record["sim2real"] = sim2real_eval(sweep, out, rollouts=args.rollouts)
+        (out / "run.json").write_text(json.dumps(record, indent=2) + "\n")
+        print(f"{study}: wrote {out}", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,71 @@
+"""Diff of run folders and sweeps: bootstrap CIs over seeds on known numbers, differences, overlap."""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+
+from dexspec.analysis.diff import diff, render
+from dexspec.analysis.stats import bootstrap_ci, estimate, intervals_overlap
+
+from .conftest import make_sweep
+
+
+def _exact_bootstrap_quantiles(values: list[float]) -> tuple[float, float]:
+    """All n^n equally likely resamples enumerated: the distribution the bootstrap samples from."""
+    means = sorted(np.mean(c) for c in itertools.product(values, repeat=len(values)))
+    return float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
+
+
+def test_bootstrap_ci_matches_the_exact_resampling_distribution() -> None:
+    values = [0.2, 0.5, 0.9, 1.0]
+    low, high = bootstrap_ci(values)
+    exact_low, exact_high = _exact_bootstrap_quantiles(values)
+    assert abs(low - exact_low) < 0.03 and abs(high - exact_high) < 0.03
+    assert bootstrap_ci(values) == (low, high)  # fixed seed: same interval every time
+
+
+def test_estimate_edge_cases() -> None:
+    assert estimate([3.0, 3.0, 3.0]).low == 3.0 and estimate([3.0, 3.0, 3.0]).high == 3.0
+    single = estimate([0.7, None])
+    assert (single.mean, single.low, single.n) == (0.7, None, 1)
+    assert estimate([None, float("nan")]).n == 0
+    assert intervals_overlap(estimate([0.0, 0.1, 0.2]), estimate([0.9, 1.0, 1.0])) is False
+    assert intervals_overlap(estimate([0.0, 0.5, 1.0]), estimate([0.4, 0.6, 0.5])) is True
+    assert intervals_overlap(single, estimate([0.1, 0.2])) is None
+
+
+def test_diff_of_two_sweeps_over_seeds(tmp_path: Path, valve_dump: dict) -> None:
+    finals_a, finals_b = [0.2, 0.3, 0.4], [0.8, 0.9, 1.0]
+    a = make_sweep(tmp_path / "a", valve_dump, {"algorithm.step_size=0.1": {}}, [0, 1, 2],
+                   {"algorithm.step_size=0.1": finals_a})
+    b_spec = {**valve_dump, "algorithm": {**valve_dump["algorithm"], "step_size": 0.2}}
+    b = make_sweep(tmp_path / "b", b_spec, {"algorithm.step_size=0.2": {}}, [0, 1, 2],
+                   {"algorithm.step_size=0.2": finals_b})
+    result = diff(str(a), str(b))
+    assert [(c["path"], c["old"], c["new"]) for c in result["spec_changes"]] == [("algorithm.step_size", 0.1, 0.2)]
+    assert result["varies_within"]["a"] == {"seed": [0, 1, 2]}
+    rows = {r["metric"]: r for r in result["results"]}
+    success = rows["success_rate"]
+    assert success["a"]["n"] == 3 and abs(success["a"]["mean"] - 0.3) < 1e-12
+    assert abs(success["difference"] - 0.6) < 1e-12
+    assert (success["a"]["low"], success["a"]["high"]) == bootstrap_ci(finals_a)
+    assert success["overlap"] is False
+    # env steps to trained only over trained runs: none of A (all < 0.5), all of B.
+    assert rows["env_steps_to_trained"]["a"]["n"] == 0 and rows["env_steps_to_trained"]["b"]["n"] == 3
+    assert rows["final_return"]["b"]["mean"] == 90.0
+    assert "reward.close_bonus" in rows
+    text = render(result, "text")
+    assert "algorithm.step_size: 0.1 -> 0.2" in text and "success_rate" in text and "NO" in text
+    assert "trained: A 0/3, B 3/3" in text
+
+
+def test_diff_of_single_run_folders(tmp_path: Path, valve_dump: dict) -> None:
+    sweep = make_sweep(tmp_path / "s", valve_dump, {"reward=valve": {}}, [0, 1], {"reward=valve": [0.5, 0.7]})
+    result = diff(str(sweep / "0"), str(sweep / "1"))
+    assert [c["path"] for c in result["spec_changes"]] == ["seed"]
+    success = {r["metric"]: r for r in result["results"]}["success_rate"]
+    assert success["a"]["n"] == 1 and success["overlap"] is None
+    assert abs(success["difference"] - 0.2) < 1e-12

@@ -1,0 +1,88 @@
+"""`dexspec report`: files exist and the data behind each plot is the expected series."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import pytest
+
+from dexspec.analysis.report import build_report
+
+from .conftest import make_sweep
+
+
+def _rows(path: Path) -> list[dict]:
+    with path.open() as handle:
+        return list(csv.DictReader(handle))
+
+
+@pytest.fixture
+def sweep(tmp_path: Path, valve_dump: dict) -> Path:
+    r1 = {"reward": {"angle_error": {"term": "object_angle_error", "weight": -1.0, "params": {}}}}
+    groups = {"reward=valve": {}, "reward=r1": r1}
+    return make_sweep(tmp_path / "multirun", valve_dump, groups, [0, 1],
+                      {"reward=valve": [0.6, 1.0], "reward=r1": [0.2, 0.4]}, iterations=6)
+
+
+def test_report_writes_plots_csvs_and_markdown(sweep: Path, tmp_path: Path) -> None:
+    out = tmp_path / "report"
+    report = build_report([sweep], out)
+    for stem in ("learning_curves", "success", "reward_terms"):
+        assert (out / f"{stem}.png").stat().st_size > 5000
+        assert (out / f"{stem}.csv").is_file()
+        assert f"({stem}.png)" in report.read_text()
+    assert "| reward=valve | 2/2 |" in report.read_text()
+
+
+def test_learning_curve_series_are_normalized_per_reward(sweep: Path, tmp_path: Path) -> None:
+    out = tmp_path / "report"
+    build_report([sweep], out)
+    rows = _rows(out / "learning_curves.csv")
+    assert {r["group"] for r in rows} == {"reward=valve", "reward=r1"}
+    by_group = {g: [r for r in rows if r["group"] == g] for g in ("reward=valve", "reward=r1")}
+    assert [int(r["iteration"]) for r in by_group["reward=valve"]] == [1, 2, 3, 4, 5, 6]
+    # reward=valve: returns ramp from -20 to 100*final; best final return (seed 1: 100) scores 1, random (-20) 0.
+    last = by_group["reward=valve"][-1]
+    assert float(last["score_max"]) == pytest.approx(1.0)
+    assert float(last["score_min"]) == pytest.approx((60 + 20) / 120)
+    assert float(last["score_mean"]) == pytest.approx(((60 + 20) / 120 + 1.0) / 2)
+    assert int(last["n_runs"]) == 2
+    # reward=r1 is normalized on its own best (40), not on the other reward's scale.
+    assert float(by_group["reward=r1"][-1]["score_max"]) == pytest.approx(1.0)
+    first = by_group["reward=r1"][0]
+    assert float(first["return_mean"]) == pytest.approx(-20 + ((20 + 20) / 6 + (40 + 20) / 6) / 2)
+
+
+def test_success_and_reward_term_series(sweep: Path, tmp_path: Path) -> None:
+    out = tmp_path / "report"
+    build_report([sweep], out)
+    success = [r for r in _rows(out / "success.csv") if r["group"] == "reward=valve"]
+    assert success[0]["source"] == "eval_success"
+    assert success[0]["success_pct_mean"] == ""  # iteration 1 not evaluated in either seed
+    assert float(success[1]["success_pct_mean"]) == pytest.approx(100 * (0.6 + 1.0) / 2 * 2 / 6)
+    assert float(success[-1]["success_pct_max"]) == pytest.approx(100.0)
+    terms = _rows(out / "reward_terms.csv")
+    assert {r["term"] for r in terms} == {"angle_error", "near_bonus", "close_bonus"}
+    assert {r["group"] for r in terms if r["term"] == "near_bonus"} == {"reward=valve"}
+    assert {r["group"] for r in terms if r["term"] == "angle_error"} == {"reward=valve", "reward=r1"}
+
+
+def test_training_time_table_median_and_spread(sweep: Path, tmp_path: Path) -> None:
+    out = tmp_path / "report"
+    build_report([sweep], out)
+    table = {r["group"]: r for r in _rows(out / "training_time.csv")}
+    valve = table["reward=valve"]
+    assert valve["trained"] == "2" and valve["runs"] == "2"
+    assert float(valve["env_steps_to_trained_median"]) == 5 * 6000
+    assert float(valve["wall_s_to_trained_max"]) == 10.0
+    assert table["reward=r1"]["trained"] == "0" and table["reward=r1"]["env_steps_to_trained_median"] == ""
+
+
+def test_report_on_a_folder_without_runs_fails_clearly(tmp_path: Path) -> None:
+    from dexspec.schema.loader import SpecError
+
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(SpecError) as exc:
+        build_report([tmp_path / "empty"], tmp_path / "out")
+    assert "no run folders" in exc.value.errors[0]

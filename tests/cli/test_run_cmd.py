@@ -1,0 +1,100 @@
+"""`dexspec run` end to end through Hydra with a stand-in trainer (the real one is exercised by bench/)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from dexspec.cli import app
+
+REPO = Path(__file__).resolve().parents[2]
+VALVE = str(REPO / "specs" / "valve_npg.yaml")
+_spec = importlib.util.spec_from_file_location("fakerun_cli", REPO / "tests" / "analysis" / "fakerun.py")
+fakerun = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(fakerun)
+
+
+@pytest.fixture
+def fake(monkeypatch: pytest.MonkeyPatch, tmp_path: Path):
+    from dexspec.runtime import trainer
+
+    monkeypatch.setattr(trainer, "train", fakerun.fake_train)
+    monkeypatch.chdir(tmp_path)
+    fakerun.CALLS.clear()
+    return fakerun.CALLS
+
+
+def _complete(run_dir: Path) -> None:
+    for name in ("spec.yaml", "metrics.csv", "summary.json", ".hydra/config.yaml", ".hydra/overrides.yaml",
+                 ".hydra/hydra.yaml"):
+        assert (run_dir / name).is_file(), name
+    assert json.loads((run_dir / "summary.json").read_text())["finished"] is True
+
+
+def test_single_run_goes_to_hydra_outputs_layout(fake: list, tmp_path: Path) -> None:
+    result = CliRunner().invoke(app, ["run", VALVE, "algorithm.iterations=3", "algorithm.step_size=0.05",
+                                      "+randomization.friction=[0.8,1.2]", "--quiet"])
+    assert result.exit_code == 0, result.output
+    (call,) = fake
+    run_dir = call["run_dir"]
+    assert run_dir.relative_to(tmp_path / "outputs").parts[0].count("-") == 2  # outputs/YYYY-MM-DD/HH-MM-SS
+    assert len(run_dir.relative_to(tmp_path / "outputs").parts) == 2
+    assert call["spec"].algorithm.step_size == 0.05 and call["spec"].randomization.friction.high == 1.2
+    assert call["quiet"] is True and call["resume"] is False
+    _complete(run_dir)
+    config = yaml.safe_load((run_dir / ".hydra" / "config.yaml").read_text())
+    assert "hydra" not in config and config["algorithm"]["iterations"] == 3
+    assert yaml.safe_load((run_dir / ".hydra" / "overrides.yaml").read_text())[0] == "algorithm.iterations=3"
+
+
+def test_multirun_two_values_two_complete_folders(fake: list, tmp_path: Path) -> None:
+    result = CliRunner().invoke(app, ["run", VALVE, "-m", "reward=r1,r2", "algorithm.iterations=3"])
+    assert result.exit_code == 0, result.output
+    dirs = [c["run_dir"] for c in fake]
+    assert [d.name for d in dirs] == ["0", "1"]
+    assert dirs[0].parent == dirs[1].parent and dirs[0].parent.parent.parent.name == "multirun"
+    assert [list(c["spec"].reward) for c in fake] == [["angle_error"], ["angle_error", "near_bonus", "close_bonus"]]
+    for d in dirs:
+        _complete(d)
+    assert (dirs[0].parent / "multirun.yaml").is_file()
+
+
+def test_joblib_launcher_runs_the_sweep(fake: list) -> None:
+    # n_jobs=1 keeps joblib in this process so the stand-in trainer is used; the real sweep runs in bench/.
+    result = CliRunner().invoke(app, ["run", VALVE, "-m", "seed=0,1", "algorithm.iterations=2",
+                                      "hydra/launcher=joblib", "hydra.launcher.n_jobs=1"])
+    assert result.exit_code == 0, result.output
+    assert sorted(c["spec"].seed for c in fake) == [0, 1]
+    hydra_cfg = yaml.safe_load((fake[0]["run_dir"] / ".hydra" / "hydra.yaml").read_text())
+    assert hydra_cfg["hydra"]["launcher"]["_target_"].endswith("JoblibLauncher")
+
+
+def test_bad_override_in_a_sweep_fails_before_any_training(fake: list) -> None:
+    result = CliRunner().invoke(app, ["run", VALVE, "-m", "algorithm.step_size=0.05,-1"])
+    assert result.exit_code == 1
+    assert fake == []
+    assert "override 'algorithm.step_size=-1'" in result.output
+    assert "Traceback" not in result.output
+    assert not Path("outputs").exists()
+
+
+def test_unknown_group_option_is_named(fake: list) -> None:
+    result = CliRunner().invoke(app, ["run", VALVE, "reward=r9"])
+    assert result.exit_code == 1 and fake == []
+    assert "reward=r9" in result.output and "r3" in result.output
+
+
+def test_resume_reloads_the_run_folder(fake: list) -> None:
+    assert CliRunner().invoke(app, ["run", VALVE, "algorithm.iterations=2", "seed=4"]).exit_code == 0
+    run_dir = fake[0]["run_dir"]
+    result = CliRunner().invoke(app, ["run", "--resume", str(run_dir)])
+    assert result.exit_code == 0, result.output
+    assert fake[1]["resume"] is True and fake[1]["run_dir"] == run_dir.resolve()
+    assert fake[1]["spec"].seed == 4 and fake[1]["spec"].algorithm.iterations == 2
+    bad = CliRunner().invoke(app, ["run", "--resume", "nowhere"])
+    assert bad.exit_code == 1 and "spec.yaml" in bad.output
