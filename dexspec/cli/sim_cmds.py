@@ -1,9 +1,92 @@
-"""Commands of this group (filled in by its owner)."""
+"""`dexspec bench` (and, from the compile/render owner, `dexspec compile` / `dexspec render`): simulation commands.
+
+Each command is a small function; ``register`` adds them all. Heavy imports (MuJoCo, torch) happen inside.
+"""
 
 from __future__ import annotations
 
+import json
+
 import typer
+
+BENCH_HELP = """Measure the batched simulated task: control steps per second with random actions and with a torch
+64x64 tanh MLP policy in the loop, against a raw `mujoco.rollout` baseline of the same model (same threads, same
+process, measured back to back), plus the reset time of all environments.
+
+\b
+Examples:
+  dexspec bench specs/valve_npg.yaml
+  dexspec bench specs/valve_npg.yaml --envs 150 --steps 40 --json
+  dexspec bench specs/foam_valve_npg.yaml action=velocity
+"""
+
+
+def _mlp_factory(hidden: tuple[int, ...] = (64, 64)):
+    import torch
+
+    torch.set_num_threads(1)  # the simulation's threads own the cores
+
+    def factory(obs_size: int, act_size: int):
+        torch.manual_seed(0)
+        layers: list[torch.nn.Module] = []
+        size = obs_size
+        for h in hidden:
+            layers += [torch.nn.Linear(size, h), torch.nn.Tanh()]
+            size = h
+        layers.append(torch.nn.Linear(size, act_size))
+        net = torch.nn.Sequential(*layers).double()
+
+        def policy(obs):
+            with torch.no_grad():
+                return net(torch.from_numpy(obs)).clamp_(-1.0, 1.0).numpy()
+
+        return policy
+
+    return factory
+
+
+def bench(
+    args: list[str] = typer.Argument(..., metavar="SPEC [KEY=VALUE...]", help="one spec file, then overrides"),
+    envs: int = typer.Option(150, "--envs", min=1, help="parallel environments (the NPG batch: 150 trajectories)"),
+    steps: int = typer.Option(40, "--steps", min=1, help="control steps per environment (one episode: 40)"),
+    threads: int = typer.Option(2, "--threads", min=1, help="simulation threads (and rollout baseline threads)"),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+    no_policy: bool = typer.Option(False, "--no-policy", help="skip the torch MLP measurement"),
+) -> None:
+    from dexspec.schema.errors import SpecError
+    from dexspec.schema.loader import load_spec
+
+    specs = [a for a in args if "=" not in a]
+    overrides = [a for a in args if "=" in a]
+    if len(specs) != 1:
+        typer.echo(f"error: expected one spec file, got {len(specs)} (dexspec bench SPEC [KEY=VALUE...])", err=True)
+        raise typer.Exit(2)
+    try:
+        spec = load_spec(specs[0], overrides, require_demos=False)
+    except SpecError as exc:
+        for line in exc.errors:
+            typer.echo(str(line), err=True)
+        raise typer.Exit(2 if exc.usage else 1) from None
+    if spec.backend != "sim":
+        typer.echo(f"error: {specs[0]}: backend is '{spec.backend}'; bench measures the simulation", err=True)
+        raise typer.Exit(2)
+    from dexspec.compile.bench import run
+
+    result = run(spec, envs, steps, threads, None if no_policy else _mlp_factory())
+    if as_json:
+        typer.echo(json.dumps(result, indent=2))
+        return
+    typer.echo(f"{result['spec']}: {envs} envs x {steps} steps, {threads} threads, frame skip {result['frame_skip']}"
+               f" (timestep {result['timestep'] * 1e3:.2f} ms)")
+    typer.echo(f"  mujoco.rollout baseline   {result['rollout_steps_per_s']:10.0f} control steps/s")
+    typer.echo(f"  batched, random actions   {result['random_steps_per_s']:10.0f} control steps/s"
+               f"   ratio {result['random_ratio']:.2f}")
+    if "policy_steps_per_s" in result:
+        typer.echo(f"  batched, 64x64 MLP policy {result['policy_steps_per_s']:10.0f} control steps/s"
+                   f"   ratio {result['policy_ratio']:.2f}")
+    typer.echo(f"  reset of all envs         {result['reset_ms']:10.3f} ms")
 
 
 def register(app: typer.Typer) -> None:
     """Add this module's commands to the app."""
+    app.command("bench", help=BENCH_HELP, no_args_is_help=True)(bench)

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .base import HANDLE_SITE, ObjectParts
 
 HINGE = "hinge"
@@ -33,6 +35,8 @@ OPEN_LIMIT = math.radians(100.0)
 # Where the assembler puts the object: the front face at x = 0.475 m in front of the arm's base, y = +0.24 so that the
 # handle post lies on the arm's plane (y = 0), at the hand's height.
 ATTACH_POS = (0.475, HANDLE_FROM_HINGE, 0.30)
+OVERVIEW_EYE = (0.05, -0.95, 0.75)  # world frame
+OVERVIEW_TARGET = (0.15, 0.05, 0.28)
 
 
 def build(spec: object) -> ObjectParts:
@@ -79,6 +83,15 @@ def build(spec: object) -> ObjectParts:
     parent.add("geom", name="handle_bar", type="capsule", size=(BAR_RADIUS,), mass=0.03, material=rubber,
                fromto=(bar_x, -BAR_HALF_LENGTH, 0, bar_x, BAR_HALF_LENGTH, 0), friction=(1.2, 0.005, 0.0001))
     parent.add("site", name=HANDLE_SITE, pos=(bar_x, 0, 0), size=(0.006,), rgba=(1, 0.3, 0.1, 1))
+
+    # A view of arm, hand and door from the side (renders use an object's "overview" camera when it has one).
+    eye, target = np.array(OVERVIEW_EYE), np.array(OVERVIEW_TARGET)
+    forward = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(forward, (0, 0, 1))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    origin = np.array(ATTACH_POS)
+    wb.add("camera", name="overview", pos=eye - origin, xyaxes=(*right, *up), fovy=55)
 
     return ObjectParts(
         mjcf_root=root,
