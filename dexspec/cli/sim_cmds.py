@@ -90,3 +90,6 @@ def bench(
 def register(app: typer.Typer) -> None:
     """Add this module's commands to the app."""
     app.command("bench", help=BENCH_HELP, no_args_is_help=True)(bench)
+    from . import sim_compile_cmds  # `compile` and `render` (their own module: a second owner)
+
+    sim_compile_cmds.register(app)

@@ -1,0 +1,132 @@
+"""`dexspec compile` and `dexspec render`: the compiled model as a file, and headless videos of a task.
+
+Registered by ``sim_cmds.register`` (the simulation command group). Heavy imports (MuJoCo) happen inside the
+commands. Exit codes: 0 done, 1 invalid spec or failure (message on stderr), 2 usage error (missing file, options).
+"""
+
+from __future__ import annotations
+
+import json
+
+import typer
+
+COMPILE_HELP = """Compile a spec into its MuJoCo model: write the exact model the task simulates as one loadable MJCF
+file (actuators configured for the spec's action mode; no external assets), and/or print its numbers.
+
+\b
+Examples:
+  dexspec compile specs/door_npg.yaml --mjcf door.xml
+  dexspec compile specs/valve_npg.yaml action=torque --mjcf valve_torque.xml --info
+  dexspec compile specs/allegro_valve_npg.yaml --info --json
+"""
+
+RENDER_HELP = """Render a headless video (MP4, H.264) of the spec's task driven by the scripted controller or random
+actions, one frame per control step. Uses MUJOCO_GL=egl unless MUJOCO_GL is already set.
+
+\b
+Examples:
+  dexspec render specs/door_npg.yaml --out door.mp4
+  dexspec render specs/valve_npg.yaml --out valve.mp4 --policy random --steps 80 --seed 3
+"""
+
+
+def _load_sim_spec(args: list[str]):
+    """SPEC [KEY=VALUE...] -> Spec; bad input exits with the spec's problems (1) or a usage error (2)."""
+    from dexspec.schema.loader import SpecError, load_spec
+
+    paths = [a for a in args if "=" not in a and not a.startswith("~")]
+    overrides = [a for a in args if "=" in a or a.startswith("~")]
+    if len(paths) != 1:
+        typer.echo(f"error: expected one spec file, got {len(paths)}: {' '.join(paths) or 'none'}", err=True)
+        raise typer.Exit(2)
+    try:
+        spec = load_spec(paths[0], overrides, require_demos=False)
+    except SpecError as err:
+        for line in err.errors:
+            typer.echo(line, err=True)
+        raise typer.Exit(2 if err.usage else 1) from None
+    if spec.backend != "sim":
+        typer.echo(f"error: spec '{spec.name}' has backend '{spec.backend}'; this command needs backend=sim", err=True)
+        raise typer.Exit(2)
+    return spec
+
+
+def _info_text(data: dict) -> str:
+    return (
+        f"spec            {data['spec']} ({data['robot']} + {data['object']})\n"
+        f"observation     {data['observation_size']}  ({', '.join(data['observation_names'])})\n"
+        f"action          {data['action_size']} {data['action_mode']}  ({', '.join(data['action_names'])})\n"
+        f"control rate    {data['control_rate_hz']:g} Hz (period {data['control_period_s'] * 1e3:g} ms)\n"
+        f"timestep        {data['timestep_s'] * 1e3:g} ms, frame skip {data['frame_skip']}\n"
+        f"horizon         {data['horizon']} steps\n"
+        f"model           nq={data['nq']} nv={data['nv']} nu={data['nu']} nbody={data['nbody']} ngeom={data['ngeom']}\n"
+        f"reward terms    {', '.join(data['reward_terms'])}"
+    )
+
+
+def compile_cmd(
+    args: list[str] = typer.Argument(..., metavar="SPEC [KEY=VALUE...]", help="spec file, then overrides"),
+    mjcf: str = typer.Option(None, "--mjcf", metavar="OUT.xml", help="write the compiled model here"),
+    info: bool = typer.Option(False, "--info", help="print observation/action sizes, rates, timestep, frame skip"),
+    as_json: bool = typer.Option(False, "--json", help="print the info as one JSON object"),
+) -> None:
+    spec = _load_sim_spec(args)
+    from dexspec.compile.export import ExportError, export_mjcf, task_info
+
+    try:
+        data = export_mjcf(spec, mjcf) if mjcf else task_info(spec)
+    except (ExportError, OSError) as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(1) from None
+    if as_json:
+        typer.echo(json.dumps(data, indent=2))
+        return
+    if mjcf:
+        typer.echo(f"wrote {mjcf} (nq={data['nq']} nv={data['nv']} nu={data['nu']} nbody={data['nbody']})")
+    if info or not mjcf:
+        typer.echo(_info_text(data))
+
+
+def render_cmd(
+    args: list[str] = typer.Argument(..., metavar="SPEC [KEY=VALUE...]", help="spec file, then overrides"),
+    out: str = typer.Option(..., "--out", metavar="FILE.mp4", help="video file to write"),
+    policy: str = typer.Option("scripted", "--policy", help="scripted | random"),
+    steps: int = typer.Option(None, "--steps", min=1, help="control steps (default: one horizon)"),
+    seed: int = typer.Option(None, "--seed", help="episode seed (default: the spec's)"),
+    width: int = typer.Option(640, "--width", min=16, help="pixels, a multiple of 16"),
+    height: int = typer.Option(480, "--height", min=16, help="pixels, a multiple of 16"),
+    camera: str = typer.Option(None, "--camera", help="model camera (default: the object's overview, else front)"),
+) -> None:
+    import os
+
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    if policy not in ("scripted", "random"):
+        typer.echo(f"error: --policy must be 'scripted' or 'random', got '{policy}'", err=True)
+        raise typer.Exit(2)
+    if width % 16 or height % 16:
+        typer.echo(f"error: --width and --height must be multiples of 16, got {width}x{height}", err=True)
+        raise typer.Exit(2)
+    spec = _load_sim_spec(args)
+    from dexspec.compile.render import RenderError, random_policy, render_episode, scripted_policy
+    from dexspec.schema.catalog import ROBOTS
+
+    try:
+        if policy == "scripted":
+            act = scripted_policy(spec)
+        else:
+            act = random_policy(len(ROBOTS[spec.robot.type].joints), spec.seed if seed is None else seed)
+        result = render_episode(spec, act, out, steps=steps, seed=seed, width=width, height=height, camera=camera)
+    except (RenderError, ValueError) as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(1) from None
+    ok = ", ".join("yes" if s else "no" for s in result.successes)
+    typer.echo(
+        f"wrote {result.path}: {result.frames} frames at {spec.robot.control_rate:g} fps, "
+        f"{result.episodes} episode(s), success: {ok}; {result.seconds_per_frame * 1e3:.1f} ms/frame rendering"
+    )
+
+
+def register(app: typer.Typer) -> None:
+    """Add `compile` and `render` to the app (called from ``sim_cmds.register``)."""
+    app.command("compile", help=COMPILE_HELP, no_args_is_help=True)(compile_cmd)
+    app.command("render", help=RENDER_HELP, no_args_is_help=True)(render_cmd)
