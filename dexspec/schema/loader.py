@@ -67,20 +67,20 @@ def check_spec(path: str | Path, overrides: Sequence[str] = (), *, require_demos
     if problems:
         return CheckResult(None, problems)
     try:
-        data = compose_spec_dict(path, overrides)
+        data, defaults = _compose(path, overrides)
     except SpecError as exc:
         return CheckResult(None, exc.items)
     try:
         spec = Spec.model_validate(data)
     except ValidationError as exc:
-        sources = build_source_map(path, overrides)
+        sources = build_source_map(path, overrides, defaults)
         return CheckResult(None, _in_file_order(_validation_problems(exc, data, sources)))
     from .semantic import check as semantic_check
 
     issues = semantic_check(spec, path.parent, require_demos=require_demos)
     problems = []
     if issues:
-        sources = build_source_map(path, overrides)
+        sources = build_source_map(path, overrides, defaults)
         problems = _in_file_order(
             [sources.problem(i.loc, i.message, at_key=i.at_key, severity=i.severity) for i in issues]
         )
@@ -110,7 +110,14 @@ def compose_spec_dict(path: str | Path, overrides: Sequence[str] = ()) -> dict:
 
     Raises `SpecError` naming the bad override (``reward=r9``, ``algorithm.stepsize=0.1``) or the defaults entry.
     """
+    return _compose(Path(path), overrides)[0]
+
+
+def _compose(path: Path, overrides: Sequence[str]) -> tuple[dict, list[Any] | None]:
+    """`compose_spec_dict`, plus the defaults list Hydra merged (its ``ResultDefault`` entries, in merge order),
+    captured from the same composition so positions cost no second pass (None if this Hydra hides it)."""
     from hydra import compose
+    from hydra.core.global_hydra import GlobalHydra
     from hydra.errors import HydraException
     from omegaconf import OmegaConf
     from omegaconf.errors import OmegaConfBaseException
@@ -120,18 +127,33 @@ def compose_spec_dict(path: str | Path, overrides: Sequence[str] = ()) -> dict:
     try:
         with warnings.catch_warnings(), _hydra_dir(path):
             warnings.simplefilter("ignore")  # Hydra's upgrade notes (missing _self_, ...) are not spec errors
+            captured = _capture_defaults(GlobalHydra.instance().config_loader())
             cfg = compose(config_name=path.stem, overrides=list(overrides))
         data = OmegaConf.to_container(cfg, resolve=True)
     except (HydraException, OmegaConfBaseException) as exc:
         raise SpecError(_compose_problems(exc, path, parsed)) from None
     finally:
-        from hydra.core.global_hydra import GlobalHydra
-
         GlobalHydra.instance().clear()
     if not isinstance(data, dict):
         raise SpecError([Problem("the spec must be a mapping of fields", file=display_name(path), line=1, col=1)])
     data.pop("hydra", None)
-    return data
+    return data, (captured[-1] if captured else None)
+
+
+def _capture_defaults(loader: Any) -> list[list[Any]]:
+    """Record the defaults list the loader merges (Hydra 1.3 ``_compose_config_from_defaults_list``); the patch
+    lives on this loader instance only, which is discarded with the GlobalHydra it belongs to."""
+    captured: list[list[Any]] = []
+    original = getattr(loader, "_compose_config_from_defaults_list", None)
+    if original is None:
+        return captured
+
+    def recording(defaults: list[Any], repo: Any) -> Any:
+        captured.append(list(defaults))
+        return original(defaults=defaults, repo=repo)
+
+    loader._compose_config_from_defaults_list = recording
+    return captured
 
 
 def _parse_overrides(overrides: Sequence[str]) -> list[Any]:
@@ -263,21 +285,27 @@ def _syntax_problems(path: Path, overrides: Sequence[str]) -> list[Problem]:
     return problems
 
 
-def build_source_map(path: Path, overrides: Sequence[str] = ()) -> SourceMap:
-    """Positions of every value of the composed spec, from Hydra's own defaults list (the real merge order)."""
+def _defaults_list(path: Path, overrides: Sequence[str]) -> list[Any]:
+    """Hydra's defaults list computed on its own (when it could not be captured from the composition)."""
     from hydra.core.global_hydra import GlobalHydra
     from hydra.types import RunMode
 
-    sources = SourceMap(display_name(path))
     try:
         with warnings.catch_warnings(), _hydra_dir(path):
             warnings.simplefilter("ignore")
             loader = GlobalHydra.instance().config_loader()
-            defaults = loader.compute_defaults_list(path.stem, list(overrides), RunMode.RUN).defaults
+            return list(loader.compute_defaults_list(path.stem, list(overrides), RunMode.RUN).defaults)
     except Exception:  # noqa: BLE001 - positions are best effort; compose already succeeded
-        defaults = []
+        return []
     finally:
         GlobalHydra.instance().clear()
+
+
+def build_source_map(path: Path, overrides: Sequence[str] = (), defaults: list[Any] | None = None) -> SourceMap:
+    """Positions of every value of the composed spec, from Hydra's own defaults list (the real merge order)."""
+    sources = SourceMap(display_name(path))
+    if defaults is None:
+        defaults = _defaults_list(path, overrides)
     for entry in defaults:
         config_path = entry.config_path or ""
         if not config_path or config_path.startswith("hydra/") or entry.parent == "hydra/config":

@@ -9,6 +9,7 @@ last. Errors are then reported at that position.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,7 +43,25 @@ def display_name(path: Path) -> str:
 
 
 def parse_file(path: Path) -> tuple[yaml.Node | None, list[Problem]]:
-    """Compose ``path`` into a YAML node tree; syntax errors and duplicate keys become problems with positions."""
+    """Compose ``path`` into a YAML node tree; syntax errors and duplicate keys become problems with positions.
+
+    Cached per (file, modification time, size, working directory): one check reads each file once although both
+    the syntax pass and the position map need it.
+    """
+    try:
+        stat = path.stat()
+        key = (str(path.resolve()), stat.st_mtime_ns, stat.st_size, str(Path.cwd()))
+    except OSError:
+        return _parse_file(path)
+    return _cached_parse(key, path)
+
+
+@functools.lru_cache(maxsize=256)
+def _cached_parse(key: tuple[str, int, int, str], path: Path) -> tuple[yaml.Node | None, list[Problem]]:
+    return _parse_file(path)
+
+
+def _parse_file(path: Path) -> tuple[yaml.Node | None, list[Problem]]:
     name = display_name(path)
     try:
         text = path.read_text(encoding="utf-8")
