@@ -2,17 +2,8 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
-
-from dexspec.schema.loader import load_spec
-
-SPECS = Path(__file__).resolve().parents[2] / "specs"
-
-
-def hw_spec(*overrides: str, port: str = "emulator://first_order"):
-    return load_spec(SPECS / "valve_npg.yaml", ["backend=hardware", f"+hardware.port='{port}'", *overrides])
+from hardware_helpers import hw_spec
 
 
 @pytest.fixture

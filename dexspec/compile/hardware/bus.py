@@ -140,15 +140,19 @@ class DynamixelBus:
             return None
         return P.from_bytes(P.to_bytes(value, field.size), field.signed)
 
-    def write(self, dxl_id: int, field: P.Field, value: int) -> bool:
+    def write(self, dxl_id: int, field: P.Field, value: int, retries: int = 3) -> bool:
         """Write with status reply; True only if the servo answered without error."""
         from dynamixel_sdk import COMM_SUCCESS
 
         writer = {1: self._ph.write1ByteTxRx, 2: self._ph.write2ByteTxRx, 4: self._ph.write4ByteTxRx}[field.size]
-        with self.lock:
-            result, error = writer(self._port, dxl_id, field.address, int(value) & ((1 << 8 * field.size) - 1))
-        self._mark(result == COMM_SUCCESS)
-        return result == COMM_SUCCESS and (error & 0x7F) == 0
+        for _ in range(retries):  # a lost reply is retried (writes are idempotent); a servo's refusal is not
+            with self.lock:
+                result, error = writer(self._port, dxl_id, field.address, int(value) & ((1 << 8 * field.size) - 1))
+            self._mark(result == COMM_SUCCESS)
+            if result == COMM_SUCCESS:
+                return (error & 0x7F) == 0
+            self.drain()
+        return False
 
     def reboot(self, dxl_id: int) -> bool:
         from dynamixel_sdk import COMM_SUCCESS
@@ -165,12 +169,19 @@ class DynamixelBus:
         return [i for i in ids if not self.write(i, T.TORQUE_ENABLE, int(on))]
 
     def torque_off_all(self) -> None:
-        """Emergency stop: broadcast Torque Enable = 0, twice, without waiting for any reply."""
-        if self._port is None:
+        """Emergency stop: broadcast Torque Enable = 0, twice, without waiting for any reply.
+
+        Written straight to the serial device (our own encoder, no lock, no SDK state), so it goes out even while
+        the control loop's thread is blocked inside an SDK transaction that waits for a reply that never comes.
+        """
+        port = self._port
+        if port is None or port.ser is None:
             return
-        with self.lock:
-            for _ in range(2):
-                self._ph.write1ByteTxOnly(self._port, P.BROADCAST_ID, T.TORQUE_ENABLE.address, 0)
+        packet = P.encode(P.BROADCAST_ID, P.WRITE, P.u16(T.TORQUE_ENABLE.address) + b"\x00")
+        try:
+            port.ser.write(packet + packet)
+        except Exception:  # noqa: BLE001 - a dead port cannot be stopped through; nothing else to do
+            pass
 
     # ------------------------------------------------------------ group transactions
 

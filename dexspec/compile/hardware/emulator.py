@@ -25,6 +25,7 @@ from . import protocol as P
 from .calibration import Calibration, calibration_of
 
 T = P.XTable
+STALL_CURRENT_UNITS = 2300.0 / P.MA_PER_CURRENT_UNIT  # XM430-W210 at 12 V: 3.0 N m stall torque at 2.3 A
 
 
 @dataclass
@@ -177,6 +178,7 @@ class Emulator:
         self.servos[self.object_id].put(T.OPERATING_MODE, 4)  # extended position: counts turns
         self.servos[self.object_id].put(T.GOAL_POSITION, P.CENTER_TICK)
         self.goal_log: list[GoalRecord] = []
+        self.torque_log: list[tuple[float, int, bool]] = []  # (time.monotonic(), id, on) of every torque write
         self.packets_received = 0
         self.person = None  # callable(t, q, obj) -> (q, obj): moves torque-off joints (kinesthetic demos)
         self._lock = threading.RLock()
@@ -280,7 +282,7 @@ class Emulator:
             s = self.servos[sid]
             s.put(T.PRESENT_POSITION, self.calib.to_ticks(i, q[i] + f.position_bias.get(sid, 0.0)))
             s.put(T.PRESENT_VELOCITY, int(round(qd[i] / P.RAD_S_PER_VELOCITY_UNIT * self.calib.sign(i))))
-            cur = eff[i] * 1193 if s.torque else 0.0
+            cur = eff[i] * STALL_CURRENT_UNITS if s.torque else 0.0
             s.put(T.PRESENT_CURRENT, int(round(cur)))
             s.put(T.MOVING, int(abs(qd[i]) > 0.02))
         obj = self.servos[self.object_id]
@@ -289,7 +291,7 @@ class Emulator:
             bits = s.hw_error
             if sid in f.overload_ids:
                 bits |= P.HW_OVERLOAD
-                s.put(T.PRESENT_CURRENT, 1193)
+                s.put(T.PRESENT_CURRENT, int(STALL_CURRENT_UNITS))
             if sid in f.overheat_ids:
                 bits |= P.HW_OVERHEATING
                 s.put(T.PRESENT_TEMPERATURE, 85)
@@ -450,5 +452,7 @@ class Emulator:
                 return P.ERR_DATA_LIMIT
         if f is T.TORQUE_ENABLE and value and s.hw_error:
             return P.ERR_RESULT_FAIL  # a servo in error refuses torque until rebooted
+        if f is T.TORQUE_ENABLE:
+            self.torque_log.append((time.monotonic(), s.id, bool(value)))
         s.put(f, value)
         return 0

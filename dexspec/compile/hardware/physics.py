@@ -65,7 +65,7 @@ class FirstOrderPlant:
         step = np.clip(speed * dt, -np.abs(err), np.abs(err))
         self.q += step
         self.qd = step / dt
-        self._effort = np.clip(err / 0.5, -1.0, 1.0)
+        self._effort = np.clip(err / 1.5, -0.5, 0.5)  # a lagging servo draws current, never stall current
         if obj_torque:
             d = obj_goal - self.obj
             self.obj += float(np.clip(d, -self.object_speed * dt, self.object_speed * dt))

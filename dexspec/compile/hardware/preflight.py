@@ -31,7 +31,7 @@ def estimate_reset_s(spec: object) -> float:
 
 
 def estimate_robot_time_s(spec: object) -> float:
-    """Robot seconds of the whole run: (training + evaluation + random-baseline episodes) x (horizon x period + reset)."""
+    """Robot seconds of a run: (training + evaluation + random-baseline episodes) x (horizon x period + reset)."""
     alg, ev = spec.algorithm, spec.evaluation
     iterations = alg.iterations
     episodes = iterations * alg.trajectories_per_iter

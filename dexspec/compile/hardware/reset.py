@@ -40,6 +40,20 @@ def read_until_ok(bus: DynamixelBus, safety: SafetyLayer, max_tries: int = 1000)
     raise SafetyStop(f"servos {reading.missing} do not answer")
 
 
+def errors_until_ok(bus: DynamixelBus, safety: SafetyLayer, max_tries: int = 1000) -> dict[int, int]:
+    """Hardware Error Status of every servo, retried like `read_until_ok` (a failure must not be left dangling:
+    the watchdog would take the idle time that follows for a dead bus)."""
+    for _ in range(max_tries):
+        errors = bus.read_hardware_errors()
+        if len(errors) == len(bus.all_ids):
+            return errors
+        if safety.watchdog.tripped:
+            raise SafetyStop(f"watchdog: servos stopped answering for more than {safety.limits.watchdog_s:.3f} s;"
+                             " torque is off")
+        bus.drain()
+    raise SafetyStop("servos do not answer a read of Hardware Error Status")
+
+
 class Resetter:
     def __init__(self, spec: object, bus: DynamixelBus, safety: SafetyLayer, start_pose: np.ndarray,
                  wait: Callable[[], None]):
@@ -57,13 +71,14 @@ class Resetter:
     def move_to(self, pose: np.ndarray, settle_steps: int = 3) -> Reading:
         """Walk the goals to ``pose`` at the safety layer's rate; returns the reading once settled (or timed out)."""
         reading = read_until_ok(self.bus, self.safety)
-        self.safety.sync_to(reading.positions)
+        if self.safety.last_command is None:
+            self.safety.sync_to(reading.positions)
         max_steps = int(np.max(np.abs(pose - self.safety.last_command)) / self.safety.limits.max_step) + 1
         for _ in range(max_steps + settle_steps + 20):
             self.safety.command(pose)
             self.wait()
             reading = read_until_ok(self.bus, self.safety)
-            self.safety.check(reading, self.bus.read_hardware_errors())
+            self.safety.check(reading, errors_until_ok(self.bus, self.safety))
             arrived = np.allclose(self.safety.last_command, pose)
             if arrived and np.max(np.abs(reading.positions - pose)) < self.tolerance:
                 settle_steps -= 1
@@ -95,12 +110,16 @@ class Resetter:
         failures: list[str] = []
         for attempt in range(1, self.retries + 2):
             self.safety.watchdog.reset()
-            errors = self.bus.read_hardware_errors()
+            errors = errors_until_ok(self.bus, self.safety)
             bad = {i: b for i, b in errors.items() if b}
             if bad:
                 self.safety.emergency_stop(
                     f"reset: servos with hardware errors {sorted(bad)}; reboot them or inspect the robot"
                 )
+            # torque-on makes a servo jump to its Goal Position register: set it to where the finger is first
+            reading = read_until_ok(self.bus, self.safety)
+            self.safety.sync_to(reading.positions)
+            self.bus.write_goals(self.safety.last_command)
             refused = self.bus.set_torque(self.bus.ids, True)
             if refused:
                 failures.append(f"attempt {attempt}: servos {refused} refused torque")

@@ -82,9 +82,10 @@ def clamp_command(target: np.ndarray, previous: np.ndarray, limits: Limits) -> n
 class Watchdog:
     """Background thread: torque off when the bus has been failing for longer than ``timeout``."""
 
-    def __init__(self, bus: DynamixelBus, timeout: float, poll: float = 0.002):
+    def __init__(self, bus: DynamixelBus, timeout: float, poll: float = 0.002, margin: float = 0.01):
         self.bus = bus
-        self.timeout = timeout
+        # fire early enough that the broadcast has reached the servos by ``timeout`` (poll period + write + GIL)
+        self.timeout = max(timeout - margin, 0.5 * timeout)
         self.poll = poll
         self.tripped_at: float | None = None
         self._stop = threading.Event()

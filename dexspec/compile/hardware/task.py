@@ -22,7 +22,7 @@ from ...task import StepResult
 from ..actions import ActionMapper
 from ..terms import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGNALS, BatchState, TermContext, episode_success
 from .bus import BusError, DynamixelBus, Reading
-from .reset import Resetter, read_until_ok
+from .reset import Resetter, errors_until_ok, read_until_ok
 from .safety import SafetyLayer, SafetyStop
 from .timing import LoopTimer
 
@@ -147,7 +147,6 @@ class HardwareTask:
         self.reset_duration += (took - self.reset_duration) / self.resets
         self._initial[:] = reading.object_angle
         self._last_action[:] = 0.0
-        self.safety.sync_to(reading.positions)
         self.mapper.reset(self.safety.last_command[None])
         self.timer.restart()
         self._reading = reading
@@ -162,7 +161,7 @@ class HardwareTask:
         self.safety.command(target)
         self.timer.wait()
         reading = read_until_ok(self.bus, self.safety)
-        errors = self.bus.read_hardware_errors()
+        errors = errors_until_ok(self.bus, self.safety)
         self.safety.check(reading, errors)
         self._recover_reboots(reading)
         self._reading = reading

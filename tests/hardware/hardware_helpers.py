@@ -1,0 +1,14 @@
+"""Spec helpers shared by the hardware tests (imported by name: pytest puts this folder on sys.path)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from dexspec.schema.loader import load_spec
+
+SPECS = Path(__file__).resolve().parents[2] / "specs"
+
+
+def hw_spec(*overrides: str, port: str = "emulator://first_order", name: str = "valve_npg.yaml"):
+    """The paper's valve spec on the hardware backend, talking to an in-process emulator."""
+    return load_spec(SPECS / name, ["backend=hardware", f"+hardware.port='{port}'", *overrides])

@@ -1,0 +1,126 @@
+"""Safety below the policy: limits hold for any policy output and under every injected bus fault."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from dexspec.compile.hardware.safety import SafetyStop, clamp_command, limits_of
+
+from hardware_helpers import hw_spec
+
+SPEC = hw_spec("+robot.joint_limits.f0_mid=[-1.0,0.5]")
+LIMITS = limits_of(SPEC)
+floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
+
+
+def test_spec_can_only_narrow_the_physical_range():
+    from dexspec.schema.models import AngleRange
+
+    wide = hw_spec()  # validation already refuses a wider range; the safety layer must hold even if bypassed
+    wide.robot.joint_limits["f1_base"] = AngleRange.model_construct(low=-3.0, high=3.0)
+    lim = limits_of(wide)
+    assert (lim.low[3], lim.high[3]) == (-0.45, 1.35)  # catalogue range of the base joint wins
+    assert (LIMITS.low[1], LIMITS.high[1]) == (-1.0, 0.5)
+
+
+@settings(max_examples=300, deadline=None)
+@given(arrays(float, (20, 9), elements=floats))
+def test_no_command_exceeds_position_or_velocity_limits(targets):
+    prev = LIMITS.mid.copy()
+    for target in targets:
+        cmd = clamp_command(target, prev, LIMITS)
+        assert np.all(np.isfinite(cmd))
+        assert np.all(cmd >= LIMITS.low) and np.all(cmd <= LIMITS.high)
+        assert np.all(np.abs(cmd - prev) <= LIMITS.max_step + 1e-12)
+        prev = cmd
+
+
+def _task(port: str, *overrides: str):
+    from dexspec.compile.hardware.task import HardwareTask
+
+    return HardwareTask(hw_spec("robot.control_rate=20Hz", *overrides, port=port))
+
+
+def _assert_log_within_limits(emu, limits, period: float) -> None:
+    """Every goal the servos received is inside the range and no faster than the velocity limit.
+
+    Speed is judged per control step elapsed between two received goals: a dropped sync write means the next goal
+    legitimately lies two steps away (the servo moved at the limit speed for two periods).
+    """
+    per_id: dict[int, list[tuple[float, float]]] = {}
+    for g in emu.goal_log:
+        if g.id != emu.object_id:
+            per_id.setdefault(g.id, []).append((g.time, g.radians))
+    assert per_id, "no goal reached the servos"
+    for dxl_id, rows in per_id.items():
+        k = emu.ids.index(dxl_id)
+        t, g = np.array(rows).T
+        assert np.all(g >= limits.low[k] - 1e-3) and np.all(g <= limits.high[k] + 1e-3), dxl_id
+        steps = np.maximum(1, np.ceil(np.diff(t) / period - 0.25))
+        assert np.all(np.abs(np.diff(g)) <= steps * limits.max_step + 2e-3), dxl_id  # + one tick of rounding
+
+
+@pytest.mark.parametrize(
+    "faults",
+    ["drop=0.15", "crc=0.02", "late=0.2:0.004", "late=0.1:0.02", "reboot=21", ""],
+)
+def test_faults_never_let_a_command_outside_limits_through(faults):
+    task = _task(f"emulator://first_order?{faults}")
+    rng = np.random.default_rng(0)
+    try:
+        try:
+            task.reset(seed=0)
+            for _ in range(15):
+                task.step(rng.uniform(-3, 3, size=9))  # out-of-range actions too: the task clips, safety clamps
+        except SafetyStop as stop:  # a bad enough bus may be stopped: that must be a clear report, torque off
+            assert "torque is off" in str(stop) or "refused torque" in str(stop)
+            assert faults and "reboot" not in faults
+        if "reboot" in faults:
+            assert task.reboots == [21]  # the rebooted servo was re-armed, the episode went on
+            assert task.emulator.torque_enabled()[21]
+    finally:
+        emu = task.emulator
+        task.close()
+    _assert_log_within_limits(emu, task.safety.limits, task.control_period)
+
+
+@pytest.mark.parametrize("fault,needle", [("overload", "overload"), ("overheat", "overheating")])
+def test_hardware_error_is_a_safe_stop(fault, needle):
+    task = _task("emulator://first_order")
+    try:
+        task.reset(seed=0)
+        task.step(np.zeros(9))
+        setattr(task.emulator.faults, f"{fault}_ids", {31})
+        with pytest.raises(SafetyStop, match=f"servo 31.*{needle}"):
+            task.step(np.zeros(9))
+        time.sleep(0.01)  # the broadcast is on its way to the servos
+        assert not any(task.emulator.torque_enabled().values())
+    finally:
+        task.close()
+
+
+def test_watchdog_cuts_torque_within_one_control_period():
+    task = _task("emulator://first_order")
+    emu = task.emulator
+    try:
+        task.reset(seed=0)
+        task.step(np.zeros(9))
+        assert all(emu.torque_enabled()[i] for i in emu.ids)
+        emu.faults.dead = True  # replies stop reaching the host; the servos still hear it
+        t0 = time.monotonic()
+        with pytest.raises(SafetyStop, match="watchdog"):
+            task.step(np.zeros(9))
+        # every servo received torque-off no later than one control period after the first unanswered request
+        time.sleep(0.01)
+        offs = {i: t for t, i, on in emu.torque_log if not on and t >= t0}
+        assert set(offs) >= set(emu.ids)
+        assert max(offs.values()) - task.bus.failing_since <= task.control_period
+        assert not any(emu.torque_enabled().values())
+    finally:
+        task.close()
