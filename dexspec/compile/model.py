@@ -91,7 +91,6 @@ def _arena(model_name: str) -> mjcf.RootElement:
     root.compiler.angle = "radian"
     root.option.integrator = "implicitfast"
     root.option.cone = "pyramidal"
-    root.size.memory = "4M"
     root.visual.headlight.ambient = (0.4, 0.4, 0.4)
     root.visual.headlight.diffuse = (0.6, 0.6, 0.6)
     root.visual.__getattr__("global").offwidth = 1280

@@ -96,8 +96,12 @@ class SimVectorTask:
         self._rng = np.random.default_rng(spec.seed)
         self._last_action = np.zeros((num_envs, self.action_size))
         self._initial = np.zeros(num_envs)
-        self._default_qpos = m.qpos0.copy()
-        self._default_qpos[self.qpos_idx] = parts.default_qpos
+        # The integration state row of a freshly reset simulation in the default pose: a reset copies it into
+        # every row (time, qpos, qvel, warm start, ctrl, applied forces), as cheap as a numpy copy.
+        self._state_rows = self.batch.state
+        self.batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        self._qpos[0, self.qpos_idx] = parts.default_qpos
+        self._state0 = self._state_rows[0].copy()
 
     # ------------------------------------------------------------ protocol
 
@@ -110,8 +114,7 @@ class SimVectorTask:
             self.randomizer.apply(self._rng)
         lo, hi = self.spec.object.initial_angle.low, self.spec.object.initial_angle.high
         angle = np.full(n, float(init_angle)) if init_angle is not None else self._rng.uniform(lo, hi, size=n)
-        self.batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
-        self._qpos[:] = self._default_qpos
+        self._state_rows[:] = self._state0
         self._qpos[:, self.obj_qpos] = angle
         self._initial = angle.copy()
         self._ctrl[:] = 0.0
