@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 from .errors import Problem, SpecError, describe, strip_union_tags, suggest, unknown_field_message
 from .models import Spec
@@ -200,14 +200,20 @@ def _compose_problems(exc: Exception, path: Path, parsed: list[Any]) -> list[Pro
     if could_not:
         key = could_not.group(1)
         for ov in parsed:
-            if ov.key_or_group == key:
-                if ov.is_add():
-                    msg = f"'{key}' is already set; drop the '+' to change it"
-                elif "Key '" in text or "not in struct" in text or "To append" in text:
-                    msg = unknown_field_message(Spec, tuple(key.split(".")))
-                else:
-                    msg = text.splitlines()[0]
-                return [Problem(msg, path=key, override=ov.input_line)]
+            if ov.key_or_group != key:
+                continue
+            value = ov.input_line.split("=", 1)[-1]
+            if ov.is_add():
+                msg = f"'{key}' is already set; drop the '+' to change it"
+            elif (config_dir / key).is_dir():
+                options = ", ".join(_group_options(config_dir, key))
+                msg = (f"config group '{key}' is not in this spec's defaults list; add it with +{key}={value} "
+                       f"(options: {options})")
+            elif _known_path(tuple(_key_parts(key))):
+                msg = f"this spec does not set '{key}' yet; add it with a leading '+': +{key}={value}"
+            else:
+                msg = unknown_field_message(Spec, _first_unknown(tuple(_key_parts(key))))
+            return [Problem(msg, path=key, override=ov.input_line)]
     first = next((line for line in text.splitlines() if line.strip()), type(exc).__name__)
     return [Problem(f"cannot compose the spec: {first}", file=display_name(path), line=1, col=1)]
 
@@ -323,6 +329,34 @@ def build_source_map(path: Path, overrides: Sequence[str] = (), defaults: list[A
             continue
         sources.set_override(tuple(_key_parts(ov.key_or_group)), ov.input_line)
     return sources
+
+
+def _known_path(loc: tuple[str | int, ...]) -> bool:
+    """Whether ``loc`` names a field of the schema (any key below a free-form mapping such as joint_limits)."""
+    return len(_first_unknown(loc)) > len(loc)
+
+
+def _first_unknown(loc: tuple[str | int, ...]) -> tuple[str | int, ...]:
+    """``loc`` cut after its first part that is not a field (all of ``loc`` plus a sentinel if every part is)."""
+    import typing
+
+    from .errors import _unwrap
+
+    tp: Any = Spec
+    for i, part in enumerate(loc):
+        tp = _unwrap(tp)
+        origin = typing.get_origin(tp)
+        if isinstance(tp, type) and issubclass(tp, BaseModel):
+            if str(part) not in tp.model_fields:
+                return loc[: i + 1]
+            tp = tp.model_fields[str(part)].annotation
+        elif origin is dict:
+            tp = typing.get_args(tp)[1]
+        elif origin is list:
+            tp = typing.get_args(tp)[0]
+        else:
+            return loc[: i + 1]
+    return loc + ("",)
 
 
 def _key_parts(key: str) -> list[str | int]:

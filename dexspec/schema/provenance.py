@@ -164,18 +164,16 @@ class SourceMap:
     def resolve(self, loc: Sequence[str | int]) -> tuple[Source | None, Path_, bool]:
         """The source of the deepest recorded path along ``loc``; also the path to show and whether ``loc`` was
         matched completely. ``low``/``high`` of a range written as ``[low, high]`` map to its items 0/1."""
-        cur: Path_ = ()
-        matched = 0
+        norm: list[str | int] = []
         for part in loc:
-            cand = cur + (part,)
-            if cand not in self.sources and part in ("low", "high"):
-                alt = cur + (0 if part == "low" else 1,)
-                if self.sources.get(cur) and self.sources[cur].kind == "sequence" and alt in self.sources:
-                    cand = alt
-            if cand not in self.sources:
-                break
-            cur = cand
-            matched += 1
+            parent = self.sources.get(tuple(norm))
+            if part in ("low", "high") and parent is not None and parent.kind == "sequence":
+                part = 0 if part == "low" else 1
+            norm.append(part)
+        matched = len(norm)
+        while matched and tuple(norm[:matched]) not in self.sources:
+            matched -= 1  # the deepest recorded prefix (an override may sit below a path no file set)
+        cur: Path_ = tuple(norm[:matched])
         src = self.sources.get(cur)
         complete = matched == len(loc)
         # Below a scalar (an observation term written as a bare name, a range end) show the scalar's own path.

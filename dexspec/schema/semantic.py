@@ -6,6 +6,7 @@ that set it, so these read like any other spec error. Nothing here imports a sim
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -112,8 +113,13 @@ def _joint_limits(spec: Spec) -> Iterator[Issue]:
             continue
         j = joints[name]
         if rng.low < j.low - 1e-9 or rng.high > j.high + 1e-9:
-            yield Issue(loc, f"[{rng.low:.4g}, {rng.high:.4g}] rad is outside the physical range of {robot.name} "
-                        f"joint {name}, [{j.low:.4g}, {j.high:.4g}] rad")
+            yield Issue(loc, f"[{rng.low:.4g}, {rng.high:.4g}] rad ({_deg(rng.low)}..{_deg(rng.high)}) is outside "
+                        f"the physical range of {robot.name} joint {name}, [{j.low:.4g}, {j.high:.4g}] rad "
+                        f"({_deg(j.low)}..{_deg(j.high)})")
+
+
+def _deg(radians: float) -> str:
+    return f"{math.degrees(radians):.3g}deg"
 
 
 def _hardware(spec: Spec) -> Iterator[Issue]:

@@ -197,3 +197,20 @@ def test_bus_limit_matches_the_catalogue(spec_dir) -> None:
     for rate, n_errors in ((ok, 0), (too_fast, 1)):
         spec_dir.write("hw.yaml", HEAD + f"backend: hardware\nrobot:\n  control_rate: {rate}Hz\nhardware: {{}}\n")
         assert len(spec_dir.problems("hw.yaml")) == n_errors, rate
+
+
+@pytest.mark.parametrize(("override", "fragment"), [
+    ("sim2real=C", "config group 'sim2real' is not in this spec's defaults list; add it with +sim2real=C"),
+    ("robot.joint_limits.f0_base=[0,1]", "add it with a leading '+': +robot.joint_limits.f0_base=[0,1]"),
+    ("robot.joint_limts.f0_base=[0,1]", "unknown field 'joint_limts'; did you mean 'joint_limits'?"),
+    ("+seed=3", "'seed' is already set; drop the '+' to change it"),
+])
+def test_override_hints(spec_dir, override, fragment) -> None:
+    errors = spec_dir.problems("door_npg.yaml", (override,))  # door_npg has no sim2real group, no joint_limits
+    assert [(e.where, fragment in e.message) for e in errors] == [(f"override '{override}'", True)], errors
+
+
+def test_error_below_an_added_key_points_at_the_override(spec_dir) -> None:
+    errors = spec_dir.problems("door_npg.yaml", ("+robot.joint_limits.f0_base=[-1,1]",))
+    assert [(e.where, e.path) for e in errors] == [
+        ("override '+robot.joint_limits.f0_base=[-1,1]'", "robot.joint_limits.f0_base")]
