@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -26,12 +27,19 @@ def run(*args: str):
 
 
 @pytest.fixture
-def bad_spec(tmp_path: Path) -> Path:
-    path = SPECS / f"_test_bad_{tmp_path.name}.yaml"  # next to valve_npg so the defaults list resolves
+def scratch(tmp_path: Path) -> Path:
+    """A copy of specs/ (never write into the shared specs/ folder: other tests glob it)."""
+    root = tmp_path / "specs"
+    shutil.copytree(SPECS, root, ignore=shutil.ignore_patterns("demos"))
+    return root
+
+
+@pytest.fixture
+def bad_spec(scratch: Path) -> Path:
+    path = scratch / "bad.yaml"  # next to valve_npg so the defaults list resolves
     path.write_text("defaults:\n  - valve_npg\n  - _self_\nname: bad\nalgorithm:\n  stepsize: 0.1\n"
                     "goal:\n  angle: 180dg\n")
-    yield path
-    path.unlink()
+    return path
 
 
 def test_validate_all_shipped_specs_exit_0() -> None:
@@ -76,11 +84,10 @@ def test_validate_usage_errors_exit_2() -> None:
     assert run("validate", "reward=r3").exit_code == 2
 
 
-def test_validate_strict_makes_missing_demos_an_error() -> None:
-    path = str(SPECS / "valve_dapg.yaml")
-    if (SPECS / "demos" / "valve_20.mcap").exists():
-        pytest.skip("demos already generated")
-    assert run("validate", path).exit_code == 0
+def test_validate_strict_makes_missing_demos_an_error(scratch: Path) -> None:
+    path = str(scratch / "valve_dapg.yaml")  # the scratch copy has no demos/ folder
+    lenient = run("validate", path)
+    assert lenient.exit_code == 0 and "warning: algorithm.dapg.demos" in lenient.stderr
     strict = run("validate", "--strict", path)
     assert strict.exit_code == 1 and "does not exist" in strict.stderr
 
