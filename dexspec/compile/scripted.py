@@ -50,6 +50,11 @@ class _PositionController:
     """Shared plumbing: joint targets (radians) -> normalized position actions."""
 
     def __init__(self, spec):
+        if spec.robot.type != "dclaw":
+            raise ValueError(
+                f"spec '{spec.name}': the scripted {spec.object.type} controller drives the D'Claw, "
+                f"not '{spec.robot.type}'"
+            )
         if spec.action.mode != "position":
             raise ValueError(
                 f"spec '{spec.name}': scripted controllers command joint positions; action.mode is "
@@ -195,21 +200,28 @@ class BoxPush(_PositionController):
         return self.normalize(dclaw.inverse_kinematics(az, radius, height))
 
 
-CONTROLLERS: dict[str, Callable[[object], object]] = {"valve": ValveGait, "box": BoxPush}
+# object type -> controller class, or "module:Class" imported on first use (the door's lives with the door code).
+CONTROLLERS: dict[str, Callable[[object], object] | str] = {
+    "valve": ValveGait,
+    "box": BoxPush,
+    "door": "dexspec.compile.objects.door_scripted:DoorPull",
+}
 
 
 def make_scripted_controller(spec):
     """A controller with ``reset(seed)`` and ``act(observation (N, obs), t) -> (N, act)`` for the spec's task."""
-    if spec.robot.type != "dclaw" and spec.object.type != "door":
-        raise ValueError(f"spec '{spec.name}': scripted controllers exist for the D'Claw only, not '{spec.robot.type}'")
     key = spec.object.type
-    if key not in CONTROLLERS and key == "door":
-        try:
-            import importlib
-
-            importlib.import_module("dexspec.compile.objects.door_scripted")
-        except ModuleNotFoundError:
-            pass
     if key not in CONTROLLERS:
         raise ValueError(f"no scripted controller for object '{key}' (known: {', '.join(CONTROLLERS)})")
-    return CONTROLLERS[key](spec)
+    entry = CONTROLLERS[key]
+    if isinstance(entry, str):
+        import importlib
+
+        module_name, _, attr = entry.partition(":")
+        try:
+            entry = getattr(importlib.import_module(module_name), attr)
+        except ModuleNotFoundError as err:
+            if err.name != module_name:
+                raise
+            raise ValueError(f"the scripted controller for '{key}' is not implemented yet ({entry})") from err
+    return entry(spec)
