@@ -127,7 +127,10 @@ class DynamixelBus:
         with self.lock:
             model, result, _ = self._ph.ping(self._port, dxl_id)
         self._mark(result == COMM_SUCCESS)
-        return model if result == COMM_SUCCESS else None
+        if result != COMM_SUCCESS:
+            self.drain()  # a late reply must not be taken for the answer to the next request
+            return None
+        return model
 
     def read(self, dxl_id: int, field: P.Field) -> int | None:
         from dynamixel_sdk import COMM_SUCCESS
@@ -137,6 +140,7 @@ class DynamixelBus:
             value, result, _ = reader(self._port, dxl_id, field.address)
         self._mark(result == COMM_SUCCESS)
         if result != COMM_SUCCESS:
+            self.drain()
             return None
         return P.from_bytes(P.to_bytes(value, field.size), field.signed)
 

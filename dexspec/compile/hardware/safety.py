@@ -20,6 +20,10 @@ from . import protocol as P
 from .bus import DynamixelBus, Reading
 
 
+OVER_CURRENT_S = 1.0  # seconds of over-current (despite backing off) before a safe stop
+BACKOFF_RAD = 0.05  # how far past its measured angle an over-current joint may still be commanded
+
+
 class SafetyStop(RuntimeError):
     """The robot was stopped (torque off) for a safety reason; the message says which servo and why."""
 
@@ -118,13 +122,16 @@ class Watchdog:
 class SafetyLayer:
     """Owns the last command; every goal goes through `command`, every reading through `check`."""
 
-    def __init__(self, spec: object, bus: DynamixelBus, over_current_steps: int = 3):
+    def __init__(self, spec: object, bus: DynamixelBus, over_current_s: float = OVER_CURRENT_S):
         self.spec = spec
         self.bus = bus
         self.limits = limits_of(spec)
         self.last_command: np.ndarray | None = None
-        self.over_current_steps = over_current_steps
+        # a finger pushing against the object draws stall current for a moment; only a sustained over-current,
+        # after the goal has been backed off towards the measured angle, is a fault
+        self.over_current_steps = max(3, int(round(over_current_s * spec.robot.control_rate)))
         self._over = np.zeros(len(self.limits.low), dtype=int)
+        self._measured: np.ndarray | None = None
         self.watchdog = Watchdog(bus, self.limits.watchdog_s)
         self.events: list[str] = []
 
@@ -145,6 +152,11 @@ class SafetyLayer:
         if self.last_command is None:
             raise SafetyStop("no reference pose: read the robot before commanding it")
         cmd = clamp_command(np.asarray(target, dtype=float), self.last_command, self.limits)
+        if self._measured is not None and self._over.any():
+            # current limiting: an over-current joint may not be asked to push further than BACKOFF rad
+            near = np.clip(cmd, self._measured - BACKOFF_RAD, self._measured + BACKOFF_RAD)
+            near = np.clip(near, self.last_command - self.limits.max_step, self.last_command + self.limits.max_step)
+            cmd = np.clip(np.where(self._over > 0, near, cmd), self.limits.low, self.limits.high)
         self.bus.write_goals(cmd)
         self.last_command = cmd
         return cmd
@@ -156,6 +168,7 @@ class SafetyLayer:
             if bits:
                 problems.append(f"servo {dxl_id}: hardware error ({P.describe_hardware_error(bits)})")
         if reading.ok:
+            self._measured = reading.positions.copy()
             hot = np.nonzero(reading.temperatures_c > self.limits.max_temperature_c)[0]
             problems += [
                 f"servo {self.bus.ids[i]}: {reading.temperatures_c[i]:.0f} C > max_temperature_c "

@@ -29,7 +29,7 @@ from .timing import LoopTimer
 log = logging.getLogger("dexspec.hardware")
 
 HARDWARE_ACTION_MODES = ("position", "velocity", "acceleration")
-EMULATOR_LATENCY_MS = 2.0
+EMULATOR_LATENCY_MS = 5.0  # reply timeout ~12 ms: the emulator shares CPUs with the control loop
 
 
 def is_emulator_port(port: str) -> bool:

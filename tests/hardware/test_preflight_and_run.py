@@ -1,0 +1,87 @@
+"""`validate --hardware` preflight and a short hardware-in-the-loop training run against the emulator."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+from hardware_helpers import hw_spec
+
+from dexspec.compile.hardware.preflight import estimate_robot_time_s, run_preflight
+
+
+def test_preflight_passes_against_the_emulator():
+    assert run_preflight(hw_spec()) == []
+
+
+def test_preflight_names_a_missing_id_and_an_out_of_range_joint():
+    problems = run_preflight(hw_spec(port="emulator://first_order?missing=21&bias=12:3.0"))
+    assert any("servo id 21 (joint f1_mid) does not answer ping" in p for p in problems)
+    assert any("servo id 12 (joint f0_tip) reads" in p and "outside its limits" in p for p in problems)
+    assert len(problems) == 2
+
+
+def test_preflight_reports_wrong_model_and_missing_object_servo():
+    problems = run_preflight(hw_spec(port="emulator://first_order?model=30:1020&missing=50"))
+    assert any("servo id 30" in p and "1020" in p and "expected 1030" in p for p in problems)
+    assert any("object servo id 50" in p for p in problems)
+
+
+def test_preflight_unopenable_port_is_one_clear_line():
+    (problem,) = run_preflight(hw_spec(port="/dev/does-not-exist"))
+    assert "cannot open port /dev/does-not-exist" in problem
+
+
+def test_preflight_never_enables_torque():
+    from dexspec.compile.hardware.emulator import Emulator
+
+    spec = hw_spec()
+    with Emulator(spec, plant="first_order") as emu:
+        assert run_preflight(spec, port=emu.port) == []
+        assert emu.torque_log == [] and emu.goal_log == []
+
+
+def test_robot_time_estimate_scales_with_the_run():
+    from dexspec.compile.hardware.preflight import estimate_reset_s
+
+    short, long = hw_spec("algorithm.iterations=10"), hw_spec("algorithm.iterations=20")
+    reset = estimate_reset_s(short)
+    assert 1.0 < reset < 10.0  # lift, object back by 180 deg, return, settle
+    # 10 more iterations = 10 x (150 training + 10 evaluation episodes) x (40 steps x 0.1 s + one reset)
+    assert estimate_robot_time_s(long) - estimate_robot_time_s(short) == pytest.approx(10 * 160 * (4.0 + reset))
+
+
+def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_sim(tmp_path):
+    from dexspec.runtime.trainer import train
+
+    tiny = ["algorithm.iterations=2", "algorithm.trajectories_per_iter=2", "algorithm.horizon=5",
+            "evaluation.rollouts=1"]
+    from dexspec.compile import make_task
+
+    hw = hw_spec(*tiny, port="emulator://mujoco")
+    task = make_task(hw, num_envs=1)  # one robot: the same task serves training and evaluation episodes
+    try:
+        summary = train(hw, tmp_path / "hw", quiet=True, task=task)
+        goals = [g for g in task.emulator.goal_log if g.id != 50]
+    finally:
+        task.close()
+    assert len(goals) >= 9 * 2 * (2 + 1) * 5  # every training and evaluation step reached all nine servos
+    from dexspec.schema.loader import load_spec
+
+    from hardware_helpers import SPECS
+
+    sim = load_spec(SPECS / "valve_npg.yaml", tiny)
+    train(sim, tmp_path / "sim", quiet=True)
+    hw_files = sorted(p.relative_to(tmp_path / "hw").as_posix() for p in (tmp_path / "hw").rglob("*"))
+    sim_files = sorted(p.relative_to(tmp_path / "sim").as_posix() for p in (tmp_path / "sim").rglob("*"))
+    assert hw_files == sim_files
+    assert summary["finished"] and summary["iterations"] == 2
+    with open(tmp_path / "hw" / "metrics.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    with open(tmp_path / "sim" / "metrics.csv") as fh:
+        assert list(csv.DictReader(fh))[0].keys() == rows[0].keys()
+    assert [r["iteration"] for r in rows] == ["1", "2"]
+    # robot time: steps x control period plus the resets the scripted reset really took
+    assert float(rows[-1]["robot_s"]) > float(rows[-1]["env_steps"]) / 10.0
+    assert json.loads((tmp_path / "hw" / "summary.json").read_text())["spec_name"] == "valve_npg"
