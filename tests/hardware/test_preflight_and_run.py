@@ -67,9 +67,9 @@ def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_si
     finally:
         task.close()
     assert len(goals) >= 9 * 2 * (2 + 1) * 5  # every training and evaluation step reached all nine servos
-    from dexspec.schema.loader import load_spec
-
     from hardware_helpers import SPECS
+
+    from dexspec.schema.loader import load_spec
 
     sim = load_spec(SPECS / "valve_npg.yaml", tiny)
     train(sim, tmp_path / "sim", quiet=True)

@@ -19,7 +19,6 @@ import numpy as np
 from . import protocol as P
 from .bus import DynamixelBus, Reading
 
-
 OVER_CURRENT_S = 1.0  # seconds of over-current (despite backing off) before a safe stop
 BACKOFF_RAD = 0.05  # how far past its measured angle an over-current joint may still be commanded
 
