@@ -282,6 +282,7 @@ def format_text(result: dict) -> str:
     for side in ("a", "b"):
         for path, values in result["varies_within"][side].items():
             lines.append(f"  varies within {side.upper()}: {path} in {{{', '.join(_value(v) for v in values)}}}")
+    lines += [f"  note: {n}" for n in pooled_notes(result)]
     if result["results"]:
         lines.append("")
         lines.append(f"results: mean [95% bootstrap CI] over seeds; A = {a} ({result['a']['runs']} runs), "
@@ -297,6 +298,17 @@ def format_text(result: dict) -> str:
     return "\n".join(lines)
 
 
+def pooled_notes(result: dict) -> list[str]:
+    """A side whose runs differ in more than the seed pools different experiments into one estimate: say so."""
+    notes = []
+    for side in ("a", "b"):
+        other = [p for p in result["varies_within"][side] if p != "seed"]
+        if other and result[side]["runs"]:
+            notes.append(f"{side.upper()} holds runs that differ in {', '.join(other[:3])}"
+                         f"{' ...' if len(other) > 3 else ''}: its results pool them; compare single jobs instead")
+    return notes
+
+
 def format_markdown(result: dict) -> str:
     a, b = result["a"]["label"], result["b"]["label"]
     lines = [f"## Spec diff: `{a}` -> `{b}`", ""]
@@ -308,6 +320,7 @@ def format_markdown(result: dict) -> str:
     for side in ("a", "b"):
         for path, values in result["varies_within"][side].items():
             lines.append(f"\n- varies within {side.upper()}: `{path}` in {{{', '.join(_value(v) for v in values)}}}")
+    lines += [f"\n- note: {n}" for n in pooled_notes(result)]
     if result["results"]:
         lines += ["", "## Results (mean [95% bootstrap CI] over seeds)", "",
                   "| metric | unit | A | B | B - A | CIs overlap |", "|---|---|---|---|---|---|"]

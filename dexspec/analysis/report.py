@@ -87,6 +87,9 @@ def _band_rows(label: str, stacked: np.ndarray, extra: list | None = None) -> li
 
 
 def _plot_bands(ax, groups: dict[str, np.ndarray]) -> None:
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     for label, stacked in groups.items():
         x = np.arange(1, stacked.shape[1] + 1)
         mean = np.nanmean(stacked, axis=0)
