@@ -145,3 +145,13 @@ def test_door_angle_is_the_opening_and_the_frame_stops_it_at_closed(door_spec):
     d.qpos[m.jnt_qposadr[hinge]] = math.radians(30)
     mujoco.mj_forward(m, d)
     assert d.site_xpos[handle][0] < closed_x - 0.1  # opening brings the handle towards the robot (-x)
+
+
+def test_thousand_random_steps_without_nan_or_warnings(door_spec):
+    task = make_task(door_spec, 2)
+    task.reset(1)
+    rng = np.random.default_rng(1)
+    for _ in range(1000):
+        result = task.step(rng.uniform(-1, 1, size=(2, task.action_size)))
+        assert np.all(np.isfinite(result.observation)) and np.all(np.isfinite(result.reward))
+    assert task.warnings == 0
