@@ -122,7 +122,7 @@ def _compose(path: Path, overrides: Sequence[str]) -> tuple[dict, list[Any] | No
     from omegaconf import OmegaConf
     from omegaconf.errors import OmegaConfBaseException
 
-    path = Path(path).resolve()
+    path = path.resolve()
     parsed = _parse_overrides(overrides)
     try:
         with warnings.catch_warnings(), _hydra_dir(path):
@@ -131,6 +131,8 @@ def _compose(path: Path, overrides: Sequence[str]) -> tuple[dict, list[Any] | No
             cfg = compose(config_name=path.stem, overrides=list(overrides))
         data = OmegaConf.to_container(cfg, resolve=True)
     except (HydraException, OmegaConfBaseException) as exc:
+        raise SpecError(_compose_problems(exc, path, parsed)) from None
+    except Exception as exc:  # noqa: BLE001 - Hydra raises plain ValueErrors etc. for malformed defaults lists
         raise SpecError(_compose_problems(exc, path, parsed)) from None
     finally:
         GlobalHydra.instance().clear()
@@ -215,35 +217,44 @@ def _compose_problems(exc: Exception, path: Path, parsed: list[Any]) -> list[Pro
                 msg = unknown_field_message(Spec, _first_unknown(tuple(_key_parts(key))))
             return [Problem(msg, path=key, override=ov.input_line)]
     first = next((line for line in text.splitlines() if line.strip()), type(exc).__name__)
+    in_file = re.search(r"In '([^']+)'", text)
+    file = config_dir / f"{in_file.group(1)}.yaml" if in_file else path
+    if "defaults" in text.lower() or isinstance(exc, ValueError | TypeError):
+        return [_defaults_problem(file if file.is_file() else path, "", "\0",
+                                  f"cannot compose the spec: {first}; expected a list of spec names, "
+                                  "{group: option} entries and _self_")]
     return [Problem(f"cannot compose the spec: {first}", file=display_name(path), line=1, col=1)]
 
 
 def _defaults_problem(file: Path, group: str, option: str, message: str) -> Problem:
-    """Place a problem on the ``defaults:`` entry of ``file`` that names ``group``/``option``."""
+    """Place a problem on the ``defaults:`` entry of ``file`` that names ``group`` (or, without a group, the
+    spec ``option``); on the ``defaults`` key itself when no entry matches."""
     import yaml
 
     name = display_name(file)
     node, _ = parse_file(file) if file.is_file() else (None, [])
     if isinstance(node, yaml.MappingNode):
         for key, value in node.value:
-            if key.value == "defaults" and isinstance(value, yaml.SequenceNode):
-                for i, item in enumerate(value.value):
-                    text = _entry_text(item)
-                    if (group and group in text) or (not group and option in text):
-                        m = item.start_mark
-                        return Problem(message, path=f"defaults[{i}]", file=name, line=m.line + 1,
-                                       col=m.column + 1)
+            if key.value != "defaults":
+                continue
+            for i, item in enumerate(value.value if isinstance(value, yaml.SequenceNode) else []):
+                if _entry_matches(item, group, option):
+                    m = item.start_mark
+                    return Problem(message, path=f"defaults[{i}]", file=name, line=m.line + 1, col=m.column + 1)
+            return Problem(message, path="defaults", file=name, line=key.start_mark.line + 1,
+                           col=key.start_mark.column + 1)
     return Problem(message, path="defaults", file=name, line=1, col=1)
 
 
-def _entry_text(item: Any) -> str:
+def _entry_matches(item: Any, group: str, option: str) -> bool:
     import yaml
 
     if isinstance(item, yaml.ScalarNode):
-        return str(item.value)
-    if isinstance(item, yaml.MappingNode):
-        return " ".join(f"{k.value}:{getattr(v, 'value', '')}" for k, v in item.value)
-    return ""
+        return not group and str(item.value) == option
+    if isinstance(item, yaml.MappingNode) and group:
+        keys = [str(k.value).removeprefix("override ").strip().split("@")[0] for k, _ in item.value]
+        return group in keys
+    return False
 
 
 # ---------------------------------------------------------------- positions
