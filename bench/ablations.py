@@ -112,24 +112,38 @@ def sim2real_eval(sweep: Path, out: Path, rollouts: int) -> list[dict]:
     _write_csv(out / "sim2real_success.csv", rows)
     plt = _plt()
     labels = list(dict.fromkeys(r["strategy"] for r in rows))
-    fig, ax = plt.subplots(figsize=(6.5, 4))
+    variants = ("sim (nominal)", "held-out real variant")
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     width = 0.38
-    for k, variant in enumerate(("sim (nominal)", "held-out real variant")):
-        means = [100 * sum(r["success_rate"] for r in rows if r["strategy"] == s and r["variant"] == variant)
-                 / max(1, sum(1 for r in rows if r["strategy"] == s and r["variant"] == variant)) for s in labels]
-        ax.bar([i + (k - 0.5) * width for i in range(len(labels))], means, width, label=variant)
-    ax.set_xticks(range(len(labels)), labels)
-    ax.set_ylabel("success rate (%), deterministic rollouts")
-    ax.set_xlabel("sim2real strategy (A: none, B: PID+friction randomized, C: B + previous action)")
-    ax.set_ylim(0, 105)
-    ax.set_title(f"Transfer to a held-out variant (kp x{REAL_VARIANT['kp']}, kd x{REAL_VARIANT['kd']}, "
-                 f"friction x{REAL_VARIANT['friction']})", fontsize=9)
-    ax.legend(fontsize=8)
-    ax.grid(axis="y", alpha=0.3)
+    for ax, key, scale, ylabel in ((axes[0], "success_rate", 100.0, "success rate (%), deterministic rollouts"),
+                                   (axes[1], "return_mean", 1.0, "mean episode return (deterministic)")):
+        for k, variant in enumerate(variants):
+            chosen = [[r[key] for r in rows if r["strategy"] == s and r["variant"] == variant] for s in labels]
+            means = [scale * sum(v) / max(1, len(v)) for v in chosen]
+            ax.bar([i + (k - 0.5) * width for i in range(len(labels))], means, width, label=variant)
+        ax.set_xticks(range(len(labels)), labels)
+        ax.set_ylabel(ylabel)
+        ax.set_xlabel("A: no randomization, B: PID gains + friction, C: B + previous action")
+        ax.grid(axis="y", alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0].set_ylim(0, 105)
+    fig.suptitle(f"Transfer to a held-out simulator variant (kp x{REAL_VARIANT['kp']}, kd x{REAL_VARIANT['kd']}, "
+                 f"friction x{REAL_VARIANT['friction']})", fontsize=10)
     fig.tight_layout()
     fig.savefig(out / "sim2real_success.png", dpi=120)
     plt.close(fig)
     return rows
+
+
+def _run_records(sweep: Path) -> list[dict]:
+    """What each run actually did (budget and outcome), read back from its run folder."""
+    from dexspec.analysis.runs import find_runs
+
+    keys = ("iterations", "env_steps", "wall_s", "robot_hours", "final_return", "final_eval_success", "trained",
+            "random_return")
+    return [{"run": str(r.path), "overrides": r.overrides,
+             "trajectories_per_iter": r.spec["algorithm"]["trajectories_per_iter"],
+             **{k: r.summary.get(k) for k in keys}} for r in find_runs(sweep)]
 
 
 def _plt():
@@ -158,6 +172,8 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=3, help="joblib processes")
     parser.add_argument("--workdir", type=Path, default=Path("/tmp/dexspec-ablations"))
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "results")
+    parser.add_argument("--reuse", type=Path, default=None, help="an existing sweep folder: report/evaluate only")
+    parser.add_argument("--eval-rollouts", type=int, default=30, help="sim2real evaluation rollouts per policy")
     args = parser.parse_args()
     from dexspec.analysis.report import build_report
 
@@ -172,14 +188,16 @@ def main() -> None:
             record["vibration"] = vibration_study(out, episodes=16, horizon=200)
         else:
             start = time.perf_counter()
-            sweep = run_sweep(study, args, args.workdir)
-            record["train_wall_s"] = round(time.perf_counter() - start, 1)
+            sweep = args.reuse or run_sweep(study, args, args.workdir)
+            if args.reuse is None:
+                record["train_wall_s"] = round(time.perf_counter() - start, 1)
             record["sweep"] = str(sweep)
+            record["runs"] = _run_records(sweep)
             build_report([sweep], out)
             if study == "action":
                 record["vibration"] = vibration_study(out, episodes=16, horizon=200)
             if study == "sim2real":
-                record["sim2real"] = sim2real_eval(sweep, out, rollouts=args.rollouts)
+                record["sim2real"] = sim2real_eval(sweep, out, rollouts=args.eval_rollouts)
         (out / "run.json").write_text(json.dumps(record, indent=2) + "\n")
         print(f"{study}: wrote {out}", flush=True)
 
