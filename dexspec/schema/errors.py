@@ -188,7 +188,7 @@ def describe(err: dict[str, Any], root: type[BaseModel]) -> str:
         return f"expected {_EXPECTED[kind]}, got {show(value)}"
     for key, sym in _BOUNDS.items():
         if key in ctx and kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
-            return f"must be {sym} {ctx[key]}, got {show(value)}"
+            return f"must be {sym} {ctx[key]}, got {show(value)}{_about(root, loc)}"
     if kind == "too_short":
         return f"needs at least {ctx.get('min_length')} item(s), got {ctx.get('actual_length', 0)}"
     if kind == "too_long":
@@ -200,6 +200,15 @@ def describe(err: dict[str, Any], root: type[BaseModel]) -> str:
         return text.removeprefix("Value error, ").removeprefix("Assertion failed, ")
     msg = str(err.get("msg", "invalid value"))
     return f"{msg[:1].lower()}{msg[1:]}, got {show(value)}"
+
+
+def _about(root: type[BaseModel], loc: typing.Sequence[str | int]) -> str:
+    """`` (what the field is)`` from its description, so a bound reads with its meaning."""
+    if not loc:
+        return ""
+    model = model_at(root, loc[:-1])
+    field = model.model_fields.get(str(loc[-1])) if model is not None else None
+    return f" ({field.description})" if field is not None and field.description else ""
 
 
 def strip_union_tags(loc: tuple[Any, ...], data: Any) -> tuple[Any, ...]:

@@ -89,7 +89,7 @@ class Gains(StrictModel):
 
 
 class Robot(StrictModel):
-    type: Literal["dclaw", "allegro", "sawyer_dclaw"] = "dclaw"
+    type: Literal["dclaw", "allegro", "sawyer_dclaw"] = Field("dclaw", description="the hand (and arm)")
     control_rate: Frequency = Field(10.0, gt=0, le=1000, description="policy steps per second (10Hz, 40Hz, ...)")
     joint_limits: dict[str, AngleRange] = Field(
         default_factory=dict, description="commanded range per joint name, overriding the robot's default"
@@ -209,11 +209,11 @@ class ValueNet(StrictModel):
 
 class Dapg(StrictModel):
     demos: str | None = Field(None, description="MCAP demo file, relative to the spec file")
-    bc_epochs: int = Field(5, ge=0)
+    bc_epochs: int = Field(5, ge=0, description="behaviour-cloning epochs on the demos before NPG")
     bc_lr: PositiveFloat = 1e-3
     bc_batch_size: int = Field(32, ge=1)
-    lambda0: float = Field(0.1, ge=0)
-    lambda1: float = Field(0.95, ge=0, le=1)
+    lambda0: float = Field(0.1, ge=0, description="initial weight of the demo term")
+    lambda1: float = Field(0.95, ge=0, le=1, description="per-iteration decay of the demo weight")
     weight: Literal["paper", "no_max_adv"] = Field(
         "paper", description="paper: lambda0*lambda1^k*max A; no_max_adv: lambda0*lambda1^k (reference code)"
     )
@@ -223,19 +223,19 @@ class Algorithm(StrictModel):
     name: Literal["npg", "dapg", "bc"] = "npg"
     policy: PolicyNet = Field(default_factory=PolicyNet)
     value: ValueNet = Field(default_factory=ValueNet)
-    gamma: float = Field(0.995, gt=0, le=1)
-    gae_lambda: float = Field(0.97, ge=0, le=1)
+    gamma: float = Field(0.995, gt=0, le=1, description="discount factor")
+    gae_lambda: float = Field(0.97, ge=0, le=1, description="GAE lambda of the advantage estimate")
     step_size: PositiveFloat = Field(0.05, description="normalized NPG step: KL budget delta")
-    cg_iters: int = Field(10, ge=1)
-    cg_damping: float = Field(1e-4, ge=0)
-    trajectories_per_iter: int = Field(150, ge=1)
+    cg_iters: int = Field(10, ge=1, description="conjugate-gradient iterations of the natural gradient")
+    cg_damping: float = Field(1e-4, ge=0, description="damping added to the Fisher matrix in CG")
+    trajectories_per_iter: int = Field(150, ge=1, description="episodes sampled per NPG iteration")
     horizon: int = Field(40, ge=1, description="control steps per episode")
-    iterations: int = Field(100, ge=0)
+    iterations: int = Field(100, ge=0, description="NPG/DAPG iterations")
     dapg: Dapg = Field(default_factory=Dapg)
 
 
 class Evaluation(StrictModel):
-    rollouts: int = Field(10, ge=1)
+    rollouts: int = Field(10, ge=1, description="evaluation episodes each time; the success rate is measured on them")
     every: int = Field(1, ge=1, description="evaluate every N iterations")
     deterministic: bool = True
     patience: int = Field(0, ge=0, description="iterations to keep training after 'trained'")
@@ -269,8 +269,10 @@ class Safety(StrictModel):
 
 class Hardware(StrictModel):
     port: str = "/dev/ttyUSB0"
-    baud: int = 1_000_000
-    motor_ids: list[int] = Field(default_factory=lambda: [10, 11, 12, 20, 21, 22, 30, 31, 32])
+    baud: int = Field(1_000_000, description="bus baud rate; bounds the control rate")
+    motor_ids: list[int] = Field(
+        default_factory=lambda: [10, 11, 12, 20, 21, 22, 30, 31, 32], description="Dynamixel id of each joint"
+    )
     object_motor_id: int = 50
     model_number: int | None = Field(None, description="expected Dynamixel model number of every finger servo")
     calibration: Calibration = Field(default_factory=Calibration)
@@ -288,9 +290,9 @@ class Logging(StrictModel):
 
 
 class Spec(StrictModel):
-    name: str = Field(min_length=1)
-    seed: int = Field(0, ge=0)
-    backend: Literal["sim", "hardware"] = "sim"
+    name: str = Field(min_length=1, description="experiment name, used for run folders and logs")
+    seed: int = Field(0, ge=0, description="same spec + seed -> same result")
+    backend: Literal["sim", "hardware"] = Field("sim", description="sim (MuJoCo) or hardware (Dynamixel)")
     description: str = ""
     robot: Robot = Field(default_factory=Robot)
     object: Obj = Field(default_factory=Obj)
