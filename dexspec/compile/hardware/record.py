@@ -42,12 +42,12 @@ class KeyboardOperator:
         threading.Thread(target=lambda: [self._lines.put(line) for line in stream], daemon=True).start()
 
     def wait_start(self, index: int, total: int) -> bool:
-        print(f"demo {index + 1}/{total}: fingers are limp. Press Enter to start recording (q + Enter to quit).",
+        print(f"demo {index + 1}/{total}: press Enter to reset the robot and record (q + Enter to quit).",
               file=self._out, flush=True)
         line = self._lines.get()
         if line.strip().lower().startswith("q"):
             return False
-        print("recording... move the fingers; press Enter to stop.", file=self._out, flush=True)
+        print("resetting; once the fingers go limp, move them. Press Enter to stop recording.", file=self._out, flush=True)
         return True
 
     def should_stop(self, index: int, step: int) -> bool:
@@ -148,3 +148,9 @@ def record_demos(spec: object, n: int, out: str | Path, operator: Operator | Non
         if own:
             task.close()
     return episodes
+
+
+def record_demos_interactive(spec: object, n: int, out: str | Path) -> int:
+    """`dexspec demos record`: keyboard operator, demos of up to 3 horizons each; returns how many were written."""
+    episodes = record_demos(spec, n, out, operator=KeyboardOperator(), max_steps=3 * spec.algorithm.horizon)
+    return len(episodes)
