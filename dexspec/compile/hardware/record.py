@@ -47,7 +47,8 @@ class KeyboardOperator:
         line = self._lines.get()
         if line.strip().lower().startswith("q"):
             return False
-        print("resetting; once the fingers go limp, move them. Press Enter to stop recording.", file=self._out, flush=True)
+        print("resetting; once the fingers go limp, move them. Press Enter to stop recording.", file=self._out,
+              flush=True)
         return True
 
     def should_stop(self, index: int, step: int) -> bool:
