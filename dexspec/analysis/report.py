@@ -86,6 +86,15 @@ def _band_rows(label: str, stacked: np.ndarray, extra: list | None = None) -> li
     return rows
 
 
+COLORS: dict[str, str] = {}  # group -> colour, so a group has the same colour in every panel and plot
+
+
+def _color(label: str) -> str:
+    palette = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:gray",
+               "tab:olive", "tab:cyan"]
+    return COLORS.setdefault(label, palette[len(COLORS) % len(palette)])
+
+
 def _plot_bands(ax, groups: dict[str, np.ndarray]) -> None:
     from matplotlib.ticker import MaxNLocator
 
@@ -94,7 +103,7 @@ def _plot_bands(ax, groups: dict[str, np.ndarray]) -> None:
         x = np.arange(1, stacked.shape[1] + 1)
         mean = np.nanmean(stacked, axis=0)
         short = label if len(label) <= 48 else label[:45] + "..."
-        (line,) = ax.plot(x, mean, label=f"{short} (n={stacked.shape[0]})", linewidth=1.8)
+        (line,) = ax.plot(x, mean, label=f"{short} (n={stacked.shape[0]})", linewidth=1.8, color=_color(label))
         if stacked.shape[0] > 1:
             ax.fill_between(x, np.nanmin(stacked, axis=0), np.nanmax(stacked, axis=0), color=line.get_color(),
                             alpha=0.2, linewidth=0)
@@ -237,6 +246,9 @@ def build_report(paths: list[Path], out: Path) -> Path:
 
 def _build(runs: list[Run], out: Path) -> Path:
     groups = group_runs(runs)
+    COLORS.clear()
+    for label in groups:
+        _color(label)
     norms = normalizers(runs)
     learning_curves(groups, norms, out)
     success_curves(groups, out)
