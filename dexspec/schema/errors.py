@@ -84,7 +84,7 @@ def suggest(name: str, known: typing.Iterable[str]) -> str:
     return f"; did you mean '{close[0]}'?" if close else ""
 
 
-def _unwrap(tp: Any) -> Any:
+def unwrap_type(tp: Any) -> Any:
     """Strip ``Optional``/``Annotated``/unions down to the one non-None type (None if ambiguous)."""
     while True:
         origin = typing.get_origin(tp)
@@ -103,7 +103,7 @@ def model_at(root: type[BaseModel], loc: typing.Sequence[str | int]) -> type[Bas
     """The pydantic model class that validates the value at ``loc`` (None if it is not a model)."""
     tp: Any = root
     for part in loc:
-        tp = _unwrap(tp)
+        tp = unwrap_type(tp)
         origin = typing.get_origin(tp)
         if isinstance(tp, type) and issubclass(tp, BaseModel):
             field = tp.model_fields.get(str(part))
@@ -116,7 +116,7 @@ def model_at(root: type[BaseModel], loc: typing.Sequence[str | int]) -> type[Bas
             tp = typing.get_args(tp)[0]
         else:
             return None
-    tp = _unwrap(tp)
+    tp = unwrap_type(tp)
     return tp if isinstance(tp, type) and issubclass(tp, BaseModel) else None
 
 

@@ -1,0 +1,224 @@
+"""Hydra composition of a spec, and Hydra's errors turned into problems at the override or defaults entry.
+
+Uses Hydra's public compose API; the one private hook (capturing the defaults list Hydra merged, for positions) is
+optional and falls back to Hydra's ``compute_defaults_list``.
+"""
+
+from __future__ import annotations
+
+import re
+import typing
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel
+
+from .errors import Problem, SpecError, suggest, unknown_field_message, unwrap_type
+from .models import Spec
+from .provenance import display_name, parse_file
+
+
+def _hydra_dir(path: Path):  # type: ignore[no-untyped-def]
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    GlobalHydra.instance().clear()
+    return initialize_config_dir(config_dir=str(path.parent), version_base=None)
+
+
+def compose_spec_dict(path: str | Path, overrides: Sequence[str] = ()) -> dict:
+    """Resolve the spec's Hydra defaults and the overrides into one plain dict.
+
+    Raises `SpecError` naming the bad override (``reward=r9``, ``algorithm.stepsize=0.1``) or the defaults entry.
+    """
+    return compose_with_defaults(Path(path), overrides)[0]
+
+
+def compose_with_defaults(path: Path, overrides: Sequence[str]) -> tuple[dict, list[Any] | None]:
+    """`compose_spec_dict`, plus the defaults list Hydra merged (its ``ResultDefault`` entries, in merge order),
+    captured from the same composition so positions cost no second pass (None if this Hydra hides it)."""
+    from hydra import compose
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.errors import HydraException
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    path = path.resolve()
+    parsed = parse_overrides(overrides)
+    try:
+        with warnings.catch_warnings(), _hydra_dir(path):
+            warnings.simplefilter("ignore")  # Hydra's upgrade notes (missing _self_, ...) are not spec errors
+            captured = _capture_defaults(GlobalHydra.instance().config_loader())
+            cfg = compose(config_name=path.stem, overrides=list(overrides))
+        data = OmegaConf.to_container(cfg, resolve=True)
+    except (HydraException, OmegaConfBaseException) as exc:
+        raise SpecError(_compose_problems(exc, path, parsed)) from None
+    except Exception as exc:  # noqa: BLE001 - Hydra raises plain ValueErrors etc. for malformed defaults lists
+        raise SpecError(_compose_problems(exc, path, parsed)) from None
+    finally:
+        GlobalHydra.instance().clear()
+    if not isinstance(data, dict):
+        raise SpecError([Problem("the spec must be a mapping of fields", file=display_name(path), line=1, col=1)])
+    data.pop("hydra", None)
+    return data, (captured[-1] if captured else None)
+
+
+def _capture_defaults(loader: Any) -> list[list[Any]]:
+    """Record the defaults list the loader merges (Hydra 1.3 ``_compose_config_from_defaults_list``); the patch
+    lives on this loader instance only, which is discarded with the GlobalHydra it belongs to."""
+    captured: list[list[Any]] = []
+    original = getattr(loader, "_compose_config_from_defaults_list", None)
+    if original is None:
+        return captured
+
+    def recording(defaults: list[Any], repo: Any) -> Any:
+        captured.append(list(defaults))
+        return original(defaults=defaults, repo=repo)
+
+    loader._compose_config_from_defaults_list = recording
+    return captured
+
+
+def parse_overrides(overrides: Sequence[str]) -> list[Any]:
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    parser = OverridesParser.create()
+    out, problems = [], []
+    for text in overrides:
+        try:
+            out.extend(parser.parse_overrides([text]))
+        except HydraException as exc:
+            first = str(exc).splitlines()[1:2] or [str(exc)]
+            problems.append(Problem(f"not a KEY=VALUE override ({first[0].strip()})", override=text))
+    if problems:
+        raise SpecError(problems)
+    return out
+
+
+def _group_options(config_dir: Path, group: str) -> list[str]:
+    folder = config_dir / group
+    return sorted(p.stem for p in folder.glob("*.yaml")) if folder.is_dir() else []
+
+
+def _compose_problems(exc: Exception, path: Path, parsed: list[Any]) -> list[Problem]:
+    """Turn a Hydra composition error into problems at the override or the defaults entry responsible."""
+    text = str(exc)
+    config_dir = path.parent
+    missing = re.search(r"In '([^']+)': Could not (?:find|load) '([^']+)'", text) or re.search(
+        r"Could not (?:find|load) '([^']+)'", text
+    )
+    if missing:
+        parent, target = (missing.group(1), missing.group(2)) if missing.lastindex == 2 else (path.stem,
+                                                                                             missing.group(1))
+        group, _, option = target.rpartition("/")
+        options = _group_options(config_dir, group) if group else sorted(p.stem for p in config_dir.glob("*.yaml"))
+        what = f"no option '{option}' in config group '{group}'" if group else f"no spec named '{option}'"
+        message = f"{what}{suggest(option, options)} (available: {', '.join(options) or 'none'})"
+        for ov in parsed:
+            if ov.key_or_group == group and str(ov.value()) == option:
+                return [Problem(message, path=group, override=ov.input_line)]
+        return [_defaults_problem(config_dir / f"{parent}.yaml", group, option, message)]
+    could_not = re.search(r"Could not (?:override|append to config)[^']*'([^']+)'", text)
+    if could_not:
+        key = could_not.group(1)
+        for ov in parsed:
+            if ov.key_or_group != key:
+                continue
+            value = ov.input_line.split("=", 1)[-1]
+            if ov.is_add():
+                msg = f"'{key}' is already set; drop the '+' to change it"
+            elif (config_dir / key).is_dir():
+                options = ", ".join(_group_options(config_dir, key))
+                msg = (f"config group '{key}' is not in this spec's defaults list; add it with +{key}={value} "
+                       f"(options: {options})")
+            elif _known_path(tuple(key_parts(key))):
+                msg = f"this spec does not set '{key}' yet; add it with a leading '+': +{key}={value}"
+            else:
+                msg = unknown_field_message(Spec, _first_unknown(tuple(key_parts(key))))
+            return [Problem(msg, path=key, override=ov.input_line)]
+    first = next((line for line in text.splitlines() if line.strip()), type(exc).__name__)
+    in_file = re.search(r"In '([^']+)'", text)
+    file = config_dir / f"{in_file.group(1)}.yaml" if in_file else path
+    if "defaults" in text.lower() or isinstance(exc, ValueError | TypeError):
+        return [_defaults_problem(file if file.is_file() else path, "", "\0",
+                                  f"cannot compose the spec: {first}; expected a list of spec names, "
+                                  "{group: option} entries and _self_")]
+    return [Problem(f"cannot compose the spec: {first}", file=display_name(path), line=1, col=1)]
+
+
+def _defaults_problem(file: Path, group: str, option: str, message: str) -> Problem:
+    """Place a problem on the ``defaults:`` entry of ``file`` that names ``group`` (or, without a group, the
+    spec ``option``); on the ``defaults`` key itself when no entry matches."""
+    import yaml
+
+    name = display_name(file)
+    node, _ = parse_file(file) if file.is_file() else (None, [])
+    if isinstance(node, yaml.MappingNode):
+        for key, value in node.value:
+            if key.value != "defaults":
+                continue
+            for i, item in enumerate(value.value if isinstance(value, yaml.SequenceNode) else []):
+                if _entry_matches(item, group, option):
+                    m = item.start_mark
+                    return Problem(message, path=f"defaults[{i}]", file=name, line=m.line + 1, col=m.column + 1)
+            return Problem(message, path="defaults", file=name, line=key.start_mark.line + 1,
+                           col=key.start_mark.column + 1)
+    return Problem(message, path="defaults", file=name, line=1, col=1)
+
+
+def _entry_matches(item: Any, group: str, option: str) -> bool:
+    import yaml
+
+    if isinstance(item, yaml.ScalarNode):
+        return not group and str(item.value) == option
+    if isinstance(item, yaml.MappingNode) and group:
+        keys = [str(k.value).removeprefix("override ").strip().split("@")[0] for k, _ in item.value]
+        return group in keys
+    return False
+
+
+def defaults_list(path: Path, overrides: Sequence[str]) -> list[Any]:
+    """Hydra's defaults list computed on its own (when it could not be captured from the composition)."""
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.types import RunMode
+
+    try:
+        with warnings.catch_warnings(), _hydra_dir(path):
+            warnings.simplefilter("ignore")
+            loader = GlobalHydra.instance().config_loader()
+            return list(loader.compute_defaults_list(path.stem, list(overrides), RunMode.RUN).defaults)
+    except Exception:  # noqa: BLE001 - positions are best effort; compose already succeeded
+        return []
+    finally:
+        GlobalHydra.instance().clear()
+
+
+def _known_path(loc: tuple[str | int, ...]) -> bool:
+    """Whether ``loc`` names a field of the schema (any key below a free-form mapping such as joint_limits)."""
+    return len(_first_unknown(loc)) > len(loc)
+
+
+def _first_unknown(loc: tuple[str | int, ...]) -> tuple[str | int, ...]:
+    """``loc`` cut after its first part that is not a field (all of ``loc`` plus a sentinel if every part is)."""
+    tp: Any = Spec
+    for i, part in enumerate(loc):
+        tp = unwrap_type(tp)
+        origin = typing.get_origin(tp)
+        if isinstance(tp, type) and issubclass(tp, BaseModel):
+            if str(part) not in tp.model_fields:
+                return loc[: i + 1]
+            tp = tp.model_fields[str(part)].annotation
+        elif origin is dict:
+            tp = typing.get_args(tp)[1]
+        elif origin is list:
+            tp = typing.get_args(tp)[0]
+        else:
+            return loc[: i + 1]
+    return loc + ("",)
+
+
+def key_parts(key: str) -> list[str | int]:
+    return [int(p) if p.isdigit() else p for p in key.split(".")]
