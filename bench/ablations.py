@@ -102,31 +102,37 @@ def sim2real_eval(sweep: Path, out: Path, rollouts: int) -> list[dict]:
             for variant, variant_spec in (("sim (nominal)", nominal), ("held-out real variant", real)):
                 task = make_task(variant_spec, num_envs=rollouts)
                 try:
-                    ro = collect(task, policy, rollouts, spec.algorithm.horizon, seed=10_007 + run.seed,
-                                 deterministic=True, generator=torch.Generator().manual_seed(0))
+                    det = collect(task, policy, rollouts, spec.algorithm.horizon, seed=10_007 + run.seed,
+                                  deterministic=True, generator=torch.Generator().manual_seed(0))
+                    sto = collect(task, policy, rollouts, spec.algorithm.horizon, seed=20_011 + run.seed,
+                                  deterministic=False, generator=torch.Generator().manual_seed(1))
                 finally:
                     task.close()
                 rows.append({"strategy": label, "seed": run.seed, "variant": variant, "rollouts": rollouts,
-                             "success_rate": float(ro.success.mean()), "return_mean": float(ro.returns.mean()),
-                             "run": str(run.path)})
+                             "success_rate": float(det.success.mean()), "return_mean": float(det.returns.mean()),
+                             "stochastic_success_rate": float(sto.success.mean()),
+                             "stochastic_return_mean": float(sto.returns.mean()), "run": str(run.path)})
     _write_csv(out / "sim2real_success.csv", rows)
     plt = _plt()
     labels = list(dict.fromkeys(r["strategy"] for r in rows))
     variants = ("sim (nominal)", "held-out real variant")
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
     width = 0.38
-    for ax, key, scale, ylabel in ((axes[0], "success_rate", 100.0, "success rate (%), deterministic rollouts"),
-                                   (axes[1], "return_mean", 1.0, "mean episode return (deterministic)")):
+    panels = ((axes[0], "success_rate", 100.0, "success (%), deterministic policy"),
+              (axes[1], "stochastic_success_rate", 100.0, "success (%), stochastic policy"),
+              (axes[2], "return_mean", 1.0, "mean episode return, deterministic policy"))
+    for ax, key, scale, ylabel in panels:
         for k, variant in enumerate(variants):
             chosen = [[r[key] for r in rows if r["strategy"] == s and r["variant"] == variant] for s in labels]
             means = [scale * sum(v) / max(1, len(v)) for v in chosen]
             ax.bar([i + (k - 0.5) * width for i in range(len(labels))], means, width, label=variant)
         ax.set_xticks(range(len(labels)), labels)
         ax.set_ylabel(ylabel)
-        ax.set_xlabel("A: no randomization, B: PID gains + friction, C: B + previous action")
+        ax.set_xlabel("A: no randomization, B: PID + friction, C: B + prev. action", fontsize=8)
         ax.grid(axis="y", alpha=0.3)
         ax.legend(fontsize=8)
     axes[0].set_ylim(0, 105)
+    axes[1].set_ylim(0, 105)
     fig.suptitle(f"Transfer to a held-out simulator variant (kp x{REAL_VARIANT['kp']}, kd x{REAL_VARIANT['kd']}, "
                  f"friction x{REAL_VARIANT['friction']})", fontsize=10)
     fig.tight_layout()
