@@ -142,3 +142,16 @@ def test_previous_action_in_state_appends_last_action():
     a = np.random.default_rng(0).uniform(-1, 1, (2, task.action_size))
     obs = task.step(a).observation
     np.testing.assert_allclose(obs[:, -task.action_size:], a)
+
+
+def test_action_noise_perturbs_the_commanded_targets_within_bounds():
+    spec = load("valve_npg.yaml", "action.noise=0.1")
+    task = make_task(spec, 32)
+    task.reset(0)
+    task.step(np.zeros((32, task.action_size)))
+    lo, hi = task.info.robot.ctrl_range[:, 0], task.info.robot.ctrl_range[:, 1]
+    target = task._ctrl[:, task.act_ids]
+    mid = (lo + hi) / 2
+    deviation = np.abs(target - mid) / (hi - lo)  # fraction of the range
+    assert deviation.max() <= 0.1 + 1e-12 and deviation.max() > 0.05
+    assert np.all(task._last_action == 0.0)  # the policy's action is observed, not the noisy one
