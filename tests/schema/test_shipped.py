@@ -94,6 +94,9 @@ def test_json_schema_accepts_group_files_and_rejects_bad_values() -> None:
         validator = jsonschema.Draft202012Validator(spec_json_schema(editor=True, section=group))
         for option in (SPECS / group).glob("*.yaml"):
             assert list(validator.iter_errors(yaml.safe_load(option.read_text()))) == [], option
+    whole = jsonschema.Draft202012Validator(spec_json_schema(editor=True))  # @package _global_ files
+    for option in (SPECS / "sim2real").glob("*.yaml"):
+        assert list(whole.iter_errors(yaml.safe_load(option.read_text()))) == [], option
     strict = jsonschema.Draft202012Validator(spec_json_schema())
     good = compose_spec_dict(SPECS / "valve_npg.yaml")
     for key, bad in [("goal", {"angle": "180dg"}), ("evaluation", {"rollouts": 0}), ("extra_section", {}),
