@@ -16,13 +16,13 @@ def _fail(message: str, code: int = 1) -> None:
     raise typer.Exit(code)
 
 
-def _load(spec_path: Path, overrides: list[str]):
+def _load(spec_path: Path, overrides: list[str], require_demos: bool = True):
     from ..schema.loader import SpecError, load_spec
 
     if not spec_path.exists():
         _fail(f"{spec_path}: no such spec file", 2)
     try:
-        return load_spec(spec_path, overrides)
+        return load_spec(spec_path, overrides, require_demos=require_demos)
     except SpecError as error:
         _fail("\n".join(error.errors))
 
@@ -41,7 +41,7 @@ def generate(
     """
     from ..runtime.demos import DemoFileError, generate_demos, write_demos
 
-    loaded = _load(spec, overrides or [])
+    loaded = _load(spec, overrides or [], require_demos=False)  # the demos are what we are about to make
     try:
         episodes = generate_demos(loaded, n, seed=seed)
     except DemoFileError as error:
@@ -87,7 +87,7 @@ def record(
 
     Example: dexspec demos record specs/valve_hw.yaml --n 20 --out demos/valve_kinesthetic.mcap
     """
-    loaded = _load(spec, overrides or [])
+    loaded = _load(spec, overrides or [], require_demos=False)
     try:
         from ..compile.hardware.record import record_demos_interactive
     except ImportError:

@@ -91,8 +91,15 @@ def read_demos(path: Path) -> tuple[dict[str, Any], list[DemoEpisode]]:
     return meta, episodes
 
 
-def generate_demos(spec: Spec, n: int, seed: int = 0, max_attempts_factor: int = 4) -> list[DemoEpisode]:
-    """Roll the task's scripted controller from the spec's initial states; keep the first ``n`` successes."""
+def generate_demos(spec: Spec, n: int, seed: int = 0, execution_noise: float = 0.1,
+                   max_attempts_factor: int = 4) -> list[DemoEpisode]:
+    """Roll the task's scripted controller from the spec's initial states; keep the first ``n`` successes.
+
+    The executed action is the controller's plus Gaussian noise (std ``execution_noise``), and the recorded label is
+    the controller's own action: a person's demonstrations never repeat exactly, and twenty identical episodes
+    would teach behaviour cloning one trajectory with no idea how to recover from a small deviation (noise
+    injection in the style of DART).
+    """
     from ..compile import make_task
     from ..compile.scripted import make_scripted_controller
 
@@ -100,6 +107,7 @@ def generate_demos(spec: Spec, n: int, seed: int = 0, max_attempts_factor: int =
     task = make_task(spec, num_envs=n)
     controller = make_scripted_controller(spec)
     kept: list[DemoEpisode] = []
+    noise_rng = np.random.default_rng(seed)
     try:
         for attempt in range(max_attempts_factor):
             obs = task.reset(seed=seed * 7919 + attempt)
@@ -112,7 +120,8 @@ def generate_demos(spec: Spec, n: int, seed: int = 0, max_attempts_factor: int =
                 obs_buf[t] = obs
                 action = np.clip(controller.act(obs, t), -1.0, 1.0)
                 act_buf[t] = action
-                step = task.step(action)
+                executed = action + execution_noise * noise_rng.standard_normal(action.shape)
+                step = task.step(np.clip(executed, -1.0, 1.0))
                 obs, rew_buf[t], sig_buf[t] = step.observation, step.reward, step.success_signal
             success = task.episode_success(sig_buf)
             for i in np.flatnonzero(success):
