@@ -8,6 +8,7 @@ there is something to report, so a valid spec costs one Hydra compose and one py
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -62,6 +63,12 @@ def check_spec(path: str | Path, overrides: Sequence[str] = (), *, require_demos
         return CheckResult(None, [Problem("spec files must end in .yaml (Hydra config names)", file=name,
                                           line=1, col=1, severity="usage")])
     path = path.resolve()
+    group_of = _group_file_of(path)
+    if group_of:
+        return CheckResult(None, [Problem(
+            f"this is an option of the config group '{path.parent.name}', not a spec; check it through a spec that "
+            f"uses the group: dexspec validate {display_name(group_of)} {path.parent.name}={path.stem}",
+            file=name, line=0, col=0)])
     problems = _syntax_problems(path, overrides)
     if problems:
         return CheckResult(None, problems)
@@ -87,6 +94,20 @@ def check_spec(path: str | Path, overrides: Sequence[str] = (), *, require_demos
     if demos and not Path(demos).is_absolute():
         spec.algorithm.dapg.demos = str((path.parent / demos).resolve())
     return CheckResult(None if any(p.severity == "error" for p in problems) else spec, problems)
+
+
+def _group_file_of(path: Path) -> Path | None:
+    """A spec one folder up whose defaults list names ``path``'s folder as a config group (``- reward: ...``),
+    i.e. ``path`` is a group option such as specs/reward/r1.yaml rather than a spec."""
+    group = path.parent.name
+    for candidate in sorted(path.parent.parent.glob("*.yaml")):
+        try:
+            text = candidate.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError):
+            continue
+        if re.search(rf"^\s*-\s*(override\s+)?{re.escape(group)}(@\S+)?\s*:", text, re.M):
+            return candidate
+    return None
 
 
 def _is_usage(result: CheckResult) -> bool:

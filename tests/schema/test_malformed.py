@@ -214,3 +214,10 @@ def test_error_below_an_added_key_points_at_the_override(spec_dir) -> None:
     errors = spec_dir.problems("door_npg.yaml", ("+robot.joint_limits.f0_base=[-1,1]",))
     assert [(e.where, e.path) for e in errors] == [
         ("override '+robot.joint_limits.f0_base=[-1,1]'", "robot.joint_limits.f0_base")]
+
+
+def test_a_config_group_file_is_not_validated_as_a_spec(spec_dir) -> None:
+    errors = spec_dir.problems("reward/r1.yaml")
+    assert [(e.file, e.line) for e in errors] == [("reward/r1.yaml", 0)]
+    assert "option of the config group 'reward', not a spec" in errors[0].message
+    assert "reward=r1" in errors[0].message
