@@ -108,6 +108,9 @@ def spec_at_revision(path: Path, rev: str) -> dict:
 
             raise RunFolderError([replace(p, file=at_rev(p.file), message=at_rev(p.message) or "")
                                   for p in exc.items]) from None
+        demos = spec.algorithm.dapg.demos
+        if demos and demos.startswith(str(Path(tmp).resolve())):  # the same file's path in the working tree
+            spec.algorithm.dapg.demos = str(top / Path(demos).relative_to(Path(tmp).resolve()))
     return spec_dump(spec)
 
 
