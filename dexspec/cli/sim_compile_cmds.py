@@ -112,7 +112,10 @@ def render_cmd(
 
     try:
         if policy == "scripted":
-            act = scripted_policy(spec)
+            try:
+                act = scripted_policy(spec)
+            except ValueError as err:
+                raise ValueError(f"{err} (try --policy random)") from None
         else:
             act = random_policy(len(ROBOTS[spec.robot.type].joints), spec.seed if seed is None else seed)
         result = render_episode(spec, act, out, steps=steps, seed=seed, width=width, height=height, camera=camera)

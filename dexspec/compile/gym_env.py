@@ -74,10 +74,12 @@ class DexspecGymEnv(gym.Env):
             return None
         import mujoco
 
+        from .render import default_camera
+
         physics = self.env.physics
         if self._renderer is None:
             self._renderer = mujoco.Renderer(physics.model.ptr, *self._size)
-        self._renderer.update_scene(physics.data.ptr, camera="front")
+        self._renderer.update_scene(physics.data.ptr, camera=default_camera(physics.model.ptr))
         return self._renderer.render()
 
     def close(self) -> None:

@@ -155,3 +155,37 @@ def test_thousand_random_steps_without_nan_or_warnings(door_spec):
         result = task.step(rng.uniform(-1, 1, size=(2, task.action_size)))
         assert np.all(np.isfinite(result.observation)) and np.all(np.isfinite(result.reward))
     assert task.warnings == 0
+
+
+@pytest.mark.parametrize("kp_scale, kd_scale", [(1.0, 1.0), (0.7, 1.3), (1.3, 0.7)])
+def test_wrist_servo_moves_smoothly_without_chatter(door_spec, kp_scale, kd_scale):
+    """A step of the wrist set-point gives a smooth, monotone approach, also with randomized gains."""
+    info = build(door_spec)
+    m = compile_model(info)
+    wid = m.actuator("robot/wrist_x").id
+    m.actuator_gainprm[wid, 0] *= kp_scale
+    m.actuator_biasprm[wid, 1] *= kp_scale
+    m.actuator_biasprm[wid, 2] *= kd_scale
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    d.ctrl[wid] = 0.2
+    wrist = m.site(info.sites["wrist"]).id
+    xs, forces = [], []
+    for _ in range(300):
+        mujoco.mj_step(m, d)
+        xs.append(d.site_xpos[wrist][0])
+        forces.append(d.actuator_force[wid])
+    flips = np.sum(np.diff(np.sign(np.diff(xs))) != 0)
+    assert flips <= 4, flips  # at most a small overshoot, no bang-bang
+    assert np.sum(np.abs(np.diff(forces)) > 100) == 0  # never jumps between the force limits
+    assert abs(xs[-1] - 0.2) < 0.005
+
+
+def test_scripted_pull_is_robust_to_randomized_gains_and_friction():
+    spec = load("door_npg.yaml", "+randomization.kp=[0.7,1.3]", "+randomization.kd=[0.7,1.3]",
+                "+randomization.friction=[0.7,1.3]")
+    controller = make_scripted_controller(spec)
+    controller.reset(3)
+    task, signals, angles, _ = _episode(spec, controller.act, n=8, seed=3)
+    assert np.ptp(task.physics_parameters["kp"]) > 0.2  # the envs really differ
+    assert np.all(task.episode_success(signals)), np.degrees(angles.max(axis=0))

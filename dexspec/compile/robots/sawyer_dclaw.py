@@ -38,6 +38,9 @@ WRIST_MAX_FORCE = 80.0  # N
 WRIST_MAX_SPEED = 0.5  # m/s
 ARM_DAMPING = 0.5  # N m s / rad, arm joints
 ARM_ARMATURE = 0.02  # kg m^2, reflected rotor inertia of the arm's gearboxes
+# kg: reflected inertia of the arm's drives along the set-point axis. A light carriage under the servo's damping
+# (kd * dt / m >> 1) chatters between the force limits; with ~1 kg the servo sees the arm's own inertia scale.
+CARRIAGE_INERTIA = 1.0
 IK_DEGREE = 4  # MuJoCo joint equalities take up to quartic polynomials
 
 
@@ -89,10 +92,10 @@ def build(spec) -> RobotParts:
            pos=(SHOULDER[0], 0, SHOULDER[2] / 2), rgba=dark, contype=0, conaffinity=0)
     wb.add("site", name="arm_ref", pos=(0, 0, 0), size=(0.005,), rgba=(0, 0, 0, 0))
 
-    # The set-point carriage of the arm controller: massless, no geometry, carries nothing.
+    # The set-point carriage of the arm controller: no geometry, carries nothing; its armature stands for the drives.
     carriage = wb.add("body", name="wrist_setpoint", pos=(0, 0, 0))
     carriage.add("joint", name="wrist_x", type="slide", axis=(1, 0, 0), range=(phys.low, phys.high),
-                 limited=True, ref=x0, armature=0.05, damping=0.0)
+                 limited=True, ref=x0, armature=CARRIAGE_INERTIA, damping=0.0)
     carriage.add("inertial", pos=(0, 0, 0), mass=1e-3, diaginertia=(1e-6, 1e-6, 1e-6))
 
     # The arm, written in its default pose (joint refs = the IK of DEFAULT_X), links along each body's +x.
