@@ -87,7 +87,13 @@ def _success(spec: Spec) -> Iterator[Issue]:
         if s.min_fraction <= 0:
             yield Issue(("success", "min_fraction"), "must be > 0 for criterion fraction_below (0 makes every "
                         "episode a success); the paper uses 0.2")
-    elif "min_fraction" in s.model_fields_set:
+    pairs = {("any_above", "object_angle_error"): "far from the goal",
+             ("fraction_below", "object_opening"): "the object has barely moved"}
+    if (s.criterion, s.signal) in pairs:
+        yield Issue(("success", "criterion"), f"{s.criterion} on {s.signal} counts an episode as a success when "
+                    f"{pairs[s.criterion, s.signal]}; expected fraction_below with object_angle_error (valve, box) "
+                    "or any_above with object_opening (door)", severity="warning")
+    if s.criterion == "any_above" and "min_fraction" in s.model_fields_set:
         yield Issue(("success", "min_fraction"), "is only used by criterion fraction_below; remove it or set "
                     "success.criterion: fraction_below", severity="warning")
 

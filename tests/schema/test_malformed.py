@@ -221,3 +221,10 @@ def test_a_config_group_file_is_not_validated_as_a_spec(spec_dir) -> None:
     assert [(e.file, e.line) for e in errors] == [("reward/r1.yaml", 0)]
     assert "option of the config group 'reward', not a spec" in errors[0].message
     assert "reward=r1" in errors[0].message
+
+
+def test_odd_success_criterion_is_a_warning(spec_dir) -> None:
+    spec_dir.write("odd.yaml", HEAD + "success:\n  criterion: any_above\n")
+    problems = spec_dir.problems("odd.yaml")
+    assert [(p.severity, p.line, p.path) for p in problems] == [("warning", 6, "success.criterion")]
+    assert "far from the goal" in problems[0].message
