@@ -105,7 +105,8 @@ class SpecTask(composer.Task):
         frame.pos, frame.quat = obj.attach_pos, obj.attach_quat
         frame = self._arena.attach(self.robot)
         frame.pos, frame.quat = robot.attach_pos, robot.attach_quat
-        timestep, self.frame_skip = timing(spec.robot.control_rate, min(DEFAULT_MAX_TIMESTEP, obj.max_timestep))
+        limit = min(DEFAULT_MAX_TIMESTEP, getattr(robot, "max_timestep", DEFAULT_MAX_TIMESTEP), obj.max_timestep)
+        timestep, self.frame_skip = timing(spec.robot.control_rate, limit)
         self.set_timesteps(control_timestep=timestep * self.frame_skip, physics_timestep=timestep)
         self.info = ModelInfo(
             root=self._arena.mjcf_model, robot=robot, object=obj, timestep=timestep, frame_skip=self.frame_skip,

@@ -60,7 +60,10 @@ def test_info_prints_sizes_rates_and_frame_skip():
     assert data["timestep_s"] * data["frame_skip"] == pytest.approx(0.1)
     text = runner.invoke(app, ["compile", str(SPECS / "valve_npg.yaml"), "robot.control_rate=40Hz", "--info"])
     assert text.exit_code == 0
-    assert "40 Hz" in text.output and "frame skip 5" in text.output and "observation     20" in text.output
+    fast = SimVectorTask(load("valve_npg.yaml", "robot.control_rate=40Hz"), num_envs=1, num_threads=1)
+    assert fast.control_period == pytest.approx(0.025)
+    assert "40 Hz" in text.output and f"frame skip {fast.frame_skip}\n" in text.output
+    assert "observation     20" in text.output
 
 
 def test_bad_spec_and_missing_file_are_clear_errors(tmp_path: Path):
