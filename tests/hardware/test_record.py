@@ -84,3 +84,21 @@ def test_reset_that_cannot_reach_its_pose_stops_and_asks_a_person():
         assert not any(emu.torque_enabled().values())
     finally:
         task.close()
+
+
+def test_demos_record_cli_with_keyboard_input(tmp_path):
+    from typer.testing import CliRunner
+
+    from dexspec.cli import app
+
+    out = tmp_path / "kinesthetic.mcap"
+    from hardware_helpers import SPECS
+
+    result = CliRunner().invoke(app, [
+        "demos", "record", str(SPECS / "valve_npg.yaml"), "backend=hardware", "+hardware.port=emulator://first_order",
+        "robot.control_rate=20Hz", "--n", "2", "--out", str(out),
+    ], input="\n\nq\n")  # start demo 1, stop it, quit before demo 2
+    assert result.exit_code == 0, result.output
+    assert "wrote 1 demos" in result.output
+    meta, demos = read_demos(out)
+    assert meta["n_demos"] == 1 and len(demos) == 1

@@ -123,3 +123,61 @@ def test_watchdog_cuts_torque_within_one_control_period():
         assert not any(emu.torque_enabled().values())
     finally:
         task.close()
+
+
+class _FakeBus:
+    """Just enough of DynamixelBus for the safety layer: records goals and emergency stops."""
+
+    ids = [10, 11, 12, 20, 21, 22, 30, 31, 32]
+    failing_since = None
+
+    def __init__(self):
+        self.goals: list[np.ndarray] = []
+        self.stopped = 0
+
+    def write_goals(self, q):
+        self.goals.append(np.array(q))
+
+    def torque_off_all(self):
+        self.stopped += 1
+
+
+def _reading(q, current_ma):
+    from dexspec.compile.hardware.bus import Reading
+
+    n = len(q)
+    return Reading(0.0, np.array(q, float), np.zeros(n), np.full(n, float(current_ma)), np.full(n, 35.0), 0.0, [])
+
+
+def test_over_current_backs_off_then_stops_when_sustained():
+    from dexspec.compile.hardware.safety import BACKOFF_RAD, SafetyLayer
+
+    spec = hw_spec()  # 10 Hz: one second of over-current = 10 readings
+    bus = _FakeBus()
+    safety = SafetyLayer(spec, bus)
+    safety.sync_to(np.zeros(9))
+    blocked = np.zeros(9)  # the finger is stuck against the valve at 0 rad
+    safety.check(_reading(blocked, 500.0))
+    safety.command(np.full(9, 1.0))
+    assert np.allclose(bus.goals[-1], 0.4)  # normal: rate-limited towards the target
+    safety.check(_reading(blocked, 2000.0))  # pushing at stall current
+    safety.command(np.full(9, 1.0))
+    assert np.all(bus.goals[-1] <= BACKOFF_RAD + 1e-12)  # backed off to just past where it is stuck
+    for _ in range(8):
+        safety.check(_reading(blocked, 2000.0))
+    assert bus.stopped == 0
+    with pytest.raises(SafetyStop, match="servo 10: 2000 mA > max_current_ma 1200"):
+        safety.check(_reading(blocked, 2000.0))
+    assert bus.stopped == 1
+
+
+def test_temperature_over_threshold_stops_at_once():
+    from dexspec.compile.hardware.safety import SafetyLayer
+
+    bus = _FakeBus()
+    safety = SafetyLayer(hw_spec("+hardware.safety.max_temperature_c=60"), bus)
+    r = _reading(np.zeros(9), 100.0)
+    r.temperatures_c[4] = 61.0
+    with pytest.raises(SafetyStop, match="servo 21: 61 C > max_temperature_c 60"):
+        safety.check(r)
+    assert bus.stopped == 1

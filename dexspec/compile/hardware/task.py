@@ -231,9 +231,38 @@ class HardwareTask:
         return obs
 
 
+_OPEN: dict[str, list] = {}  # hardware.port -> [task, users]: one robot is one task, however often it is asked for
+
+
 def build_hardware_task(spec: object) -> HardwareTask:
-    """`make_task`'s entry for ``backend: hardware``; raises `BusError`/`SafetyStop` with the reason."""
-    return HardwareTask(spec)
+    """`make_task`'s entry for ``backend: hardware``; raises `BusError`/`SafetyStop` with the reason.
+
+    The runtime asks for a training and an evaluation task; on hardware both must be the same robot (one port, one
+    emulator), so while a task for ``spec.hardware.port`` is open, asking again returns it, and it really closes
+    when every user has closed it.
+    """
+    port = spec.hardware.port if spec.hardware is not None else ""
+    if port in _OPEN:
+        entry = _OPEN[port]
+        if entry[0].spec.model_dump() != spec.model_dump():
+            raise BusError(f"hardware.port {port} is already in use by a task of another spec")
+        entry[1] += 1
+        return entry[0]
+    task = HardwareTask(spec)
+    _OPEN[port] = [task, 1]
+    original_close = task.close
+
+    def close() -> None:
+        entry = _OPEN.get(port)
+        if entry is not None and entry[0] is task:
+            entry[1] -= 1
+            if entry[1] > 0:
+                return
+            del _OPEN[port]
+        original_close()
+
+    task.close = close  # type: ignore[method-assign]
+    return task
 
 
 __all__ = ["HardwareTask", "build_hardware_task", "SafetyStop", "BusError"]
