@@ -99,6 +99,6 @@ def build(spec: object) -> ObjectParts:
         sites={"handle": HANDLE_SITE},
         attach_pos=ATTACH_POS,
         option={},
-        max_timestep=0.005,
+        max_timestep=0.005,  # the hook on the sprung handle degrades at 10 ms (measured: 17/24 randomized pulls)
         angle_range=(0.0, OPEN_LIMIT),
     )
