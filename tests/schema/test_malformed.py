@@ -226,5 +226,10 @@ def test_a_config_group_file_is_not_validated_as_a_spec(spec_dir) -> None:
 def test_odd_success_criterion_is_a_warning(spec_dir) -> None:
     spec_dir.write("odd.yaml", HEAD + "success:\n  criterion: any_above\n")
     problems = spec_dir.problems("odd.yaml")
-    assert [(p.severity, p.line, p.path) for p in problems] == [("warning", 6, "success.criterion")]
+    lines = (spec_dir.root / "valve_npg.yaml").read_text().splitlines()
+    line = next(i for i, text in enumerate(lines, 1) if "min_fraction" in text)
+    assert [(p.severity, p.file, p.line, p.path) for p in problems] == [
+        ("warning", "odd.yaml", 6, "success.criterion"),
+        ("warning", "valve_npg.yaml", line, "success.min_fraction"),  # inherited, unused by any_above
+    ]
     assert "far from the goal" in problems[0].message
