@@ -5,8 +5,9 @@ controller keeps the wrist at a fixed height with the hand level. We model exact
 arm in the robot's x-z plane with a shoulder, an elbow and a wrist pitch joint (real hinges, real link masses, gravity
 compensated like the Sawyer's own controller does), carrying the claw with its fingers pointing along +x.
 
-The commanded coordinate ``wrist_x`` is the arm controller's Cartesian set-point axis: a slide joint of a massless
-carriage that carries nothing, driven by a position servo. The arm joints follow it through joint equality
+The commanded coordinate ``wrist_x`` is the arm controller's Cartesian set-point axis: a slide joint of a carriage
+without geometry that carries nothing (its armature stands for the arm drives' reflected inertia), driven by a
+position servo. The arm joints follow it through joint equality
 constraints whose polynomials are the arm's analytic inverse kinematics (shoulder = IK(x), elbow = -2 shoulder,
 wrist = shoulder for two equal links: the wrist stays at the shoulder's height, the hand level), so the servo's force
 moves the arm's links and the arm moves the hand; the hand is never moved by a slide. The IK polynomial is fitted to
