@@ -42,7 +42,7 @@ def run_sweep(study: str, args: argparse.Namespace, workdir: Path) -> Path:
                f"seed={','.join(str(s) for s in args.seeds)}", "hydra/launcher=joblib",
                f"hydra.launcher.n_jobs={args.jobs}", f"algorithm.iterations={args.iterations}",
                f"algorithm.trajectories_per_iter={args.trajectories}", f"evaluation.rollouts={args.rollouts}",
-               "--quiet"]
+               *args.extra, "--quiet"]
     print("$ dexspec", " ".join(command[3:]), flush=True)
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     start = time.perf_counter()
@@ -178,6 +178,7 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=3, help="joblib processes")
     parser.add_argument("--workdir", type=Path, default=Path("/tmp/dexspec-ablations"))
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "results")
+    parser.add_argument("--extra", nargs="*", default=[], help="more overrides: evaluation.stop_when_trained=false")
     parser.add_argument("--reuse", type=Path, default=None, help="an existing sweep folder: report/evaluate only")
     parser.add_argument("--eval-rollouts", type=int, default=30, help="sim2real evaluation rollouts per policy")
     args = parser.parse_args()
