@@ -2,9 +2,9 @@
 
 The episode runs in the composer environment (the same terms and physics as the batched task, one simulation whose
 ``MjData`` a ``mujoco.Renderer`` can draw), one frame after every control step, so a video of N steps has N frames
-at the control rate. Shadows and reflections are off (about 5 ms a 640x480 frame on a GPU; 40-75 ms with Mesa's
-llvmpipe software renderer on a loaded 2-core machine). Rendering needs an OpenGL
-backend: on a headless machine ``MUJOCO_GL=egl`` must be set before MuJoCo is first imported (the CLI does this).
+at the control rate. Shadows and reflections are off (measured 40-75 ms a 640x480 frame with Mesa's llvmpipe
+software renderer on a loaded 2-core machine; a GPU EGL context should be several times faster). Rendering needs an
+OpenGL backend: on a headless machine ``MUJOCO_GL=egl`` must be set before MuJoCo is first imported (the CLI does).
 Videos are encoded with imageio-ffmpeg's bundled ffmpeg (H.264, yuv420p, plays everywhere).
 
 ``act_fn(observation, t) -> action`` receives the flat observation of one environment (the batched task's layout)
