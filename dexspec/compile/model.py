@@ -39,7 +39,7 @@ OBJECT_BUILDERS: dict[str, str] = {
 
 ROBOT_PREFIX = "robot/"
 OBJECT_PREFIX = "object/"
-DEFAULT_MAX_TIMESTEP = 0.005  # seconds; the largest physics step the contacts of our models are stable at
+DEFAULT_MAX_TIMESTEP = 0.01  # seconds; the largest physics step the contacts of our models are stable at
 
 
 class ModelBuildError(RuntimeError):
@@ -120,7 +120,8 @@ def build(spec: Spec) -> ModelInfo:
     obj_frame.pos, obj_frame.quat = obj.attach_pos, obj.attach_quat
     robot_frame = root.attach(robot.mjcf_root)
     robot_frame.pos, robot_frame.quat = robot.attach_pos, robot.attach_quat
-    timestep, frame_skip = timing(spec.robot.control_rate, min(DEFAULT_MAX_TIMESTEP, obj.max_timestep))
+    max_dt = min(DEFAULT_MAX_TIMESTEP, robot.max_timestep, obj.max_timestep)
+    timestep, frame_skip = timing(spec.robot.control_rate, max_dt)
     root.option.timestep = timestep
     sites = {role: ROBOT_PREFIX + name for role, name in robot.sites.items()}
     sites.update({role: OBJECT_PREFIX + name for role, name in obj.sites.items()})

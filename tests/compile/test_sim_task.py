@@ -51,7 +51,7 @@ def _trajectory(task, seed: int, steps: int = 15) -> np.ndarray:
 
 
 def test_same_seed_same_trajectory_and_another_seed_differs():
-    spec = load("valve_dapg_wide.yaml", "sim2real=B", "observation.noise=0.02")
+    spec = load("valve_npg.yaml", "sim2real=B", "observation.noise=0.02", "object.initial_angle=[-45deg,45deg]")
     a = _trajectory(make_task(spec, 3), seed=7)
     task = make_task(spec, 3, num_threads=1)
     b = _trajectory(task, seed=7)

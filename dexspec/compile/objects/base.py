@@ -36,5 +36,5 @@ class ObjectParts:
     attach_pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
     attach_quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
     option: dict[str, str] = field(default_factory=dict)  # <option> attributes the object requires
-    max_timestep: float = 0.005  # seconds
+    max_timestep: float = 0.01  # seconds
     angle_range: tuple[float, float] = (-3.5, 3.5)  # plausible range of the angle, for observation noise scaling

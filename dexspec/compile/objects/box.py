@@ -13,6 +13,7 @@ AXIS_HEIGHT = 0.045  # m above the floor
 HALF_SIZE = (0.08, 0.03, 0.02)  # long axis x, width y, height z
 DAMPING = 0.02
 FRICTIONLOSS = 0.003
+MAX_TIMESTEP = 0.005  # s: rolling over the corners needs finer contact resolution than the valve
 
 
 def build(spec):
@@ -34,4 +35,5 @@ def build(spec):
     body.add("geom", name="axle", type="cylinder", size=(0.006, HALF_SIZE[0] + 0.03), euler=(0, math.pi / 2, 0),
              rgba=(0.6, 0.6, 0.6, 1), contype=0, conaffinity=0, mass=0.005)
     body.add("site", name="top", pos=(0, 0, HALF_SIZE[2]), size=(0.005,), rgba=(1, 0, 0, 1))
-    return ObjectParts(mjcf_root=root, joint=HINGE, sites={"top": "top"}, angle_range=(-math.pi, 2 * math.pi))
+    return ObjectParts(mjcf_root=root, joint=HINGE, sites={"top": "top"}, angle_range=(-math.pi, 2 * math.pi),
+                       max_timestep=MAX_TIMESTEP)

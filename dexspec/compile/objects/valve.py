@@ -45,7 +45,7 @@ def build(spec):
               mass=0.02, contype=0, conaffinity=0)
     rotor.add("site", name="marker", pos=(HUB_RADIUS, 0, SPOKE_HALF_HEIGHT), size=(0.005,), rgba=(1, 0, 0, 1))
     option: dict[str, str] = {}
-    max_timestep = 0.005
+    max_timestep = 0.01  # s: fingertip-fin contacts penetrate < 0.2 mm at this step
     if spec.object.material == "foam":
         from .foam import add_foam_spokes
 

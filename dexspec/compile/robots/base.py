@@ -51,6 +51,7 @@ class RobotParts:
     sites: dict[str, str] = field(default_factory=dict)  # role ("wrist") -> unprefixed site name
     attach_pos: tuple[float, float, float] = (0.0, 0.0, 0.0)  # robot root frame in the world
     attach_quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    max_timestep: float = 0.01  # s: the largest physics step the robot's servos and contacts are stable at
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
