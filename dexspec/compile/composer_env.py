@@ -60,12 +60,41 @@ class ArenaEntity(_PartEntity):
     """Floor, light and camera (``model._arena``)."""
 
 
+class RobotObservables(composer.Observables):
+    """Raw robot features for users (disabled: the task's observation is the spec's terms)."""
+
+    @composer.observable
+    def joint_positions(self):
+        return observable.MJCFFeature("qpos", self._entity.commanded_joints)
+
+    @composer.observable
+    def joint_velocities(self):
+        return observable.MJCFFeature("qvel", self._entity.commanded_joints)
+
+    @composer.observable
+    def fingertip_positions(self):
+        return observable.MJCFFeature("xpos", self._entity.fingertips)
+
+
+class ObjectObservables(composer.Observables):
+    """The object's sensing-servo angle as a raw feature (disabled by default)."""
+
+    @composer.observable
+    def hinge_angle(self):
+        return observable.MJCFFeature("qpos", self._entity.hinge)
+
+
 class RobotEntity(_PartEntity):
     """The robot of the spec; ``parts`` keeps the builder's names, ranges and gains."""
 
     def _build(self, parts: RobotParts) -> None:  # type: ignore[override]
         super()._build(parts.mjcf_root, "robot")
         self.parts = parts
+        self.commanded_joints = [self._mjcf_root.find("joint", j) for j in parts.joint_names]
+        self.fingertips = [self._mjcf_root.find("site", s) for s in parts.fingertip_sites]
+
+    def _build_observables(self) -> RobotObservables:
+        return RobotObservables(self)
 
 
 class ObjectEntity(_PartEntity):
@@ -74,6 +103,10 @@ class ObjectEntity(_PartEntity):
     def _build(self, parts: ObjectParts) -> None:  # type: ignore[override]
         super()._build(parts.mjcf_root, "object")
         self.parts = parts
+        self.hinge = self._mjcf_root.find("joint", parts.joint)
+
+    def _build_observables(self) -> ObjectObservables:
+        return ObjectObservables(self)
 
 
 class _OneModel:

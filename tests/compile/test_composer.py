@@ -94,3 +94,14 @@ def test_observables_are_the_spec_terms_in_order():
     ts = env.reset()
     assert list(ts.observation) == list(spec.observation.names)
     assert ts.observation["arm_position"].shape == (3,)
+
+
+def test_entity_observables_agree_with_the_spec_terms():
+    spec = load("door_npg.yaml")
+    env = build_env(spec)
+    env.task.robot.observables.joint_positions.enabled = True
+    env.task.object.observables.hinge_angle.enabled = True
+    env.reset()
+    ts = env.step(np.full(env.action_spec().shape, 0.3))
+    np.testing.assert_allclose(ts.observation["robot/joint_positions"], ts.observation["joint_angles"])
+    np.testing.assert_allclose(ts.observation["object/hinge_angle"], ts.observation["object_angle"])
