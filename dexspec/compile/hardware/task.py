@@ -41,7 +41,8 @@ def start_port(spec: object) -> tuple[str, float | None, object | None]:
     port = spec.hardware.port
     if not is_emulator_port(port):
         return port, None, None
-    from .emulator import Emulator, parse_emulator_url
+    from .emulator import Emulator
+    from .faults import parse_emulator_url
 
     plant, faults = parse_emulator_url(port)
     emu = Emulator(spec, plant=plant, faults=faults, seed=spec.seed, q0=start_pose(spec))
