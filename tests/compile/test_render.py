@@ -90,3 +90,18 @@ def test_bad_options_are_usage_errors(tmp_path: Path):
     assert result.returncode == 2 and "--policy" in result.stderr
     result = _dexspec("render", str(SPECS / "door_npg.yaml"), "--out", str(tmp_path / "x.mp4"), "--width", "100")
     assert result.returncode == 2 and "multiples of 16" in result.stderr
+
+
+def test_gym_env_renders_rgb_arrays():
+    code = f"""
+from dexspec.schema.loader import load_spec
+from dexspec.compile import gym_env
+env = gym_env(load_spec({str(SPECS / "door_npg.yaml")!r}), render_mode="rgb_array")
+env.reset(seed=0)
+frame = env.render()
+assert frame.shape == (240, 320, 3) and frame.std() > 5, (frame.shape, frame.std())
+env.close()
+print("ok")
+"""
+    result = subprocess.run([sys.executable, "-c", code], env=ENV, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
