@@ -43,7 +43,7 @@ def compose_with_defaults(path: Path, overrides: Sequence[str]) -> tuple[dict, l
     from hydra.core.global_hydra import GlobalHydra
     from hydra.errors import HydraException
     from omegaconf import OmegaConf
-    from omegaconf.errors import OmegaConfBaseException
+    from omegaconf.errors import InterpolationResolutionError, OmegaConfBaseException
 
     path = path.resolve()
     parsed = parse_overrides(overrides)
@@ -52,7 +52,14 @@ def compose_with_defaults(path: Path, overrides: Sequence[str]) -> tuple[dict, l
             warnings.simplefilter("ignore")  # Hydra's upgrade notes (missing _self_, ...) are not spec errors
             captured = _capture_defaults(GlobalHydra.instance().config_loader())
             cfg = compose(config_name=path.stem, overrides=list(overrides))
-        data = OmegaConf.to_container(cfg, resolve=True)
+        try:
+            data = OmegaConf.to_container(cfg, resolve=True)
+        except InterpolationResolutionError as exc:
+            key = str(getattr(exc, "full_key", "") or "")
+            msg = str(getattr(exc, "msg", "") or exc).splitlines()[0]
+            raise ValueAtKeyError(tuple(key_parts(key)), f"cannot resolve the interpolation: {msg}") from None
+    except ValueAtKeyError:
+        raise
     except (HydraException, OmegaConfBaseException) as exc:
         raise SpecError(_compose_problems(exc, path, parsed)) from None
     except Exception as exc:  # noqa: BLE001 - Hydra raises plain ValueErrors etc. for malformed defaults lists
@@ -63,6 +70,14 @@ def compose_with_defaults(path: Path, overrides: Sequence[str]) -> tuple[dict, l
         raise SpecError([Problem("the spec must be a mapping of fields", file=display_name(path), line=1, col=1)])
     data.pop("hydra", None)
     return data, (captured[-1] if captured else None)
+
+
+class ValueAtKeyError(Exception):
+    """Composition failed at one value (an unresolvable ``${...}``); the loader places it at the value's line."""
+
+    def __init__(self, loc: tuple[str | int, ...], message: str):
+        super().__init__(message)
+        self.loc, self.message = loc, message
 
 
 def _capture_defaults(loader: Any) -> list[list[Any]]:

@@ -16,7 +16,14 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from .compose import compose_spec_dict, compose_with_defaults, defaults_list, key_parts, parse_overrides
+from .compose import (
+    ValueAtKeyError,
+    compose_spec_dict,
+    compose_with_defaults,
+    defaults_list,
+    key_parts,
+    parse_overrides,
+)
 from .errors import Problem, SpecError, describe, strip_union_tags
 from .models import Spec
 from .provenance import SourceMap, display_name, node_sources, parse_file
@@ -57,6 +64,9 @@ def check_spec(path: str | Path, overrides: Sequence[str] = (), *, require_demos
     """Like `load_spec` but returns problems (errors and warnings) instead of raising."""
     path = Path(path)
     name = display_name(path)
+    if path.is_dir():
+        return CheckResult(None, [Problem("is a folder; expected a spec file (.yaml)", file=name, line=0, col=0,
+                                          severity="usage")])
     if not path.is_file():
         return CheckResult(None, [Problem("no such spec file", file=name, line=0, col=0, severity="usage")])
     if path.suffix != ".yaml":
@@ -76,6 +86,8 @@ def check_spec(path: str | Path, overrides: Sequence[str] = (), *, require_demos
         data, defaults = compose_with_defaults(path, overrides)
     except SpecError as exc:
         return CheckResult(None, exc.items)
+    except ValueAtKeyError as exc:
+        return CheckResult(None, [build_source_map(path, overrides).problem(exc.loc, exc.message)])
     try:
         spec = Spec.model_validate(data)
     except ValidationError as exc:

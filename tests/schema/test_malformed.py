@@ -85,6 +85,8 @@ CASES = [
     ("override-unknown-key", "", ("algorithm.stepsize=0.1",), "override 'algorithm.stepsize=0.1'",
      "algorithm.stepsize", "did you mean 'step_size'?", 1),
     ("override-not-key-value", "", ("reward",), "override 'reward'", "", "not a KEY=VALUE override", 1),
+    ("unresolvable-interpolation", "description: ${nope}\n", (), "bad.yaml:5:14", "description",
+     "cannot resolve the interpolation: Interpolation key 'nope' not found", 1),
     ("override-zero-rollouts", "", ("evaluation.rollouts=0",), "override 'evaluation.rollouts=0'",
      "evaluation.rollouts", "must be >= 1", 1),
 ]
@@ -233,3 +235,8 @@ def test_odd_success_criterion_is_a_warning(spec_dir) -> None:
         ("warning", "valve_npg.yaml", line, "success.min_fraction"),  # inherited, unused by any_above
     ]
     assert "far from the goal" in problems[0].message
+
+
+def test_a_folder_is_a_usage_error(spec_dir) -> None:
+    assert [(p.severity, p.message) for p in spec_dir.problems("reward")] == [
+        ("usage", "is a folder; expected a spec file (.yaml)")]
