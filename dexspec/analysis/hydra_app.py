@@ -93,7 +93,9 @@ def validate_jobs(spec_path: Path, jobs: Sequence[Sequence[str]], require_demos:
     if found:
         errors = []
         for problem, numbers in found.values():
-            if len(jobs) > 1:
+            if len(jobs) > 1 and len(numbers) == len(jobs):
+                problem = replace(problem, message=f"{problem.message} [all {len(jobs)} sweep jobs]")
+            elif len(jobs) > 1:
                 which = "; ".join(f"{n}: {' '.join(jobs[n]) or 'no overrides'}" for n in numbers)
                 problem = replace(problem, message=f"{problem.message} [sweep job {which}]")
             errors.append(problem)

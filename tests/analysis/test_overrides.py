@@ -75,3 +75,11 @@ def test_missing_spec_file(tmp_path: Path) -> None:
 
     with pytest.raises(SpecError):
         launch(tmp_path / "nope.yaml", [], multirun=False)
+
+
+def test_a_problem_shared_by_every_job_is_reported_once() -> None:
+    jobs = expand_jobs(["reward=r9", "seed=0,1,2"], multirun=True)
+    with pytest.raises(SpecError) as exc:
+        validate_jobs(VALVE, jobs)
+    (line,) = exc.value.errors
+    assert line.startswith("override 'reward=r9'") and line.endswith("[all 3 sweep jobs]")
