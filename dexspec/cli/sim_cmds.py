@@ -52,6 +52,7 @@ def bench(
     threads: int = typer.Option(2, "--threads", min=1, help="simulation threads (and rollout baseline threads)"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
     no_policy: bool = typer.Option(False, "--no-policy", help="skip the torch MLP measurement"),
+    repeats: int = typer.Option(3, "--repeats", min=1, help="interleaved repetitions; each path keeps its best"),
 ) -> None:
     from dexspec.schema.errors import SpecError
     from dexspec.schema.loader import load_spec
@@ -72,12 +73,12 @@ def bench(
         raise typer.Exit(2)
     from dexspec.compile.bench import run
 
-    result = run(spec, envs, steps, threads, None if no_policy else _mlp_factory())
+    result = run(spec, envs, steps, threads, None if no_policy else _mlp_factory(), repeats)
     if as_json:
         typer.echo(json.dumps(result, indent=2))
         return
     typer.echo(f"{result['spec']}: {envs} envs x {steps} steps, {threads} threads, frame skip {result['frame_skip']}"
-               f" (timestep {result['timestep'] * 1e3:.2f} ms)")
+               f" (timestep {result['timestep'] * 1e3:.2f} ms), best of {repeats}")
     typer.echo(f"  mujoco.rollout baseline   {result['rollout_steps_per_s']:10.0f} control steps/s")
     typer.echo(f"  batched, random actions   {result['random_steps_per_s']:10.0f} control steps/s"
                f"   ratio {result['random_ratio']:.2f}")

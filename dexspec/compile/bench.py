@@ -42,14 +42,21 @@ def rollout_baseline(task, steps: int, threads: int = 2, seed: int = 0) -> float
 
 
 def task_throughput(task, steps: int, policy: Callable[[np.ndarray], np.ndarray] | None = None,
-                    seed: int = 0) -> float:
-    """Control steps/s of ``task.step`` (reset excluded), random actions or ``policy(observation)``."""
+                    seed: int = 0, policy_std: float = float(np.exp(-0.5))) -> float:
+    """Control steps/s of ``task.step`` (reset excluded).
+
+    Without a policy the actions are uniform random; with one they are sampled as the NPG sampler does,
+    ``policy(obs) + policy_std * N(0, 1)`` (the specs' initial log std -0.5), so both runs thrash the fingers
+    into the valve alike and the difference is the policy's cost, not cheaper physics.
+    """
     rng = np.random.default_rng(seed)
     obs = task.reset(seed)
-    actions = rng.uniform(-1, 1, size=(steps, task.num_envs, task.action_size))
+    shape = (steps, task.num_envs, task.action_size)
+    noise = rng.uniform(-1, 1, size=shape) if policy is None else policy_std * rng.standard_normal(shape)
     start = time.perf_counter()
     for t in range(steps):
-        obs = task.step(actions[t] if policy is None else policy(obs)).observation
+        action = noise[t] if policy is None else np.clip(policy(obs) + noise[t], -1.0, 1.0)
+        obs = task.step(action).observation
     return task.num_envs * steps / (time.perf_counter() - start)
 
 
@@ -63,26 +70,38 @@ def reset_time(task, repeats: int = 20) -> float:
 
 
 def run(spec, envs: int, steps: int, threads: int = 2,
-        policy_factory: Callable[[int, int], Callable[[np.ndarray], np.ndarray]] | None = None) -> dict:
-    """All figures for one spec; ``policy_factory(obs_size, act_size)`` builds the in-the-loop policy."""
+        policy_factory: Callable[[int, int], Callable[[np.ndarray], np.ndarray]] | None = None,
+        repeats: int = 3) -> dict:
+    """All figures for one spec; ``policy_factory(obs_size, act_size)`` builds the in-the-loop policy.
+
+    The three paths are measured interleaved ``repeats`` times and each keeps its best run, so that load from
+    other processes on a shared machine biases every path alike instead of whichever ran during a burst.
+    """
     from . import make_task
 
     task = make_task(spec, envs, num_threads=threads)
+    policy = policy_factory(task.observation_size, task.action_size) if policy_factory is not None else None
+    best = {"rollout": 0.0, "random": 0.0, "policy": 0.0}
+    for k in range(repeats):
+        best["rollout"] = max(best["rollout"], rollout_baseline(task, steps, threads, seed=k))
+        best["random"] = max(best["random"], task_throughput(task, steps, seed=k))
+        if policy is not None:
+            best["policy"] = max(best["policy"], task_throughput(task, steps, policy, seed=k))
     result = {
         "spec": spec.name,
         "envs": envs,
         "steps": steps,
         "threads": threads,
+        "repeats": repeats,
         "frame_skip": task.frame_skip,
         "timestep": task.control_period / task.frame_skip,
-        "rollout_steps_per_s": rollout_baseline(task, steps, threads),
-        "random_steps_per_s": task_throughput(task, steps),
+        "rollout_steps_per_s": best["rollout"],
+        "random_steps_per_s": best["random"],
+        "random_ratio": best["random"] / best["rollout"],
     }
-    result["random_ratio"] = result["random_steps_per_s"] / result["rollout_steps_per_s"]
-    if policy_factory is not None:
-        policy = policy_factory(task.observation_size, task.action_size)
-        result["policy_steps_per_s"] = task_throughput(task, steps, policy)
-        result["policy_ratio"] = result["policy_steps_per_s"] / result["rollout_steps_per_s"]
+    if policy is not None:
+        result["policy_steps_per_s"] = best["policy"]
+        result["policy_ratio"] = best["policy"] / best["rollout"]
     result["reset_ms"] = 1e3 * reset_time(task)
     task.close()
     return result
