@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import pytest
-from hardware_helpers import hw_spec
+
+from .hardware_helpers import hw_spec
 
 
 @pytest.fixture

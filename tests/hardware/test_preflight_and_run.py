@@ -5,10 +5,12 @@ from __future__ import annotations
 import csv
 import json
 
+import numpy as np
 import pytest
-from hardware_helpers import hw_spec
 
 from dexspec.compile.hardware.preflight import estimate_robot_time_s, run_preflight
+
+from .hardware_helpers import hw_spec
 
 
 def test_preflight_passes_against_the_emulator():
@@ -67,9 +69,9 @@ def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_si
     finally:
         task.close()
     assert len(goals) >= 9 * 2 * (2 + 1) * 5  # every training and evaluation step reached all nine servos
-    from hardware_helpers import SPECS
-
     from dexspec.schema.loader import load_spec
+
+    from .hardware_helpers import SPECS
 
     sim = load_spec(SPECS / "valve_npg.yaml", tiny)
     train(sim, tmp_path / "sim", quiet=True)
@@ -85,3 +87,57 @@ def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_si
     # robot time: steps x control period plus the resets the scripted reset really took
     assert float(rows[-1]["robot_s"]) > float(rows[-1]["env_steps"]) / 10.0
     assert json.loads((tmp_path / "hw" / "summary.json").read_text())["spec_name"] == "valve_npg"
+
+
+def test_a_fault_mid_run_keeps_finished_iterations_and_the_run_resumes(tmp_path):
+    from dexspec.compile import make_task
+    from dexspec.compile.hardware.safety import SafetyStop
+    from dexspec.runtime.trainer import train
+
+    spec = hw_spec("algorithm.iterations=2", "algorithm.trajectories_per_iter=1", "algorithm.horizon=4",
+                   "evaluation.rollouts=1", port="emulator://first_order")
+    task = make_task(spec, num_envs=1)
+    steps = {"n": 0}
+    step = task.step
+
+    def faulty_step(action):
+        steps["n"] += 1
+        if steps["n"] == 4 * (1 + 1 + 1) + 2:  # random baseline + iteration 1 (train, eval) done, then 2 steps
+            task.emulator.faults.overload_ids = {31}
+        return step(action)
+
+    task.step = faulty_step
+    try:
+        with pytest.raises(SafetyStop, match="servo 31.*overload"):
+            train(spec, tmp_path / "run", quiet=True, task=task)
+        rows = list(csv.DictReader(open(tmp_path / "run" / "metrics.csv")))
+        assert [r["iteration"] for r in rows] == ["1"]  # iteration 1 is kept, checkpointed
+        assert (tmp_path / "run" / "checkpoints" / "latest.pt").exists()
+        # a person fixes the servo (here: the fault clears and the servo is rebooted), then resumes
+        task.emulator.faults.overload_ids = set()
+        assert task.bus.reboot(31)
+        summary = train(spec, tmp_path / "run", resume=True, quiet=True, task=task)
+    finally:
+        task.close()
+    assert summary["finished"] and summary["iterations"] == 2
+    rows2 = list(csv.DictReader(open(tmp_path / "run" / "metrics.csv")))
+    assert [r["iteration"] for r in rows2] == ["1", "2"] and rows2[0] == rows[0]
+
+
+def test_object_servo_resets_the_valve_then_lets_it_spin():
+    from dexspec.compile.hardware.task import HardwareTask
+
+    task = HardwareTask(hw_spec(port="emulator://mujoco"))
+    emu = task.emulator
+    try:
+        with emu._lock:
+            emu.plant.set_object_angle(2.0)  # where the last episode left the valve
+        obs = task.reset(seed=0, init_angle=0.5)
+        assert abs(obs[0, 9] - 0.5) < 0.06  # object_angle observation: back at the requested start
+        assert not emu.torque_enabled()[50]  # disengaged for the episode
+        with emu._lock:
+            emu.plant.data.qvel[emu.plant._obj_d] = 3.0  # a finger flicks the valve
+        task.step(np.zeros(9))
+        assert emu.object_angle() > 0.5 + 0.05  # nothing holds it: it turned
+    finally:
+        task.close()

@@ -5,11 +5,12 @@ from __future__ import annotations
 import io
 
 import numpy as np
-from hardware_helpers import hw_spec
 
 from dexspec.compile.hardware.record import KeyboardOperator, ScriptedOperator, record_demos
 from dexspec.compile.hardware.task import HardwareTask
 from dexspec.runtime.demos import read_demos
+
+from .hardware_helpers import hw_spec
 
 
 def _person(emu, start: np.ndarray):
@@ -92,7 +93,7 @@ def test_demos_record_cli_with_keyboard_input(tmp_path):
     from dexspec.cli import app
 
     out = tmp_path / "kinesthetic.mcap"
-    from hardware_helpers import SPECS
+    from .hardware_helpers import SPECS
 
     result = CliRunner().invoke(app, [
         "demos", "record", str(SPECS / "valve_npg.yaml"), "backend=hardware", "+hardware.port=emulator://first_order",

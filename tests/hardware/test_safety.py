@@ -6,12 +6,13 @@ import time
 
 import numpy as np
 import pytest
-from hardware_helpers import hw_spec
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from dexspec.compile.hardware.safety import SafetyStop, clamp_command, limits_of
+
+from .hardware_helpers import hw_spec
 
 SPEC = hw_spec("+robot.joint_limits.f0_mid=[-1.0,0.5]")
 LIMITS = limits_of(SPEC)
