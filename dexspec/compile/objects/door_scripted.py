@@ -22,13 +22,14 @@ from . import door
 
 APPROACH_S = 2.0  # s, longest approach (the phase ends earlier once the wrist has arrived)
 MIN_APPROACH_S = 0.8  # s, let the arm settle at the hook position
-SETTLED_WRIST = 0.003  # m: the wrist moved less than this in a control step
+SETTLED_WRIST = 0.03  # m/s: the wrist counts as arrived (or stopped by the door) below this speed
 HOOK_S = 1.0  # s, longest curl
 MIN_HOOK_S = 0.3
 SETTLED_JOINTS = 0.5  # rad/s: the fingers count as closed once no joint moves faster than this
 PULL_SPEED = 0.2  # m/s
 # m, straight fingertips' centres past the grip bar's axis before they curl: the tips rest against the door's face
-# behind the bar (the frame's stop holds the door). Hooking works for 0.04..0.11; the middle opens the door furthest.
+# behind the bar (the frame's stop holds the door). Measured: hooking works for 0.04..0.11, the middle of that range
+# opens the door furthest (~50 deg).
 OVERREACH = 0.09
 # wrist -> grip bar along x at the hook position: the straight claw's reach less the overreach
 GRIP_OFFSET = sawyer_dclaw.CLAW_OFFSET + dclaw.FINGER_LENGTH - OVERREACH
@@ -109,7 +110,7 @@ class DoorPull:
         wrist, hand = self._wrist_x(observation), self._hand(observation)
         if t == 0 or self.prev_wrist is None:
             self.prev_wrist, self.prev_hand = wrist, hand
-        settled_arm = self._settled(wrist, self.prev_wrist, SETTLED_WRIST, elapsed >= APPROACH_S)
+        settled_arm = self._settled(wrist, self.prev_wrist, SETTLED_WRIST * self.dt, elapsed >= APPROACH_S)
         settled_hand = self._settled(hand, self.prev_hand, SETTLED_JOINTS * self.dt, elapsed >= HOOK_S)
         self.prev_wrist, self.prev_hand = wrist, hand
         to_hook = (self.phase == 0) & (((elapsed >= MIN_APPROACH_S) & settled_arm) | (elapsed >= APPROACH_S))
