@@ -6,9 +6,9 @@ group is drawn as the mean over its seeds with a min-max band.
 
 Normalized score (the paper's learning-progress plots): a random policy scores 0, the best return across the
 compared runs scores 1. Runs with different reward functions (reward=r1 vs r2) have returns on different scales,
-so the normalization is done per reward definition: random = mean summary ``random_return`` of the runs with that
-reward, best = the highest iteration ``return_mean`` among them. Runs that stopped early because they were trained
-keep their last value for the remaining iterations (they are done, not failing).
+so "best" is taken per reward definition (the highest iteration ``return_mean`` among the runs with that reward),
+and 0 is each run's own summary ``random_return``. Within a group, a seed that stopped early because it was trained
+keeps its last value for the remaining iterations (it is done, not failing).
 """
 
 from __future__ import annotations
@@ -49,24 +49,29 @@ def _reward_key(run: Run) -> str:
     return json.dumps(run.spec.get("reward", {}), sort_keys=True)
 
 
-def normalizers(runs: list[Run]) -> dict[str, tuple[float, float]]:
-    """Per reward definition: (random return -> 0, best return across the compared runs -> 1)."""
-    out: dict[str, tuple[float, float]] = {}
-    by_reward: dict[str, list[Run]] = {}
+def normalizers(runs: list[Run]) -> dict[str, float]:
+    """Per reward definition: the best return across the compared runs (score 1)."""
+    best: dict[str, float] = {}
     for run in runs:
-        by_reward.setdefault(_reward_key(run), []).append(run)
-    for key, group in by_reward.items():
-        randoms = [float(r.summary["random_return"]) for r in group if r.summary.get("random_return") is not None]
-        returns = [np.nanmax(_series(r, "return_mean")) for r in group if _series(r, "return_mean").size]
-        random = float(np.mean(randoms)) if randoms else float(min(returns, default=0.0))
-        out[key] = (random, float(max(returns, default=random + 1.0)))
-    return out
+        returns = _series(run, "return_mean")
+        if returns.size and not np.all(np.isnan(returns)):
+            key = _reward_key(run)
+            best[key] = max(best.get(key, -np.inf), float(np.nanmax(returns)))
+    return best
 
 
-def normalized_curve(run: Run, norm: tuple[float, float]) -> np.ndarray:
-    random, best = norm
-    scale = best - random if abs(best - random) > 1e-12 else 1.0
-    return (_series(run, "return_mean") - random) / scale
+def normalized_curve(run: Run, best: dict[str, float]) -> np.ndarray:
+    """(return - this run's random-policy return) / (best compared return - random): random 0, best 1.
+
+    The zero is the run's own ``random_return``: a random policy in torque mode is not a random policy in position
+    mode, and each configuration's random policy should score 0.
+    """
+    returns = _series(run, "return_mean")
+    random = run.summary.get("random_return")
+    random = float(random) if random is not None else float(np.nanmin(returns)) if returns.size else 0.0
+    top = best.get(_reward_key(run), random + 1.0)
+    scale = top - random if abs(top - random) > 1e-12 else 1.0
+    return (returns - random) / scale
 
 
 def _write_csv(path: Path, header: list[str], rows: list[list]) -> None:
@@ -120,7 +125,7 @@ def _figure():
 
 def learning_curves(groups: dict[str, list[Run]], norms: dict, out: Path) -> Path:
     plt = _figure()
-    stacks = {g: _stack([normalized_curve(r, norms[_reward_key(r)]) for r in runs]) for g, runs in groups.items()}
+    stacks = {g: _stack([normalized_curve(r, norms) for r in runs]) for g, runs in groups.items()}
     raw = {g: _stack([_series(r, "return_mean") for r in runs]) for g, runs in groups.items()}
     rows = []
     for g, stacked in stacks.items():
@@ -259,8 +264,8 @@ def _build(runs: list[Run], out: Path) -> Path:
     for g, members in groups.items():
         lines.append(f"- **{g}**: " + ", ".join(f"`{r.path}` (seed {r.seed})" for r in members))
     lines += ["", "## Learning progress", "", "![learning curves](learning_curves.png)", "",
-              "Normalized score: random policy = 0 (summary `random_return`), best return among the compared runs "
-              "with the same reward = 1; mean over seeds, band min-max. Data: `learning_curves.csv`.", "",
+              "Normalized score: each run's random policy = 0 (summary `random_return`), best return among the "
+              "compared runs with the same reward = 1; mean over seeds, band min-max. Data: `learning_curves.csv`.", "",
               "## Success rate", "", "![success](success.png)", "", "Data: `success.csv`.", "",
               "## Reward terms", "", "![reward terms](reward_terms.png)", "", "Data: `reward_terms.csv`.", "",
               "## Training time (median (min - max) over seeds)", ""]

@@ -86,3 +86,20 @@ def test_report_on_a_folder_without_runs_fails_clearly(tmp_path: Path) -> None:
     with pytest.raises(SpecError) as exc:
         build_report([tmp_path / "empty"], tmp_path / "out")
     assert "no run folders" in exc.value.errors[0]
+
+
+def test_each_run_is_zeroed_on_its_own_random_policy(tmp_path: Path, valve_dump: dict) -> None:
+    from .fakerun import write_run
+
+    # Same reward, different action modes: random policies differ (-20 vs -60); both reach the best return 40.
+    for job, (mode, random) in enumerate((("position", -20.0), ("torque", -60.0))):
+        spec = {**valve_dump, "action": {**valve_dump["action"], "mode": mode}}
+        run = write_run(tmp_path / "sweep" / str(job), spec, [random, 40.0], [0.0, 1.0], 0, random_return=random)
+        (run / ".hydra").mkdir()
+        (run / ".hydra" / "overrides.yaml").write_text(f"- action={mode}\n")
+    build_report([tmp_path / "sweep"], tmp_path / "out")
+    rows = _rows(tmp_path / "out" / "learning_curves.csv")
+    scores = {(r["group"], r["iteration"]): float(r["score_mean"]) for r in rows}
+    assert scores[("action=position", "1")] == pytest.approx(0.0)
+    assert scores[("action=torque", "1")] == pytest.approx(0.0)
+    assert scores[("action=torque", "2")] == pytest.approx(1.0)
