@@ -5,7 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from conftest import load
+from .conftest import load
 
 from dexspec.compile import make_task
 from dexspec.compile.model import build, compile_model

@@ -8,7 +8,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
-from conftest import SPECS, load
+from .conftest import SPECS, load
 from typer.testing import CliRunner
 
 from dexspec.cli import app

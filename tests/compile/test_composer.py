@@ -5,7 +5,7 @@ from __future__ import annotations
 import dm_env
 import numpy as np
 import pytest
-from conftest import load
+from .conftest import load
 from dm_control import composer
 
 from dexspec.compile import build_env

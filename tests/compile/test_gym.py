@@ -7,7 +7,7 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import load
+from .conftest import load
 from gymnasium.utils.env_checker import check_env
 
 from dexspec.compile import gym_env, make_task

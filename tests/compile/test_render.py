@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import SPECS
+from .conftest import SPECS
 
 ENV = {**os.environ, "MUJOCO_GL": "egl"}
 PROBE = "import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco/>'); mujoco.Renderer(m, 16, 16).render()"

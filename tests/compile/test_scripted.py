@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import load
+from .conftest import load
 
 from dexspec.compile import make_task
 from dexspec.compile.scripted import make_scripted_controller

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import load
+from .conftest import load
 
 from dexspec.compile.terms import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGNALS, episode_success
 from dexspec.schema import catalog
