@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+import pytest
 from dynamixel_sdk import (
     COMM_SUCCESS,
     GroupBulkRead,
@@ -12,6 +14,8 @@ from dynamixel_sdk import (
 )
 
 from dexspec.compile.hardware import protocol as P
+
+from .hardware_helpers import hw_spec
 
 
 def _open(emu):
@@ -93,3 +97,30 @@ def test_crc_fault_makes_sdk_report_corrupt(emulator):
     emulator.faults.crc_error_rate = 0.0
     assert ph.ping(port, 10)[1] == COMM_SUCCESS
     port.closePort()
+
+
+def test_lockstep_physics_advances_one_control_tick_per_state_read():
+    from dexspec.compile.hardware.task import HardwareTask
+
+    task = HardwareTask(hw_spec(port="emulator://first_order?lockstep=1&drop=0"))
+    emu = task.emulator
+    try:
+        task.reset(seed=0)
+        t0, reads0 = emu.sim_time, task.bus.transactions
+        for _ in range(5):
+            task.step(np.zeros(9))
+        # each step: one state read (+ one error-status read that does not advance time)
+        assert emu.sim_time - t0 == pytest.approx(5 * task.control_period)
+        assert task.bus.transactions - reads0 == 10
+    finally:
+        task.close()
+
+
+def test_unknown_fault_or_plant_in_the_port_url_is_a_clear_error():
+    from dexspec.compile.hardware.faults import parse_emulator_url
+
+    with pytest.raises(ValueError, match="unknown emulator fault 'dorp'.*drop"):
+        parse_emulator_url("emulator://mujoco?dorp=0.1")
+    with pytest.raises(ValueError, match="unknown emulator plant 'mujoko'"):
+        parse_emulator_url("emulator://mujoko")
+    assert parse_emulator_url("emulator")[0] == "auto"

@@ -3,9 +3,10 @@
 The emulator opens a pty; the driver (``dynamixel_sdk``, unmodified) opens its slave end like a USB2Dynamixel
 adapter. A thread answers ping, read, write, reg-write/action, sync read/write, bulk read and reboot with status
 packets, as the servos of ``spec.hardware`` would (finger ids + the object station servo), and advances the plant
-(`physics.py`) by the wall-clock time between packets (``lockstep_dt`` instead advances a fixed step per goal
-sync write, for deterministic runs). It logs every goal position it receives, so tests can prove that nothing
-outside the limits ever reached a servo, and it injects the faults of a real bus (`Faults`).
+(`physics.py`) by the wall-clock time between packets (``lockstep_dt`` instead advances a fixed step per sync
+read of the present position, i.e. one control tick, so physics does not depend on the host's timing). It logs
+every goal position it receives, so tests can prove that nothing outside the limits ever reached a servo, and it
+injects the faults of a real bus (`Faults`).
 """
 
 from __future__ import annotations
@@ -315,11 +316,11 @@ class Emulator:
         inst, prm = pkt.instruction, pkt.params
         if inst == P.SYNC_WRITE:
             self._sync_write(prm)
-            if self.lockstep_dt is not None and P.from_bytes(prm[:2]) == T.GOAL_POSITION.address:
-                self._advance(self.lockstep_dt)
             return []
         if inst == P.SYNC_READ:
             addr, size = P.from_bytes(prm[0:2]), P.from_bytes(prm[2:4])
+            if self.lockstep_dt is not None and addr <= T.PRESENT_POSITION.address < addr + size:
+                self._advance(self.lockstep_dt)  # one control tick per state read, whatever the wall clock did
             return [self._read_reply(s, addr, size) for sid in prm[4:] if (s := self._present(sid))]
         if inst == P.BULK_READ:
             out = []

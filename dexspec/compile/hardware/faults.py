@@ -63,10 +63,14 @@ class Faults:
         return f
 
 
-def parse_emulator_url(port: str) -> tuple[str, Faults]:
-    """``emulator``, ``emulator://``, ``emulator://mujoco?...`` -> (plant kind, faults)."""
+def parse_emulator_url(port: str) -> tuple[str, Faults, bool]:
+    """``emulator``, ``emulator://``, ``emulator://mujoco?lockstep=1&drop=0.1`` -> (plant kind, faults, lockstep)."""
+    from urllib.parse import parse_qsl, urlencode
+
     rest = port.split("://", 1)[1] if "://" in port else ""
     plant, _, query = rest.partition("?")
     if plant not in ("", "auto", "mujoco", "first_order"):
         raise ValueError(f"hardware.port '{port}': unknown emulator plant '{plant}' (expected mujoco or first_order)")
-    return plant or "auto", Faults.from_query(query)
+    pairs = parse_qsl(query, keep_blank_values=True)
+    lockstep = any(k == "lockstep" and v not in ("0", "false") for k, v in pairs)
+    return plant or "auto", Faults.from_query(urlencode([(k, v) for k, v in pairs if k != "lockstep"])), lockstep

@@ -44,8 +44,9 @@ def start_port(spec: object) -> tuple[str, float | None, object | None]:
     from .emulator import Emulator
     from .faults import parse_emulator_url
 
-    plant, faults = parse_emulator_url(port)
-    emu = Emulator(spec, plant=plant, faults=faults, seed=spec.seed, q0=start_pose(spec))
+    plant, faults, lockstep = parse_emulator_url(port)
+    emu = Emulator(spec, plant=plant, faults=faults, seed=spec.seed, q0=start_pose(spec),
+                   lockstep_dt=1.0 / spec.robot.control_rate if lockstep else None)
     return emu.start(), EMULATOR_LATENCY_MS, emu
 
 
