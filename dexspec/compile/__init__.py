@@ -17,12 +17,14 @@ __all__ = ["make_task", "build_mjcf", "build_model", "build_env", "gym_env"]
 
 
 def make_task(spec: Spec, num_envs: int, num_threads: int = 2) -> VectorTask:
-    """The spec's task with ``num_envs`` episodes in lock-step (hardware: exactly 1)."""
+    """The spec's task with ``num_envs`` episodes in lock-step.
+
+    On hardware there is one robot: the task always has ``num_envs == 1`` whatever is asked, and callers batch by
+    running ``ceil(n / task.num_envs)`` rounds (as the runtime's sampler does).
+    """
     if spec.backend == "hardware":
         from .hardware import build_hardware_task
 
-        if num_envs != 1:
-            raise ValueError(f"the hardware backend runs 1 environment, not {num_envs}")
         return build_hardware_task(spec)
     from .sim_task import SimVectorTask
 

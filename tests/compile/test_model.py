@@ -6,10 +6,11 @@ import math
 
 import numpy as np
 import pytest
-from .conftest import load
 
 from dexspec.compile import model
 from dexspec.compile.robots import dclaw
+
+from .conftest import load
 
 
 @pytest.mark.parametrize("rate", [10.0, 30.0, 40.0, 7.0, 1000.0])

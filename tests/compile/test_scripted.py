@@ -6,10 +6,11 @@ import math
 
 import numpy as np
 import pytest
-from .conftest import load
 
 from dexspec.compile import make_task
 from dexspec.compile.scripted import make_scripted_controller
+
+from .conftest import load
 
 
 def _run(spec, n: int = 2, seed: int = 3, init_angle: float | None = None):

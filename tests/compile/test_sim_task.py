@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from .conftest import load
 
 from dexspec.compile import make_task
 from dexspec.schema import sizes
 from dexspec.task import VectorTask
+
+from .conftest import load
 
 OWNED = [
     ("valve_npg.yaml", ()),

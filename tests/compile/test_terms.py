@@ -6,10 +6,11 @@ import math
 
 import numpy as np
 import pytest
-from .conftest import load
 
 from dexspec.compile.terms import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGNALS, episode_success
 from dexspec.schema import catalog
+
+from .conftest import load
 
 
 def test_registries_match_the_catalogue_exactly():
