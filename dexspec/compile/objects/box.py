@@ -35,5 +35,5 @@ def build(spec):
     body.add("geom", name="axle", type="cylinder", size=(0.006, HALF_SIZE[0] + 0.03), euler=(0, math.pi / 2, 0),
              rgba=(0.6, 0.6, 0.6, 1), contype=0, conaffinity=0, mass=0.005)
     body.add("site", name="top", pos=(0, 0, HALF_SIZE[2]), size=(0.005,), rgba=(1, 0, 0, 1))
-    return ObjectParts(mjcf_root=root, joint=HINGE, sites={"top": "top"}, angle_range=(-math.pi, 2 * math.pi),
+    return ObjectParts(mjcf_root=root, joint=HINGE, sites={"top": "top"}, angle_range=(-math.pi, math.pi),
                        max_timestep=MAX_TIMESTEP)

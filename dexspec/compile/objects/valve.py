@@ -61,4 +61,4 @@ def build(spec):
                 friction=(0.9, 0.01, 0.0005), rgba=(0.1, 0.5, 0.9, 1) if k else (0.9, 0.2, 0.2, 1),
             )
     return ObjectParts(mjcf_root=root, joint=HINGE, sites={"marker": "marker"}, option=option,
-                       max_timestep=max_timestep, angle_range=(-math.pi, 2 * math.pi))
+                       max_timestep=max_timestep, angle_range=(-math.pi, math.pi))
