@@ -89,6 +89,9 @@ class FirstOrderPlant:
         self.obj = float(angle)
 
 
+OBJECT_SERVO_SPEED = 3.0  # rad/s the object station servo turns the object at during a reset
+
+
 class MujocoPlant:
     """The compiled MuJoCo model of the spec, driven through its position actuators."""
 
@@ -126,13 +129,18 @@ class MujocoPlant:
         self._frac += dt
         n = int(self._frac / m.opt.timestep)
         self._frac -= n * m.opt.timestep
+        dt = m.opt.timestep
         for _ in range(min(n, 5000)):
             if obj_torque:
+                # the station servo out-muscles the valve: drive the hinge along a speed-limited profile (a force
+                # law would need per-object tuning to stay stable on a light valve)
                 err = obj_goal - d.qpos[self._obj_q]
-                d.qfrc_applied[self._obj_d] = 2.0 * err - 0.2 * d.qvel[self._obj_d]
-            else:
-                d.qfrc_applied[self._obj_d] = 0.0
+                move = float(np.clip(err, -OBJECT_SERVO_SPEED * dt, OBJECT_SERVO_SPEED * dt))
+                d.qpos[self._obj_q] += move
+                d.qvel[self._obj_d] = move / dt
             self._mj.mj_step(m, d)
+            if obj_torque:
+                d.qvel[self._obj_d] = 0.0
 
     def joint_positions(self) -> np.ndarray:
         return self.data.qpos[self._qadr].copy()
