@@ -63,3 +63,22 @@ def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path):
     assert summary["finished"] and summary["iterations"] == 8
     assert rows_without_time(killed) == rows_without_time(reference)
     assert episode_messages(killed) == episode_messages(reference)
+
+
+def test_ctrl_c_finishes_the_iteration_and_exits_cleanly(tmp_path):
+    run = tmp_path / "interrupted"
+    child = subprocess.Popen([sys.executable, "-c", CHILD, str(SPEC), str(run), *OVERRIDES],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (run / "metrics.csv").exists():
+        time.sleep(0.05)
+    child.send_signal(signal.SIGINT)
+    _, stderr = child.communicate(timeout=60)
+    assert child.returncode == 0, stderr
+    assert "Traceback" not in stderr
+    log = (run / "train.log").read_text()
+    assert "interrupted after iteration" in log and "--resume" in log
+    done = len(rows_without_time(run))
+    assert 1 <= done < 8
+    summary = train(load_spec(SPEC, OVERRIDES), run, resume=True, quiet=True)
+    assert summary["finished"] and summary["iterations"] == 8
