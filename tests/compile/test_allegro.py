@@ -5,12 +5,13 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from .conftest import load
 
 from dexspec.compile import make_task
 from dexspec.compile.model import build, compile_model
 from dexspec.compile.robots import allegro
 from dexspec.schema.catalog import ROBOTS
+
+from .conftest import load
 
 
 @pytest.fixture(scope="module")
@@ -104,5 +105,5 @@ def test_the_fingertips_reach_and_turn_the_valve(compiled, allegro_spec):
                 pair = {c.geom1, c.geom2}
                 if pair & tips and pair & spokes:
                     touching |= pair & tips
-    assert len(touching) >= 3, touching
+    assert len(touching) == 4, touching  # every finger, the thumb included, reaches the spokes
     assert abs(d.qpos[valve]) > 0.5

@@ -7,12 +7,13 @@ import math
 import mujoco
 import numpy as np
 import pytest
-from .conftest import load
 
 from dexspec.compile import make_task
 from dexspec.compile.model import build, compile_model
 from dexspec.compile.robots import sawyer_dclaw
 from dexspec.compile.scripted import make_scripted_controller
+
+from .conftest import load
 
 
 @pytest.fixture(scope="module")

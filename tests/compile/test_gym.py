@@ -7,11 +7,12 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
-from .conftest import load
 from gymnasium.utils.env_checker import check_env
 
 from dexspec.compile import gym_env, make_task
 from dexspec.compile.scripted import make_scripted_controller
+
+from .conftest import load
 
 
 @pytest.mark.parametrize("name", ["valve_npg.yaml", "door_npg.yaml"])

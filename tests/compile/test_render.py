@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
+
 from .conftest import SPECS
 
 ENV = {**os.environ, "MUJOCO_GL": "egl"}
