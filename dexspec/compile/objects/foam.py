@@ -4,13 +4,15 @@ Each spoke is a ``flexcomp`` grid of 4x2x2 vertices whose motion is interpolated
 (``dof="trilinear"``: 12 free degrees of freedom a spoke, the hub-side face pinned to the rotor), with linear
 elasticity of a soft foam. MuJoCo 4 no longer integrates flex elasticity implicitly under ``implicitfast``, so a
 foam valve switches the whole model to the ``discrete`` integrator, which is stable at our 5 ms step (``Euler``
-would need a much smaller one).
+would need a much smaller one). The spokes collide with the robot only (``ROBOT_ONLY_BITS``): flex-vs-floor and
+flex-vs-flex tests cost more than the rest of the contact detection together.
 """
 
 from __future__ import annotations
 
 import math
 
+from ..robots.base import ROBOT_ONLY_BITS
 from .valve import HUB_RADIUS, SPOKE_HALF_HEIGHT, SPOKE_HALF_THICKNESS, SPOKE_LENGTH, SPOKE_MASS
 
 YOUNG = 6e4  # Pa: a stiff foam
@@ -32,6 +34,7 @@ def add_foam_spokes(root, rotor, n: int, offset: float) -> tuple[dict[str, str],
             rgba=(0.95, 0.85, 0.3, 1) if k else (0.95, 0.4, 0.3, 1),
         )
         spoke.elasticity.set_attributes(young=YOUNG, poisson=POISSON, damping=DAMPING)
-        spoke.contact.set_attributes(condim=3, friction=(0.9, 0.01, 0.0005), selfcollide="none")
+        spoke.contact.set_attributes(condim=3, friction=(0.9, 0.01, 0.0005), selfcollide="none",
+                                     contype=ROBOT_ONLY_BITS, conaffinity=ROBOT_ONLY_BITS)
         spoke.add("pin", id=(0, 1, 2, 3))  # the four hub-side corner nodes
     return {"integrator": "discrete"}, FOAM_TIMESTEP

@@ -23,6 +23,7 @@ in the compiled model). Rules the rest of the compiler relies on:
 - Site names (unprefixed) the term functions look up: ``sites["wrist"]`` (arm robots: the point whose position is
   the ``arm_position`` observation), ``fingertip_sites`` (one site per finger tip, used by scripted controllers and
   renders). Use ``WRIST_SITE`` as the wrist site's name.
+- Colliding geoms of the robot use ``contype = conaffinity = ROBOT_COLLISION_BITS`` (see below).
 """
 
 from __future__ import annotations
@@ -32,6 +33,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 WRIST_SITE = "wrist"
+# Collision bits: every geom collides through bit 1 (MuJoCo's default); robot geoms also carry bit 2, so an object
+# part that must touch only the robot (the foam spokes, whose flex-vs-floor tests are expensive) uses 2/2.
+ROBOT_COLLISION_BITS = 3
+ROBOT_ONLY_BITS = 2
 
 
 @dataclass

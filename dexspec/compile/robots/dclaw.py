@@ -20,7 +20,7 @@ import numpy as np
 
 from dexspec.schema.catalog import ROBOTS
 
-from .base import RobotParts, commanded_ranges
+from .base import ROBOT_COLLISION_BITS, RobotParts, commanded_ranges
 
 MOUNT_RADIUS = 0.06  # m, plate centre to the finger's base axis
 LINK1 = 0.05  # m, base axis -> mid axis
@@ -86,6 +86,8 @@ def build(spec) -> RobotParts:
     root.default.joint.frictionloss = FRICTIONLOSS
     root.default.joint.limited = True
     root.default.geom.condim = 3
+    root.default.geom.contype = ROBOT_COLLISION_BITS
+    root.default.geom.conaffinity = ROBOT_COLLISION_BITS
     root.default.geom.friction = (1.0, 0.01, 0.0005)
     plate = root.worldbody.add("body", name="plate", pos=(0, 0, 0.03))
     plate.add("geom", name="plate", type="cylinder", size=(MOUNT_RADIUS + 0.03, 0.006), rgba=(0.3, 0.3, 0.32, 1),
