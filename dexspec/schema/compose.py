@@ -6,10 +6,11 @@ optional and falls back to Hydra's ``compute_defaults_list``.
 
 from __future__ import annotations
 
+import contextlib
 import re
 import typing
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -20,12 +21,24 @@ from .models import Spec
 from .provenance import display_name, parse_file
 
 
-def _hydra_dir(path: Path):  # type: ignore[no-untyped-def]
+@contextlib.contextmanager
+def _hydra_dir(path: Path) -> Iterator[None]:
+    """Hydra initialized on the spec's folder for the duration of the block; whatever Hydra state the caller had
+    (a running Hydra app, its version_base) is put back afterwards, so load_spec is safe to call from inside one."""
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
+    from hydra.initialize import get_gh_backup, restore_gh_from_backup
+    from hydra.version import VersionBase
 
+    backup = get_gh_backup()
+    base = VersionBase.instance().getbase()
     GlobalHydra.instance().clear()
-    return initialize_config_dir(config_dir=str(path.parent), version_base=None)
+    try:
+        with initialize_config_dir(config_dir=str(path.parent), version_base=None):
+            yield
+    finally:
+        restore_gh_from_backup(backup)
+        VersionBase.instance().version_base = base
 
 
 def compose_spec_dict(path: str | Path, overrides: Sequence[str] = ()) -> dict:
@@ -64,8 +77,6 @@ def compose_with_defaults(path: Path, overrides: Sequence[str]) -> tuple[dict, l
         raise SpecError(_compose_problems(exc, path, parsed)) from None
     except Exception as exc:  # noqa: BLE001 - Hydra raises plain ValueErrors etc. for malformed defaults lists
         raise SpecError(_compose_problems(exc, path, parsed)) from None
-    finally:
-        GlobalHydra.instance().clear()
     if not isinstance(data, dict):
         raise SpecError([Problem("the spec must be a mapping of fields", file=display_name(path), line=1, col=1)])
     data.pop("hydra", None)
@@ -207,8 +218,6 @@ def defaults_list(path: Path, overrides: Sequence[str]) -> list[Any]:
             return list(loader.compute_defaults_list(path.stem, list(overrides), RunMode.RUN).defaults)
     except Exception:  # noqa: BLE001 - positions are best effort; compose already succeeded
         return []
-    finally:
-        GlobalHydra.instance().clear()
 
 
 def _known_path(loc: tuple[str | int, ...]) -> bool:

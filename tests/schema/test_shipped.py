@@ -132,3 +132,17 @@ def test_demo_meta_round_trip_and_missing_header(tmp_path) -> None:
     write_demo_meta_only(tmp_path / "bad.mcap", {"observation_size": "four", "action_size": 2})
     with pytest.raises(DemoMetaError, match="integer 'observation_size'"):
         read_demo_meta(tmp_path / "bad.mcap")
+
+
+def test_loading_inside_a_hydra_session_keeps_it(tmp_path) -> None:
+    """`dexspec run` validates jobs from inside Hydra: load_spec must not tear down the caller's Hydra."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    (tmp_path / "outer.yaml").write_text("answer: 42\n")
+    with initialize_config_dir(config_dir=str(tmp_path), version_base="1.3"):
+        assert load_spec(SPECS / "valve_npg.yaml", ["reward=r3"]).name == "valve_npg"
+        assert check_spec(SPECS / "valve_npg.yaml", ["reward=r9"]).errors  # the error path too
+        assert GlobalHydra.instance().is_initialized()
+        assert compose(config_name="outer").answer == 42
+    assert not GlobalHydra.instance().is_initialized()
