@@ -3,7 +3,7 @@
 Each spoke is a ``flexcomp`` grid of 4x2x2 vertices whose motion is interpolated from 8 corner nodes
 (``dof="trilinear"``: 12 free degrees of freedom a spoke, the hub-side face pinned to the rotor), with linear
 elasticity of a soft foam. MuJoCo 4 no longer integrates flex elasticity implicitly under ``implicitfast``, so a
-foam valve switches the whole model to the ``discrete`` integrator, which is stable at our 5 ms step (``Euler``
+foam valve switches the whole model to the ``discrete`` integrator, which is stable at our 10 ms step (``Euler``
 would need a much smaller one). The spokes collide with the robot only (``ROBOT_ONLY_BITS``): flex-vs-floor and
 flex-vs-flex tests cost more than the rest of the contact detection together.
 """
@@ -18,7 +18,7 @@ from .valve import HUB_RADIUS, SPOKE_HALF_HEIGHT, SPOKE_HALF_THICKNESS, SPOKE_LE
 YOUNG = 6e4  # Pa: a stiff foam
 POISSON = 0.25
 DAMPING = 0.002  # s, Rayleigh-like damping of the elasticity
-FOAM_TIMESTEP = 0.005
+FOAM_TIMESTEP = 0.01  # s: contact penetration is the same (~2 mm of soft foam) as at 5 ms
 
 
 def add_foam_spokes(root, rotor, n: int, offset: float) -> tuple[dict[str, str], float]:
