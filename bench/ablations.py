@@ -120,12 +120,13 @@ def sim2real_eval(sweep: Path, out: Path, rollouts: int) -> list[dict]:
     width = 0.38
     panels = ((axes[0], "success_rate", 100.0, "success (%), deterministic policy"),
               (axes[1], "stochastic_success_rate", 100.0, "success (%), stochastic policy"),
-              (axes[2], "return_mean", 1.0, "mean episode return, deterministic policy"))
+              (axes[2], "stochastic_return_mean", 1.0, "mean episode return, stochastic policy"))
     for ax, key, scale, ylabel in panels:
         for k, variant in enumerate(variants):
             chosen = [[r[key] for r in rows if r["strategy"] == s and r["variant"] == variant] for s in labels]
             means = [scale * sum(v) / max(1, len(v)) for v in chosen]
-            ax.bar([i + (k - 0.5) * width for i in range(len(labels))], means, width, label=variant)
+            bars = ax.bar([i + (k - 0.5) * width for i in range(len(labels))], means, width, label=variant)
+            ax.bar_label(bars, fmt="%.0f", fontsize=7)
         ax.set_xticks(range(len(labels)), labels)
         ax.set_ylabel(ylabel)
         ax.set_xlabel("A: no randomization, B: PID + friction, C: B + prev. action", fontsize=8)
