@@ -37,4 +37,4 @@ class ObjectParts:
     attach_quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
     option: dict[str, str] = field(default_factory=dict)  # <option> attributes the object requires
     max_timestep: float = 0.01  # seconds
-    angle_range: tuple[float, float] = (-3.1416, 3.1416)  # one revolution of the sensing servo: noise is a fraction of it
+    angle_range: tuple[float, float] = (-3.1416, 3.1416)  # one servo revolution: noise is a fraction of it
