@@ -88,7 +88,7 @@ def validate_jobs(spec_path: Path, jobs: Sequence[Sequence[str]], require_demos:
             for problem in exc.items:
                 found.setdefault(str(problem), (problem, []))[1].append(number)
         except Exception as exc:  # anything else the loader lets through: still name the job, never a traceback
-            problem = Problem(_describe(exc, job), file=str(spec_path), line=0)
+            problem = Problem(_describe(exc), file=str(spec_path), line=0)
             found.setdefault(str(problem), (problem, []))[1].append(number)
     if found:
         errors = []
@@ -103,15 +103,13 @@ def validate_jobs(spec_path: Path, jobs: Sequence[Sequence[str]], require_demos:
     return specs
 
 
-def _describe(exc: Exception, job: Sequence[str]) -> str:  # noqa: ARG001
+def _describe(exc: Exception) -> str:
     """One readable line for an exception that is not a SpecError (Hydra composition, pydantic)."""
     from pydantic import ValidationError
 
     if isinstance(exc, ValidationError):
-        parts = [f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']}" for e in exc.errors()]
-        return "; ".join(parts)
-    message = " ".join(str(exc).split())
-    return message
+        return "; ".join(f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']}" for e in exc.errors())
+    return " ".join(str(exc).split())
 
 
 def spec_from_config(data: dict, spec_dir: Path) -> Spec:
