@@ -58,3 +58,29 @@ def test_box_is_rolled_past_90_degrees():
 def test_scripted_controllers_refuse_non_position_actions():
     with pytest.raises(ValueError, match="action.mode"):
         make_scripted_controller(load("valve_npg.yaml", "action=torque"))
+
+
+def test_foam_spokes_bend_under_the_fingers():
+    import mujoco
+
+    spec = load("foam_valve_npg.yaml")
+    task = make_task(spec, 1)
+    controller = make_scripted_controller(spec)
+    controller.reset(0)
+    obs = task.reset(0)
+    m = task.model
+    d = mujoco.MjData(m)
+    rotor = m.body("object/rotor").id
+
+    def in_rotor_frame() -> np.ndarray:
+        task.batch.get_data(0, d)
+        mujoco.mj_forward(m, d)
+        return (d.flexvert_xpos - d.xpos[rotor]) @ d.xmat[rotor].reshape(3, 3)
+
+    rest = in_rotor_frame()
+    bend = 0.0
+    for t in range(20):
+        obs = task.step(controller.act(obs, t)).observation
+        bend = max(bend, float(np.abs(in_rotor_frame() - rest).max()))
+    assert bend > 0.005  # more than 5 mm of deformation relative to the hub: the spokes are soft
+    assert bend < 0.05  # but they stay attached and keep their shape
