@@ -98,3 +98,9 @@ def test_resume_reloads_the_run_folder(fake: list) -> None:
     assert fake[1]["spec"].seed == 4 and fake[1]["spec"].algorithm.iterations == 2
     bad = CliRunner().invoke(app, ["run", "--resume", "nowhere"])
     assert bad.exit_code == 1 and "spec.yaml" in bad.output
+
+
+def test_multirun_flag_after_the_overrides(fake: list) -> None:
+    result = CliRunner().invoke(app, ["run", VALVE, "seed=0,1", "algorithm.iterations=2", "-m"])
+    assert result.exit_code == 0, result.output
+    assert [c["spec"].seed for c in fake] == [0, 1]
