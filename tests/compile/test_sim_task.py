@@ -22,6 +22,9 @@ OWNED = [
     ("valve_npg.yaml", ("sim2real=C",)),
     ("valve_npg.yaml", ("action=torque",)),
     ("valve_npg.yaml", ("action=acceleration", "robot.control_rate=40Hz")),
+    ("valve_npg.yaml", ("action=velocity", "reward=r3", "sim2real=B")),
+    ("valve_npg.yaml", ("action=torque_rate",)),
+    ("box_npg.yaml", ("action=torque", "sim2real=C")),
 ]
 
 
