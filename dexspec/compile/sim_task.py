@@ -95,6 +95,7 @@ class SimVectorTask:
         self.obs_noise, self.act_noise = spec.observation.noise, spec.action.noise
         self._rng = np.random.default_rng(spec.seed)
         self._last_action = np.zeros((num_envs, self.action_size))
+        self._record_substeps = False
         self._initial = np.zeros(num_envs)
         # The integration state row of a freshly reset simulation in the default pose: a reset copies it into
         # every row (time, qpos, qvel, warm start, ctrl, applied forces), as cheap as a numpy copy.
@@ -130,7 +131,13 @@ class SimVectorTask:
         if self.act_noise > 0:
             applied = np.clip(a + self._rng.uniform(-2 * self.act_noise, 2 * self.act_noise, size=a.shape), -1, 1)
         self._ctrl[:, self.act_ids] = self.mapper(applied)
-        self.batch.step(nstep=self.frame_skip, stage=self._stage)
+        info: dict[str, np.ndarray] = {}
+        if self._record_substeps and self._stage == 0:
+            # the same substeps as Batch.step, with the joint angles after each (for vibration analysis)
+            trace = self.batch.rollout(self.frame_skip, record=("qpos",))["qpos"]
+            info["joint_angles_substeps"] = trace[:, :, self.qpos_idx]
+        else:
+            self.batch.step(nstep=self.frame_skip, stage=self._stage)
         self._last_action[:] = a
         state = self._state()
         terms = np.empty((self.num_envs, len(self._reward)))
@@ -141,7 +148,8 @@ class SimVectorTask:
             reward=terms.sum(axis=1),
             reward_terms=terms,
             success_signal=self._signal(state),
-            info={"object_angle": state.object_angle.copy(), "object_opening": state.object_angle - self._initial},
+            info={"object_angle": state.object_angle.copy(), "object_opening": state.object_angle - self._initial,
+                  **info},
         )
 
     def episode_success(self, success_signals: np.ndarray) -> np.ndarray:
@@ -152,6 +160,15 @@ class SimVectorTask:
         if not (0 <= observation <= 1 and 0 <= action <= 1):
             raise ValueError(f"noise fractions must lie in [0, 1], got observation={observation}, action={action}")
         self.obs_noise, self.act_noise = float(observation), float(action)
+
+    def set_substep_recording(self, enabled: bool) -> None:
+        """Also report the joint angles after every physics step: ``info["joint_angles_substeps"]``, shaped
+        (N, frame_skip, n_joints). The paper's smoothness argument is about motion inside a control period, which
+        the control-rate observation cannot show. Tasks whose terms need site kinematics (the door) do not
+        support it."""
+        if enabled and self._stage != 0:
+            raise ValueError(f"spec '{self.spec.name}': substep recording is not available for tasks with site terms")
+        self._record_substeps = bool(enabled)
 
     def close(self) -> None:
         self.batch = None  # type: ignore[assignment]

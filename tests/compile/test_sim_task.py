@@ -159,3 +159,21 @@ def test_action_noise_perturbs_the_commanded_targets_within_bounds():
     deviation = np.abs(target - mid) / (hi - lo)  # fraction of the range
     assert deviation.max() <= 0.1 + 1e-12 and deviation.max() > 0.05
     assert np.all(task._last_action == 0.0)  # the policy's action is observed, not the noisy one
+
+
+def test_substep_recording_gives_the_physics_rate_joint_trace_of_the_same_trajectory():
+    spec = load("valve_npg.yaml", "action=torque")
+    plain, traced = make_task(spec, 2), make_task(spec, 2)
+    traced.set_substep_recording(True)
+    plain.reset(0)
+    traced.reset(0)
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        a = rng.uniform(-1, 1, (2, plain.action_size))
+        r1, r2 = plain.step(a), traced.step(a)
+    np.testing.assert_array_equal(r1.observation, r2.observation)
+    trace = r2.info["joint_angles_substeps"]
+    assert trace.shape == (2, traced.frame_skip, traced.action_size)
+    np.testing.assert_array_equal(trace[:, -1], r2.observation[:, : traced.action_size])
+    assert np.ptp(trace, axis=1).max() > 0  # the joints move inside the control period
+    assert "joint_angles_substeps" not in r1.info
