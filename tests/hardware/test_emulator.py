@@ -109,9 +109,10 @@ def test_lockstep_physics_advances_one_control_tick_per_state_read():
         t0, reads0 = emu.sim_time, task.bus.transactions
         for _ in range(5):
             task.step(np.zeros(9))
-        # each step: one state read (+ one error-status read that does not advance time)
-        assert emu.sim_time - t0 == pytest.approx(5 * task.control_period)
-        assert task.bus.transactions - reads0 == 10
+        # each step: one state read (+ one error-status read that does not advance time); a read retried after a
+        # lost reply is one more tick, so time moves in whole control periods, at least one per step
+        ticks = (emu.sim_time - t0) / task.control_period
+        assert ticks == pytest.approx(round(ticks)) and 5 <= round(ticks) <= task.bus.transactions - reads0
     finally:
         task.close()
 

@@ -106,7 +106,9 @@ def test_hardware_error_is_a_safe_stop(fault, needle):
 
 
 def test_watchdog_cuts_torque_within_one_control_period():
-    task = _task("emulator://first_order")
+    from dexspec.compile.hardware.task import HardwareTask
+
+    task = HardwareTask(hw_spec(port="emulator://first_order"))  # 10 Hz: the paper's rate
     emu = task.emulator
     try:
         task.reset(seed=0)

@@ -85,10 +85,11 @@ def clamp_command(target: np.ndarray, previous: np.ndarray, limits: Limits) -> n
 class Watchdog:
     """Background thread: torque off when the bus has been failing for longer than ``timeout``."""
 
-    def __init__(self, bus: DynamixelBus, timeout: float, poll: float = 0.002, margin: float = 0.01):
+    def __init__(self, bus: DynamixelBus, timeout: float, poll: float = 0.002, margin: float = 0.3):
         self.bus = bus
-        # fire early enough that the broadcast has reached the servos by ``timeout`` (poll period + write + GIL)
-        self.timeout = max(timeout - margin, 0.5 * timeout)
+        # fire early enough that the broadcast has reached the servos by ``timeout``: poll period, the write, and
+        # the scheduling delay of a busy host all come out of the margin (a fraction of the timeout, >= 10 ms)
+        self.timeout = max(timeout - max(margin * timeout, 0.01), 0.5 * timeout)
         self.poll = poll
         self.tripped_at: float | None = None
         self._stop = threading.Event()
