@@ -55,11 +55,22 @@ class Change:
 # ---------------------------------------------------------------- resolving the arguments
 
 
-def resolve(arg: str) -> Side:
-    """A spec file, SPEC@GITREV, a run folder or a sweep folder -> Side."""
+def resolve(arg: str, where: tuple[str, ...] = ()) -> Side:
+    """A spec file, SPEC@GITREV, a run folder or a sweep folder -> Side.
+
+    ``where``: keep only the runs whose Hydra overrides include all of these (``reward=r1``), so one side can be a
+    group of a bigger sweep, or the same group collected from several sweeps below a common folder.
+    """
     from .hydra_app import validate_jobs
 
     path = Path(arg)
+    if where:
+        if not path.is_dir():
+            raise folder_error(arg, "--where selects runs of a run or sweep folder; this is not one")
+        runs = [r for r in find_runs(path) if all(w in r.overrides for w in where)]
+        if not runs:
+            raise folder_error(arg, f"no runs below it with overrides {' '.join(where)}")
+        return Side(label=f"{arg} [{' '.join(where)}]", specs=[r.spec for r in runs], runs=runs)
     if not path.exists() and "@" in arg:
         file_part, rev = arg.rsplit("@", 1)
         return Side(label=arg, specs=[spec_at_revision(Path(file_part), rev)])
@@ -230,9 +241,10 @@ def _trained(runs: list[Run]) -> str:
     return f"{sum(bool(r.summary.get('trained')) for r in runs)}/{len(runs)}"
 
 
-def diff(arg_a: str, arg_b: str, include_meta: bool = False) -> dict:
+def diff(arg_a: str, arg_b: str, include_meta: bool = False, where_a: tuple[str, ...] = (),
+         where_b: tuple[str, ...] = ()) -> dict:
     """The whole comparison as plain data (what --format json prints)."""
-    side_a, side_b = resolve(arg_a), resolve(arg_b)
+    side_a, side_b = resolve(arg_a, tuple(where_a)), resolve(arg_b, tuple(where_b))
     common_a, varies_a = consensus(side_a.specs)
     common_b, varies_b = consensus(side_b.specs)
     skip = set(varies_a) | set(varies_b)

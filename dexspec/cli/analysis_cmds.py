@@ -18,6 +18,8 @@ def diff(
     b: str = typer.Argument(..., help="spec file, SPEC@GITREV, run folder or sweep folder"),
     fmt: str = typer.Option("text", "--format", help="text | md | json"),
     include_meta: bool = typer.Option(False, "--include-meta", help="also compare name and description"),
+    where_a: list[str] = typer.Option(None, "--where-a", help="only A's runs with this override (reward=r1)"),
+    where_b: list[str] = typer.Option(None, "--where-b", help="only B's runs with this override (reward=r2)"),
 ) -> None:
     """Spec changes A -> B (dotted paths, defaults resolved, units normalized) and, for runs, the result deltas
     (mean and 95% bootstrap CI over seeds, difference, whether the intervals overlap)."""
@@ -28,7 +30,7 @@ def diff(
     if fmt not in ("text", "md", "json"):
         _fail([f"--format {fmt}: expected one of text, md, json"])
     try:
-        result = run_diff(a, b, include_meta=include_meta)
+        result = run_diff(a, b, include_meta=include_meta, where_a=tuple(where_a or ()), where_b=tuple(where_b or ()))
     except SpecError as exc:
         _fail(exc.errors)
     typer.echo(render(result, fmt))

@@ -69,3 +69,14 @@ def test_diff_of_single_run_folders(tmp_path: Path, valve_dump: dict) -> None:
     success = {r["metric"]: r for r in result["results"]}["success_rate"]
     assert success["a"]["n"] == 1 and success["overlap"] is None
     assert abs(success["difference"] - 0.2) < 1e-12
+
+
+def test_where_selects_groups_of_one_sweep(tmp_path: Path, valve_dump: dict) -> None:
+    r1 = {"reward": {"angle_error": {"term": "object_angle_error", "weight": -1.0, "params": {}}}}
+    sweep = make_sweep(tmp_path / "s", valve_dump, {"reward=valve": {}, "reward=r1": r1}, [0, 1, 2],
+                       {"reward=valve": [0.6, 0.7, 0.8], "reward=r1": [0.1, 0.2, 0.3]})
+    result = diff(str(sweep), str(sweep), where_a=("reward=r1",), where_b=("reward=valve",))
+    assert result["a"]["runs"] == 3 and result["b"]["runs"] == 3
+    assert {c["path"] for c in result["spec_changes"]} == {"reward.near_bonus", "reward.close_bonus"}
+    success = {r["metric"]: r for r in result["results"]}["success_rate"]
+    assert abs(success["a"]["mean"] - 0.2) < 1e-12 and abs(success["difference"] - 0.5) < 1e-12
