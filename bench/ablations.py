@@ -180,7 +180,8 @@ def main() -> None:
     parser.add_argument("--workdir", type=Path, default=Path("/tmp/dexspec-ablations"))
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "results")
     parser.add_argument("--extra", nargs="*", default=[], help="more overrides: evaluation.stop_when_trained=false")
-    parser.add_argument("--reuse", type=Path, default=None, help="an existing sweep folder: report/evaluate only")
+    parser.add_argument("--reuse", type=Path, nargs="+", default=None,
+                        help="existing sweep folder(s), e.g. more seeds of the same study: report/evaluate only")
     parser.add_argument("--eval-rollouts", type=int, default=30, help="sim2real evaluation rollouts per policy")
     args = parser.parse_args()
     from dexspec.analysis.report import build_report
@@ -190,22 +191,22 @@ def main() -> None:
     for study in studies:
         out = args.out / ("action" if study == "vibration" else study)
         out.mkdir(parents=True, exist_ok=True)
-        record: dict = {"study": study, "budget": {k: (str(v) if isinstance(v, Path) else v)
-                                                   for k, v in vars(args).items() if k != "study"}}
+        record: dict = {"study": study, "budget": json.loads(json.dumps(
+            {k: v for k, v in vars(args).items() if k != "study"}, default=str))}
         if study == "vibration":
             record["vibration"] = vibration_study(out, episodes=16, horizon=200)
         else:
             start = time.perf_counter()
-            sweep = args.reuse or run_sweep(study, args, args.workdir)
+            sweeps = args.reuse or [run_sweep(study, args, args.workdir)]
             if args.reuse is None:
                 record["train_wall_s"] = round(time.perf_counter() - start, 1)
-            record["sweep"] = str(sweep)
-            record["runs"] = _run_records(sweep)
-            build_report([sweep], out)
+            record["sweeps"] = [str(s) for s in sweeps]
+            record["runs"] = [r for s in sweeps for r in _run_records(s)]
+            build_report(sweeps, out)
             if study == "action":
                 record["vibration"] = vibration_study(out, episodes=16, horizon=200)
             if study == "sim2real":
-                record["sim2real"] = sim2real_eval(sweep, out, rollouts=args.eval_rollouts)
+                record["sim2real"] = sim2real_eval(sweeps[0], out, rollouts=args.eval_rollouts)
         (out / "run.json").write_text(json.dumps(record, indent=2) + "\n")
         print(f"{study}: wrote {out}", flush=True)
 
