@@ -153,6 +153,10 @@ def hydra_overrides(user: Sequence[str], spec_name: str) -> list[str]:
         "hydra.sweep.subdir": "${hydra.job.num}",
         "hydra.job.chdir": "false",
         "hydra.job.name": spec_name,
+        # The runtime writes its own train.log and progress; Hydra's console logging would echo every INFO line
+        # of MuJoCo/absl/OpenGL and bind a handler to whatever stderr was at start-up (a closed capture in tests).
+        "hydra/job_logging": "none",
+        "hydra/hydra_logging": "none",
     }
     return [f"{k}={v}" for k, v in ours.items() if k not in keys] + list(user)
 
