@@ -80,12 +80,19 @@ def validate(
             errors = [p for p in problems if p.severity != "warning" or strict]
         any_usage |= usage
         any_invalid |= bool(errors) and not usage
-        report.append({"spec": spec_path, "valid": not errors, "problems": [p.to_dict() for p in problems]})
+        entry = {"spec": spec_path, "valid": not errors, "problems": [p.to_dict() for p in problems]}
+        if hardware and result.spec is not None:
+            entry["robot_time_estimate_s"] = _robot_time(result.spec)
+        report.append(entry)
         if not as_json:
             for p in problems:
                 _err(str(p))
             if not errors:
                 typer.echo(f"ok  {spec_path}")
+            if entry.get("robot_time_estimate_s") is not None:
+                hours = entry["robot_time_estimate_s"] / 3600
+                typer.echo(f"    robot time for the whole run (iterations x trajectories x horizon x control period"
+                           f" + resets): {hours:.1f} h")
             elif not usage:
                 typer.echo(f"FAIL {spec_path} ({len(errors)} error{'s' if len(errors) != 1 else ''})")
     if as_json:
@@ -94,6 +101,15 @@ def validate(
         raise typer.Exit(2)
     if any_invalid:
         raise typer.Exit(1)
+
+
+def _robot_time(spec: object) -> float | None:
+    """The hardware engineer's estimate of the robot time a run of this spec costs, if that module is there."""
+    try:
+        from dexspec.compile.hardware.preflight import estimate_robot_time_s
+    except ImportError:
+        return None
+    return float(estimate_robot_time_s(spec))
 
 
 def _preflight(spec: object, spec_path: str) -> list:

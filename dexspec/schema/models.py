@@ -22,7 +22,7 @@ from pydantic.json_schema import JsonSchemaValue
 from pydantic_core import core_schema as cs
 
 from .catalog import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGNALS
-from .units import _ANGLE_SCHEMA, Angle, Frequency
+from .units import _ANGLE_SCHEMA, Angle, Duration, Frequency
 
 PositiveFloat = Annotated[float, Field(gt=0)]
 UnitInterval = Annotated[float, Field(ge=0, le=1)]
@@ -262,7 +262,7 @@ class Safety(StrictModel):
     max_velocity: PositiveFloat = Field(4.0, description="rad/s per joint")
     max_current_ma: PositiveFloat = 1200.0
     max_temperature_c: PositiveFloat = 70.0
-    watchdog_timeout: PositiveFloat = Field(0.2, description="seconds without a bus reply before torque off")
+    watchdog_timeout: Duration = Field(0.2, gt=0, description="time without a bus reply before torque off (200ms)")
     reset_tolerance: Angle = Field(0.1, description="joint error accepted after a scripted reset")
     reset_retries: int = Field(3, ge=0)
 
