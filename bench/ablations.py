@@ -64,14 +64,16 @@ def vibration_study(out: Path, episodes: int, horizon: int) -> list[dict]:
     for mode in STUDIES["action"][0].split("=", 1)[1].split(","):
         (spec,) = validate_jobs(SPEC, [[f"action={mode}"]])
         vib = high_frequency_magnitude(random_action_joint_angles(spec, episodes=episodes, horizon=horizon))
+        coarse = high_frequency_magnitude(random_action_joint_angles(spec, episodes, horizon, substeps=1))
         rows.append({"action_mode": mode, "vibration_rad": vib, "smoothness": smoothness(vib),
-                     "episodes": episodes, "horizon": horizon})
+                     "vibration_rad_control_rate": coarse, "smoothness_control_rate": smoothness(coarse),
+                     "episodes": episodes, "horizon": horizon, "substeps": 10})
     _write_csv(out / "vibration.csv", rows)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.5, 4))
     ax.bar([r["action_mode"] for r in rows], [r["smoothness"] for r in rows], color="tab:blue")
     ax.set_ylabel("smoothness = -log10(high-freq. |FFT| sum, rad)\nhigher = fewer vibrations")
-    ax.set_xlabel("action mode (random actions, no training)")
+    ax.set_xlabel("action mode (random actions at 10 Hz, joints sampled at 100 Hz; no training)")
     ax.set_title("Vibration metric of joint-angle trajectories")
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
@@ -207,7 +209,8 @@ def main() -> None:
                 record["vibration"] = vibration_study(out, episodes=16, horizon=200)
             if study == "sim2real":
                 record["sim2real"] = sim2real_eval(sweeps[0], out, rollouts=args.eval_rollouts)
-        (out / "run.json").write_text(json.dumps(record, indent=2) + "\n")
+        name = "vibration.json" if study == "vibration" else "run.json"  # do not clobber the action study's record
+        (out / name).write_text(json.dumps(record, indent=2) + "\n")
         print(f"{study}: wrote {out}", flush=True)
 
 

@@ -1,10 +1,16 @@
 """The paper's vibration metric for action modes (Design Choices, "Choices of Action Space").
 
 "the sum of the magnitudes of the highest Fourier coefficients of sample trajectories (joint angles) induced by
-random trajectories". Here: uniform random normalized actions for ``horizon`` control steps; per episode and joint,
-the mean-removed joint-angle trajectory (sampled at the control rate) is Fourier transformed (real FFT, magnitudes
-divided by the number of samples) and the magnitudes of the highest ``top_fraction`` of the frequency bins are
-summed; the vibration V is the mean of that sum over joints and episodes (radians; lower = fewer vibrations).
+random trajectories". Here: uniform random normalized actions, a new one every control period (the spec's rate) for
+``horizon`` periods; per episode and joint, the mean-removed joint-angle trajectory is Fourier transformed (real FFT,
+magnitudes divided by the number of samples) and the magnitudes of the highest ``top_fraction`` of the frequency bins
+are summed; the vibration V is the mean of that sum over joints and episodes (radians; lower = fewer vibrations).
+
+Vibrations happen inside a control period (the PD or torque transient after each new command), so the joint angles
+are sampled ``substeps`` times per control period: the task is compiled at ``substeps`` x the control rate and each
+random action is held for ``substeps`` steps (the integrating modes use the control period as dt, so a held action
+commands the same motion per spec period). ``substeps=1`` samples at the control rate only, where i.i.d. random
+position targets look like white noise and the integrating modes look smooth.
 
 The paper plots a metric where higher means fewer vibrations; we plot ``smoothness = -log10(V)`` (higher is
 smoother), the log because position and torque modes differ by orders of magnitude.
@@ -31,21 +37,26 @@ def smoothness(vibration: float) -> float:
     return float(-np.log10(max(vibration, 1e-12)))
 
 
-def random_action_joint_angles(spec, episodes: int = 16, horizon: int = 200, seed: int = 0) -> np.ndarray:
-    """Joint-angle trajectories (episodes, horizon, joints) of the compiled sim task under uniform random actions."""
+def random_action_joint_angles(spec, episodes: int = 16, horizon: int = 200, seed: int = 0,
+                               substeps: int = 10) -> np.ndarray:
+    """Joint angles (episodes, horizon * substeps, joints) of the sim task under uniform random actions, one new
+    action per control period of ``spec``, sampled ``substeps`` times per period."""
     from ..compile import make_task
 
-    task = make_task(spec, num_envs=episodes)
+    fine = spec.model_copy(deep=True)
+    fine.robot.control_rate = spec.robot.control_rate * substeps
+    task = make_task(fine, num_envs=episodes)
     try:
         joints = [i for i, name in enumerate(task.observation_names) if name.startswith("q/")]
         if not joints:
             raise ValueError(f"spec '{spec.name}' does not observe joint angles (observation term joint_angles)")
         rng = np.random.default_rng(seed)
         task.reset(seed=seed)
-        out = np.empty((episodes, horizon, len(joints)))
-        for t in range(horizon):
-            step = task.step(rng.uniform(-1.0, 1.0, size=(episodes, task.action_size)))
-            out[:, t, :] = step.observation[:, joints]
+        out = np.empty((episodes, horizon * substeps, len(joints)))
+        for t in range(horizon * substeps):
+            if t % substeps == 0:
+                action = rng.uniform(-1.0, 1.0, size=(episodes, task.action_size))
+            out[:, t, :] = task.step(action).observation[:, joints]
         return out
     finally:
         task.close()

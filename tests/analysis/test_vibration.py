@@ -29,6 +29,10 @@ def test_random_action_trajectories_from_the_sim_task() -> None:
     from dexspec.schema.loader import load_spec
 
     spec = load_spec(REPO / "specs" / "valve_npg.yaml", ["action=velocity"])
-    traj = random_action_joint_angles(spec, episodes=2, horizon=16)
-    assert traj.shape == (2, 16, 9) and np.all(np.isfinite(traj))
+    traj = random_action_joint_angles(spec, episodes=2, horizon=16, substeps=4)
+    assert traj.shape == (2, 64, 9) and np.all(np.isfinite(traj))
     assert np.ptp(traj, axis=1).max() > 1e-3  # random actions do move the joints
+    position = load_spec(REPO / "specs" / "valve_npg.yaml", ["action=position"])
+    moves = np.abs(np.diff(random_action_joint_angles(position, episodes=2, horizon=16, substeps=4), axis=1))
+    # A new target every 4 samples: the PD moves fastest right after it and settles towards the period's end.
+    assert moves[:, 0::4].mean() > moves[:, 3::4].mean()
