@@ -161,3 +161,19 @@ def test_console_script_exit_codes_and_no_traceback(tmp_path: Path) -> None:
                          cwd=REPO, timeout=120)
     assert out.returncode == 1, out.stderr
     assert "Traceback" not in out.stderr and "broken.yaml:3:1: invalid YAML" in out.stderr
+
+
+def test_validate_hardware_against_the_emulator_prints_the_robot_time_estimate() -> None:
+    result = run("validate", "--hardware", str(SPECS / "valve_hw.yaml"), "hardware.port=emulator://first_order",
+                 "algorithm.iterations=10")
+    assert result.exit_code == 0, result.output
+    line = next(line for line in result.stdout.splitlines() if "robot time" in line)
+    hours = float(line.rsplit(":", 1)[1].split()[0])
+    # 10 iterations x 150 trajectories x 40 steps x 0.1 s = 1.67 h of motion, plus the resets
+    assert 1.6 < hours < 10.0
+
+
+def test_validate_hardware_fails_clearly_without_a_robot() -> None:
+    result = run("validate", "--hardware", str(SPECS / "valve_hw.yaml"), "hardware.port=/dev/dexspec-no-such-port")
+    assert result.exit_code == 1
+    assert "cannot open port /dev/dexspec-no-such-port" in result.stderr
