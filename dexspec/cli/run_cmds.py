@@ -43,6 +43,9 @@ def run(
         run_dirs = launch(Path(spec), overrides, multirun=multirun, quiet=quiet)
     except SpecError as exc:
         _fail(exc.errors)
+    except Exception as exc:
+        _fail_on_run_folder(exc)
+        raise
     for run_dir in run_dirs:
         typer.echo(f"run folder: {run_dir}")
 
@@ -60,8 +63,20 @@ def _resume(run_dir: Path, quiet: bool) -> None:
         (spec,) = validate_jobs(spec_file, [[]])
     except SpecError as exc:
         _fail(exc.errors)
-    trainer.train(spec, run_dir.resolve(), resume=True, quiet=quiet)
+    try:
+        trainer.train(spec, run_dir.resolve(), resume=True, quiet=quiet)
+    except Exception as exc:
+        _fail_on_run_folder(exc)
+        raise
     typer.echo(f"run folder: {run_dir}")
+
+
+def _fail_on_run_folder(exc: Exception) -> None:
+    """A run folder the runtime refuses (already holds a run, nothing to resume): its message, not a traceback."""
+    from ..runtime.run_folder import RunFolderError
+
+    if isinstance(exc, RunFolderError):
+        _fail([str(exc)])
 
 
 def register(app: typer.Typer) -> None:

@@ -104,3 +104,17 @@ def test_multirun_flag_after_the_overrides(fake: list) -> None:
     result = CliRunner().invoke(app, ["run", VALVE, "seed=0,1", "algorithm.iterations=2", "-m"])
     assert result.exit_code == 0, result.output
     assert [c["spec"].seed for c in fake] == [0, 1]
+
+
+def test_run_folder_refused_by_the_runtime_is_a_clean_error(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    from dexspec.runtime import trainer
+    from dexspec.runtime.run_folder import RunFolderError
+
+    def refuse(spec, run_dir, resume=False, quiet=False):
+        raise RunFolderError(f"{run_dir} already holds a run; resume it with `dexspec run --resume {run_dir}`")
+
+    monkeypatch.setattr(trainer, "train", refuse)
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(app, ["run", VALVE, "algorithm.iterations=1"])
+    assert result.exit_code == 1 and "already holds a run" in result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
