@@ -54,21 +54,27 @@ def test_robot_time_estimate_scales_with_the_run():
     assert estimate_robot_time_s(long) - estimate_robot_time_s(short) == pytest.approx(10 * 160 * (4.0 + reset))
 
 
-def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_sim(tmp_path):
+def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_sim(tmp_path, monkeypatch):
     from dexspec.runtime.trainer import train
 
     tiny = ["algorithm.iterations=2", "algorithm.trajectories_per_iter=2", "algorithm.horizon=5",
             "evaluation.rollouts=1"]
-    from dexspec.compile import make_task
+    from dexspec.compile.hardware import task as hw_task
 
     hw = hw_spec(*tiny, port="emulator://mujoco")
-    task = make_task(hw, num_envs=1)  # one robot: the same task serves training and evaluation episodes
-    try:
-        summary = train(hw, tmp_path / "hw", quiet=True, task=task)
-        goals = [g for g in task.emulator.goal_log if g.id != 50]
-    finally:
-        task.close()
-    assert len(goals) >= 9 * 2 * (2 + 1) * 5  # every training and evaluation step reached all nine servos
+    goals: list = []
+    real_init = hw_task.HardwareTask.__init__
+
+    def spy(self, *a, **k):  # keep a handle on the emulator the run starts, to read its goal log afterwards
+        real_init(self, *a, **k)
+        goals.append(self.emulator)
+
+    monkeypatch.setattr(hw_task.HardwareTask, "__init__", spy)
+    summary = train(hw, tmp_path / "hw", quiet=True)  # exactly what `dexspec run` calls
+    assert len(goals) == 1  # training and evaluation episodes ran on the one (emulated) robot
+    assert hw_task._OPEN == {}  # and it was closed at the end
+    received = [g for g in goals[0].goal_log if g.id != 50]
+    assert len(received) >= 9 * (2 + 2 + 1) * 5  # every random-baseline, training and evaluation step reached all nine
     from dexspec.schema.loader import load_spec
 
     from .hardware_helpers import SPECS

@@ -269,6 +269,6 @@ class DynamixelBus:
 
     def drain(self) -> None:
         """After a failed transaction: let late replies arrive, then discard them so none is taken for the next."""
-        time.sleep(2e-3 * self.latency_ms)
+        time.sleep(1e-3 * self.latency_ms)
         with self.lock:
             self._port.clearPort()

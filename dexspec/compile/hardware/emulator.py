@@ -257,6 +257,10 @@ class Emulator:
     # ------------------------------------------------------------ serving
 
     def _serve(self) -> None:
+        try:  # servos answer within microseconds whatever the host does: let this thread preempt busy processes
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), -10)
+        except (OSError, AttributeError):
+            pass  # not permitted (non-root): the emulator still works, with more reply jitter on a loaded host
         reader = P.PacketReader()
         while not self._stop.is_set():
             try:
