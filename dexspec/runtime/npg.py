@@ -166,12 +166,14 @@ def npg_update(policy: GaussianMLPPolicy, batch: Batch, step_size: float, cg_ite
 
 
 def behaviour_clone(policy: GaussianMLPPolicy, demos: Demos, epochs: int, lr: float, batch_size: int,
-                    generator: torch.Generator) -> float:
+                    generator: torch.Generator, log_std_from: str = "residual") -> float:
     """Fit the policy mean to the demo actions (MSE), then set the log std from the residual spread.
 
     Maximum likelihood with a learned std would collapse the std onto near-deterministic scripted demos and kill
     exploration; fitting the mean and setting the std from what the mean cannot explain keeps DAPG's RL phase
-    exploring about as far as the demonstrator varied. Returns the final mean squared error.
+    exploring about as far as the demonstrator varied (never more than the initial std). ``log_std_from="init"``
+    keeps the initial std instead, for demos that leave some joints still (the box: one finger does the work).
+    Returns the final mean squared error.
     """
     optimizer = torch.optim.Adam(policy.mean_net.parameters(), lr=lr)
     n = demos.obs.shape[0]
@@ -185,7 +187,7 @@ def behaviour_clone(policy: GaussianMLPPolicy, demos: Demos, epochs: int, lr: fl
             optimizer.step()
     with torch.no_grad():
         residual = demos.act - policy.mean_net(demos.obs)
-        if epochs > 0:
+        if epochs > 0 and log_std_from == "residual":
             spread = residual.std(dim=0).clamp(min=1e-6).log()
             policy.log_std.copy_(torch.clamp(spread, min=policy.min_log_std, max=float(policy.log_std.max())))
         return float((residual**2).mean())

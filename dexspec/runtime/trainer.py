@@ -49,7 +49,10 @@ def train(spec: Spec, run_dir: Path, resume: bool = False, quiet: bool = False,
     alg = spec.algorithm
     n_traj = alg.trajectories_per_iter
     train_task = task or make_task(spec, num_envs=n_traj)
-    eval_task = task or make_task(spec, num_envs=spec.evaluation.rollouts)
+    # A task that could not give the envs asked for is one robot (hardware): evaluate on it too, never open the bus
+    # twice. In simulation a separate small batch keeps evaluation from stepping all training envs.
+    single = train_task.num_envs < n_traj
+    eval_task = train_task if task is not None or single else make_task(spec, num_envs=spec.evaluation.rollouts)
     obs_dim, act_dim = train_task.observation_size, train_task.action_size
     torch.manual_seed(spec.seed)  # network initialization
     generator = torch.Generator().manual_seed(spec.seed)  # everything sampled during training
@@ -68,7 +71,7 @@ def train(spec: Spec, run_dir: Path, resume: bool = False, quiet: bool = False,
         counters["random_return"] = float(random_ro.returns.mean())
         if demos is not None and alg.dapg.bc_epochs > 0:
             bc_mse = npg.behaviour_clone(policy, demos, alg.dapg.bc_epochs, alg.dapg.bc_lr,
-                                         alg.dapg.bc_batch_size, generator)
+                                         alg.dapg.bc_batch_size, generator, alg.dapg.bc_log_std)
             folder.log_line(f"behaviour cloning: {alg.dapg.bc_epochs} epochs, action mse {bc_mse:.4g}")
         episodes.start_fresh()
     else:
@@ -137,7 +140,8 @@ def train(spec: Spec, run_dir: Path, resume: bool = False, quiet: bool = False,
         episodes.close()
         if task is None:
             train_task.close()
-            eval_task.close()
+            if eval_task is not train_task:
+                eval_task.close()
 
 
 def _npg_iteration(spec: Spec, policy: GaussianMLPPolicy, baseline: ValueBaseline, ro: Rollouts,

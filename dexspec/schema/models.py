@@ -217,6 +217,9 @@ class Dapg(StrictModel):
     weight: Literal["paper", "no_max_adv"] = Field(
         "paper", description="paper: lambda0*lambda1^k*max A; no_max_adv: lambda0*lambda1^k (reference code)"
     )
+    bc_log_std: Literal["residual", "init"] = Field(
+        "residual", description="after BC, log std from the demo residual spread, or keep algorithm.policy's initial"
+    )
 
 
 class Algorithm(StrictModel):
