@@ -82,8 +82,9 @@ def vibration_study(out: Path, episodes: int, horizon: int) -> list[dict]:
     return rows
 
 
-def sim2real_eval(sweep: Path, out: Path, rollouts: int) -> list[dict]:
-    """Each trained policy evaluated deterministically on its training simulator and on the held-out variant."""
+def sim2real_eval(sweeps: list[Path], out: Path, rollouts: int) -> list[dict]:
+    """Each trained policy evaluated on its nominal simulator and on the held-out variant (deterministic and
+    stochastic policy); bars are the mean over seeds, whiskers the min-max."""
     import torch
 
     from dexspec.analysis.runs import find_runs, group_runs
@@ -93,7 +94,7 @@ def sim2real_eval(sweep: Path, out: Path, rollouts: int) -> list[dict]:
     from dexspec.schema.models import Range
 
     rows = []
-    for label, runs in group_runs(find_runs(sweep)).items():
+    for label, runs in group_runs([r for sweep in sweeps for r in find_runs(sweep)]).items():
         for run in runs:
             spec, policy = load_run(run.path)
             nominal = spec.model_copy(deep=True)
@@ -123,12 +124,18 @@ def sim2real_eval(sweep: Path, out: Path, rollouts: int) -> list[dict]:
     panels = ((axes[0], "success_rate", 100.0, "success (%), deterministic policy"),
               (axes[1], "stochastic_success_rate", 100.0, "success (%), stochastic policy"),
               (axes[2], "stochastic_return_mean", 1.0, "mean episode return, stochastic policy"))
+    summary = []
     for ax, key, scale, ylabel in panels:
         for k, variant in enumerate(variants):
-            chosen = [[r[key] for r in rows if r["strategy"] == s and r["variant"] == variant] for s in labels]
-            means = [scale * sum(v) / max(1, len(v)) for v in chosen]
-            bars = ax.bar([i + (k - 0.5) * width for i in range(len(labels))], means, width, label=variant)
-            ax.bar_label(bars, fmt="%.0f", fontsize=7)
+            chosen = [[scale * r[key] for r in rows if r["strategy"] == s and r["variant"] == variant] for s in labels]
+            means = [sum(v) / max(1, len(v)) for v in chosen]
+            spread = [[m - min(v) for m, v in zip(means, chosen, strict=True)],
+                      [max(v) - m for m, v in zip(means, chosen, strict=True)]]
+            bars = ax.bar([i + (k - 0.5) * width for i in range(len(labels))], means, width, label=variant,
+                          yerr=spread if max(len(v) for v in chosen) > 1 else None, capsize=3)
+            ax.bar_label(bars, fmt="%.0f", fontsize=7, padding=2)
+            summary += [{"metric": key, "strategy": s, "variant": variant, "mean": m, "min": min(v), "max": max(v),
+                         "seeds": len(v)} for s, m, v in zip(labels, means, chosen, strict=True)]
         ax.set_xticks(range(len(labels)), labels)
         ax.set_ylabel(ylabel)
         ax.set_xlabel("A: no randomization, B: PID + friction, C: B + prev. action", fontsize=8)
@@ -136,8 +143,10 @@ def sim2real_eval(sweep: Path, out: Path, rollouts: int) -> list[dict]:
         ax.legend(fontsize=8)
     axes[0].set_ylim(0, 105)
     axes[1].set_ylim(0, 105)
+    seeds = len({r["seed"] for r in rows})
     fig.suptitle(f"Transfer to a held-out simulator variant (kp x{REAL_VARIANT['kp']}, kd x{REAL_VARIANT['kd']}, "
-                 f"friction x{REAL_VARIANT['friction']})", fontsize=10)
+                 f"friction x{REAL_VARIANT['friction']}); mean over {seeds} seed(s), whiskers min-max", fontsize=10)
+    _write_csv(out / "sim2real_summary.csv", summary)
     fig.tight_layout()
     fig.savefig(out / "sim2real_success.png", dpi=120)
     plt.close(fig)
@@ -208,7 +217,7 @@ def main() -> None:
             if study == "action":
                 record["vibration"] = vibration_study(out, episodes=16, horizon=200)
             if study == "sim2real":
-                record["sim2real"] = sim2real_eval(sweeps[0], out, rollouts=args.eval_rollouts)
+                record["sim2real"] = sim2real_eval(sweeps, out, rollouts=args.eval_rollouts)
         name = "vibration.json" if study == "vibration" else "run.json"  # do not clobber the action study's record
         (out / name).write_text(json.dumps(record, indent=2) + "\n")
         print(f"{study}: wrote {out}", flush=True)
