@@ -147,3 +147,16 @@ def test_object_servo_resets_the_valve_then_lets_it_spin():
         assert emu.object_angle() > 0.5 + 0.05  # nothing holds it: it turned
     finally:
         task.close()
+
+
+def test_box_station_resets_with_a_finger_resting_on_the_box_and_steps():
+    from dexspec.compile import make_task
+
+    task = make_task(hw_spec(name="box_npg.yaml", port="emulator://mujoco"), num_envs=1)
+    try:
+        obs = task.reset(seed=0)
+        assert obs.shape == (1, task.observation_size)
+        step = task.step(np.zeros((1, 9)))
+        assert step.reward.shape == (1,) and np.isfinite(step.observation).all()
+    finally:
+        task.close()

@@ -19,6 +19,8 @@ from .safety import SafetyLayer, SafetyStop
 CLEAR_POSE = (0.0, -1.2, 0.0)
 OBJECT_TOLERANCE = 0.05  # rad: how close the object servo must bring the object
 OBJECT_TIMEOUT = 4.0  # s
+CONTACT_SLACK = 0.5  # rad: how far from its start angle a finger held off by the object may rest
+CONTACT_CURRENT_MA = 150.0  # what "held off" means: the servo is visibly pushing
 
 
 class ResetFailed(SafetyStop):
@@ -124,11 +126,15 @@ class Resetter:
             if refused:
                 failures.append(f"attempt {attempt}: servos {refused} refused torque")
                 continue
-            self.move_to(self.clear_pose)
+            clear = self.move_to(self.clear_pose)
+            # every servo must reach the contact-free pose: this is where a weak or slipping servo shows
+            off = [self.bus.ids[i] for i in np.nonzero(np.abs(clear.positions - self.clear_pose) > self.tolerance)[0]]
             angle = self.reset_object(object_target)
             reading = self.move_to(self.start_pose)
             err = np.abs(reading.positions - self.start_pose)
-            off = [self.bus.ids[i] for i in np.nonzero(err > self.tolerance)[0]]
+            # at the start pose a finger may rest on the object (box): pushing on it counts as arrived
+            blocked = (err <= CONTACT_SLACK) & (reading.currents_ma >= CONTACT_CURRENT_MA)
+            off += [self.bus.ids[i] for i in np.nonzero((err > self.tolerance) & ~blocked)[0]]
             if not off and abs(reading.object_angle - object_target) <= max(OBJECT_TOLERANCE, self.tolerance):
                 self.attempts_log.append(f"reset ok after {attempt} attempt(s)")
                 return reading, attempt
