@@ -160,3 +160,10 @@ def test_box_station_resets_with_a_finger_resting_on_the_box_and_steps():
         assert step.reward.shape == (1,) and np.isfinite(step.observation).all()
     finally:
         task.close()
+
+
+def test_preflight_rejects_a_calibration_of_the_wrong_length():
+    spec = hw_spec()  # validation refuses this already; the driver must not trust that it ran
+    spec.hardware.calibration.scale = [1.0, 1.0]
+    (problem,) = run_preflight(spec)
+    assert problem == "hardware.calibration.scale: expected 9 values (one per motor id), got 2"

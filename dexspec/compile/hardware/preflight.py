@@ -43,12 +43,15 @@ def estimate_robot_time_s(spec: object) -> float:
 def run_preflight(spec: object, port: str | None = None) -> list[str]:
     """Problems found (empty = ready). ``port`` overrides ``spec.hardware.port`` (tests pass an emulator's pty)."""
     from .bus import BusError, DynamixelBus
+    from .calibration import calibration_of
     from .safety import limits_of
     from .task import EMULATOR_LATENCY_MS, check_supported, start_port
 
     try:
         check_supported(spec)
-    except BusError as exc:
+        calibration_of(spec)
+        limits_of(spec)
+    except (BusError, ValueError) as exc:
         return [str(exc)]
     emulator = None
     latency = None
