@@ -149,26 +149,30 @@ def learning_curves(groups: dict[str, list[Run]], norms: dict, out: Path) -> Pat
     return out / "learning_curves.png"
 
 
+SUCCESS_PANELS = (("eval_success", "deterministic evaluation"), ("success_rate", "stochastic training episodes"))
+
+
 def success_curves(groups: dict[str, list[Run]], out: Path) -> Path:
+    """Two panels: deterministic evaluation success (the 'trained' criterion) and the share of the iteration's
+    stochastic training episodes that succeeded (a graded signal while evaluation is still all-or-nothing)."""
     plt = _figure()
-    stacks, sources = {}, {}
-    for g, runs in groups.items():
-        has_eval = all(not np.all(np.isnan(np.asarray(r.metrics.get("eval_success", [math.nan])))) for r in runs)
-        sources[g] = "eval_success" if has_eval else "success_rate"
-        stacks[g] = _stack([_series(r, sources[g]) * 100.0 for r in runs])
-    rows = [row for g, s in stacks.items() for row in _band_rows(g, s, [sources[g]])]
+    rows = []
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), squeeze=False)
+    for ax, (column, title) in zip(axes[0], SUCCESS_PANELS, strict=True):
+        stacks = {g: _stack([_series(r, column) * 100.0 for r in runs]) for g, runs in groups.items()
+                  if all(column in r.metrics for r in runs)}
+        rows += [row for g, st in stacks.items() for row in _band_rows(g, st, [column])]
+        _plot_bands(ax, stacks)
+        ax.set_xlabel("NPG iteration")
+        ax.set_ylabel("success rate (%)")
+        ax.set_ylim(-3, 103)
+        ax.set_title(f"{title} ({column})")
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
     _write_csv(out / "success.csv",
                ["group", "iteration", "success_pct_mean", "success_pct_min", "success_pct_max", "n_runs", "source"],
                rows)
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    _plot_bands(ax, stacks)
-    ax.set_xlabel("NPG iteration")
-    ax.set_ylabel("success rate (%)")
-    ax.set_ylim(-3, 103)
-    which = sorted(set(sources.values()))
-    ax.set_title(f"Success vs iterations ({', '.join(which)}; mean over seeds, band: min-max)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
+    fig.suptitle("Success vs iterations (mean over seeds, band: min-max)")
     fig.tight_layout()
     fig.savefig(out / "success.png", dpi=120)
     plt.close(fig)
@@ -266,7 +270,9 @@ def _build(runs: list[Run], out: Path) -> Path:
     lines += ["", "## Learning progress", "", "![learning curves](learning_curves.png)", "",
               "Normalized score: each run's random policy = 0 (summary `random_return`), best return among the "
               "compared runs with the same reward = 1; mean over seeds, band min-max. Data: `learning_curves.csv`.", "",
-              "## Success rate", "", "![success](success.png)", "", "Data: `success.csv`.", "",
+              "## Success rate", "", "![success](success.png)", "",
+              "Left: deterministic evaluation rollouts (the 'trained' criterion); right: the iteration's stochastic "
+              "training episodes. Data: `success.csv` (column `source`).", "",
               "## Reward terms", "", "![reward terms](reward_terms.png)", "", "Data: `reward_terms.csv`.", "",
               "## Training time (median (min - max) over seeds)", ""]
     lines += _time_table(time_rows)

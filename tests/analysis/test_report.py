@@ -57,8 +57,11 @@ def test_learning_curve_series_are_normalized_per_reward(sweep: Path, tmp_path: 
 def test_success_and_reward_term_series(sweep: Path, tmp_path: Path) -> None:
     out = tmp_path / "report"
     build_report([sweep], out)
-    success = [r for r in _rows(out / "success.csv") if r["group"] == "reward=valve"]
-    assert success[0]["source"] == "eval_success"
+    rows = _rows(out / "success.csv")
+    success = [r for r in rows if r["group"] == "reward=valve" and r["source"] == "eval_success"]
+    training = [r for r in rows if r["group"] == "reward=valve" and r["source"] == "success_rate"]
+    assert len(success) == len(training) == 6
+    assert float(training[0]["success_pct_mean"]) == pytest.approx(100 * (0.6 + 1.0) / 2 / 6)
     assert success[0]["success_pct_mean"] == ""  # iteration 1 not evaluated in either seed
     assert float(success[1]["success_pct_mean"]) == pytest.approx(100 * (0.6 + 1.0) / 2 * 2 / 6)
     assert float(success[-1]["success_pct_max"]) == pytest.approx(100.0)
