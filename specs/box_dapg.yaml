@@ -16,3 +16,4 @@ algorithm:
     lambda0: 0.1
     lambda1: 0.95
     weight: paper
+    bc_log_std: init     # the box demos move one finger only: keep the initial exploration on every joint
