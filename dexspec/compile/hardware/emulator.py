@@ -127,6 +127,7 @@ class Emulator:
         self._t0 = self._t_last
         self._sim_time = 0.0
         self._rebooted: set[int] = set()
+        self._goals_received: dict[int, int] = {}
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._master = self._slave = -1
@@ -240,7 +241,8 @@ class Emulator:
                 s.put(T.HARDWARE_ERROR_STATUS, bits)
             if bits & s.get(T.SHUTDOWN):
                 s.put(T.TORQUE_ENABLE, 0)
-            if sid in f.reboot_ids and sid not in self._rebooted and s.torque:
+            if sid in f.reboot_ids and sid not in self._rebooted and s.torque and (
+                    self._goals_received.get(sid, 0) >= f.reboot_after_goals):
                 self._rebooted.add(sid)
                 self._reboot(s)
 
@@ -393,6 +395,7 @@ class Emulator:
             rad = self.calib.to_radians(self.ids.index(s.id), value) if s.id in self.ids else (
                 self.calib.object_to_radians(value))
             self.goal_log.append(GoalRecord(time.monotonic() - self._t0, s.id, value, rad, ok))
+            self._goals_received[s.id] = self._goals_received.get(s.id, 0) + 1
             if not ok:
                 return P.ERR_DATA_LIMIT
         if f is T.TORQUE_ENABLE and value and s.hw_error:

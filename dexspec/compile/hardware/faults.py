@@ -24,7 +24,8 @@ class Faults:
     overload_ids: set[int] = field(default_factory=set)  # report overload (torque off, alert bit)
     overheat_ids: set[int] = field(default_factory=set)  # report overheating (temperature, torque off)
     wrong_model: dict[int, int] = field(default_factory=dict)  # id -> model number it reports
-    reboot_ids: set[int] = field(default_factory=set)  # servos that spontaneously reboot (once each)
+    reboot_ids: set[int] = field(default_factory=set)  # servos that spontaneously reboot (once each) ...
+    reboot_after_goals: int = 30  # ... once they have received this many goal positions (mid-episode, not in reset)
     position_bias: dict[int, float] = field(default_factory=dict)  # id -> rad added to what the encoder reads
 
 
