@@ -39,9 +39,8 @@ from .model import (
 from .objects.base import ObjectParts
 from .randomize import Randomizer
 from .robots.base import RobotParts
-from .sim_task import observation_term_names
-from .terms import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGNALS, BatchState, TermContext, episode_success
-from .terms.reward import REWARD_SITES
+from .terms import OBSERVATION_TERMS, BatchState, TermContext
+from .terms.wiring import SpecTerms
 
 
 class _PartEntity(composer.Entity):
@@ -161,16 +160,13 @@ class SpecTask(composer.Task):
                                                                            strict=True)]),
             max_velocity=robot.max_velocity, object_angle_range=obj.angle_range, goal=float(spec.goal.angle),
         )
-        self.obs_terms = observation_term_names(spec)
-        self.reward_term_names = tuple(spec.reward)
-        self._reward = [(REWARD_TERMS[t.term], t.weight, dict(t.params)) for t in spec.reward.values()]
-        self._signal = SUCCESS_SIGNALS[spec.success.signal]
-        roles = {r for t in self.obs_terms for r in OBSERVATION_TERMS[t].sites}
-        roles |= {r for t in spec.reward.values() for r in REWARD_SITES.get(t.term, ())}
-        missing = sorted(roles - set(self.info.sites))
+        self.terms = SpecTerms(spec, self.ctx)
+        self.obs_terms = self.terms.observation_terms
+        self.reward_term_names = self.terms.reward_names
+        missing = sorted(set(self.terms.site_roles) - set(self.info.sites))
         if missing:
             raise ValueError(f"spec '{spec.name}' needs sites {missing} that the model does not define")
-        self._roles = sorted(roles)
+        self._roles = self.terms.site_roles
         self.action_size = len(robot.joint_names)
         self.obs_noise, self.act_noise = spec.observation.noise, spec.action.noise
         self.mapper = ActionMapper(spec.action.mode, spec.action.scale, timestep * self.frame_skip,
@@ -179,7 +175,7 @@ class SpecTask(composer.Task):
         self._last_action = np.zeros((1, self.action_size))
         self._initial = np.zeros(1)
         self._state: BatchState | None = None
-        self.reward_terms = np.zeros(len(self._reward))  # weighted, columns in reward_term_names
+        self.reward_terms = np.zeros(len(self.reward_term_names))  # weighted, columns in reward_term_names
         self.success_signals: list[float] = []
 
         self._observables = OrderedDict()
@@ -253,7 +249,7 @@ class SpecTask(composer.Task):
         d.ctrl[self.act_ids] = self.mapper.reset(d.qpos[self.qpos_idx][None])[0]
         self._last_action[:] = 0.0
         self._state = None
-        self.reward_terms = np.zeros(len(self._reward))
+        self.reward_terms = np.zeros(len(self.reward_term_names))
         self.success_signals = []
 
     def before_step(self, physics, action, random_state) -> None:
@@ -273,8 +269,8 @@ class SpecTask(composer.Task):
         self._last_action[:] = self._pending
         self._state = None
         state = self.state(physics)
-        self.reward_terms = np.array([w * fn(state, self._pending, p)[0] for fn, w, p in self._reward])
-        self.success_signals.append(float(self._signal(state)[0]))
+        self.reward_terms = self.terms.rewards(state, self._pending)[0]
+        self.success_signals.append(float(self.terms.signal(state)[0]))
 
     def get_reward(self, physics) -> float:
         return float(self.reward_terms.sum())
@@ -310,11 +306,9 @@ class SpecTask(composer.Task):
 
     def episode_success(self) -> bool:
         """The spec's success criterion over the steps of the current episode so far."""
-        s = self.spec.success
         if not self.success_signals:
             return False
-        signals = np.asarray(self.success_signals)[:, None]
-        return bool(episode_success(signals, s.criterion, s.threshold, s.min_fraction)[0])
+        return bool(self.terms.episode_success(np.asarray(self.success_signals)[:, None])[0])
 
     def set_noise(self, observation: float, action: float) -> None:
         if not (0 <= observation <= 1 and 0 <= action <= 1):

@@ -18,8 +18,8 @@ from dexspec.task import StepResult
 from .actions import PD_MODES, ActionMapper, configure_actuators
 from .model import ModelInfo, build, compile_model, joint_dof_index, joint_qpos_index
 from .randomize import Randomizer
-from .terms import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGNALS, BatchState, TermContext, episode_success
-from .terms.reward import REWARD_SITES
+from .terms import BatchState, TermContext
+from .terms.wiring import SpecTerms
 
 
 def observation_term_names(spec) -> list[str]:
@@ -70,27 +70,18 @@ class SimVectorTask:
             object_angle_range=self.info.object.angle_range,
             goal=float(spec.goal.angle),
         )
-        self.obs_terms = observation_term_names(spec)
-        self.reward_term_names = tuple(spec.reward)
-        self._reward = [(REWARD_TERMS[t.term], t.weight, dict(t.params)) for t in spec.reward.values()]
-        self._signal = SUCCESS_SIGNALS[spec.success.signal]
-        roles = {r for t in self.obs_terms for r in OBSERVATION_TERMS[t].sites}
-        roles |= {r for t in spec.reward.values() for r in REWARD_SITES.get(t.term, ())}
-        missing = sorted(roles - set(self.info.sites))
+        self.terms = SpecTerms(spec, self.ctx)
+        self.obs_terms = self.terms.observation_terms
+        self.reward_term_names = self.terms.reward_names
+        missing = sorted(set(self.terms.site_roles) - set(self.info.sites))
         if missing:
             raise ValueError(f"spec '{spec.name}' needs sites {missing} that the model does not define")
-        self._site_ids = {r: m.site(self.info.sites[r]).id for r in sorted(roles)}
+        roles = self.terms.site_roles
+        self._site_ids = {r: m.site(self.info.sites[r]).id for r in roles}
         self._site_xpos = self.batch.bind("site_xpos") if roles else None
         self._stage = mujoco.mjtStage.mjSTAGE_POS if roles else mujoco.mjtStage.mjSTAGE_NONE
-
-        labels: list[str] = []
-        spans: list[np.ndarray] = []
-        for t in self.obs_terms:
-            labels += OBSERVATION_TERMS[t].labels(self.ctx)
-            spans.append(np.asarray(OBSERVATION_TERMS[t].span(self.ctx), dtype=float))
-        self.observation_names = tuple(labels)
-        self._obs_span = np.concatenate(spans)
-        self.observation_size = len(labels)
+        self.observation_names = self.terms.observation_names
+        self.observation_size = self.terms.observation_size
         self.action_size = len(parts.joint_names)
         self.obs_noise, self.act_noise = spec.observation.noise, spec.action.noise
         self._rng = np.random.default_rng(spec.seed)
@@ -140,21 +131,18 @@ class SimVectorTask:
             self.batch.step(nstep=self.frame_skip, stage=self._stage)
         self._last_action[:] = a
         state = self._state()
-        terms = np.empty((self.num_envs, len(self._reward)))
-        for k, (fn, weight, params) in enumerate(self._reward):
-            terms[:, k] = weight * fn(state, a, params)
+        terms = self.terms.rewards(state, a)
         return StepResult(
             observation=self._observe(state),
             reward=terms.sum(axis=1),
             reward_terms=terms,
-            success_signal=self._signal(state),
+            success_signal=self.terms.signal(state),
             info={"object_angle": state.object_angle.copy(), "object_opening": state.object_angle - self._initial,
                   **info},
         )
 
     def episode_success(self, success_signals: np.ndarray) -> np.ndarray:
-        s = self.spec.success
-        return episode_success(success_signals, s.criterion, s.threshold, s.min_fraction)
+        return self.terms.episode_success(success_signals)
 
     def set_noise(self, observation: float, action: float) -> None:
         if not (0 <= observation <= 1 and 0 <= action <= 1):
@@ -190,11 +178,7 @@ class SimVectorTask:
         )
 
     def _observe(self, state: BatchState) -> np.ndarray:
-        obs = np.concatenate([OBSERVATION_TERMS[t].fn(state) for t in self.obs_terms], axis=1)
-        if self.obs_noise > 0:
-            amp = self.obs_noise * self._obs_span
-            obs = obs + self._rng.uniform(-1.0, 1.0, size=obs.shape) * amp
-        return obs
+        return self.terms.observe(state, self.obs_noise, self._rng)
 
     @property
     def warnings(self) -> int:

@@ -111,7 +111,7 @@ def test_set_noise_perturbs_observations_within_the_fraction_of_range():
     clean = task.reset(0)
     task.set_noise(0.05, 0.0)
     noisy = task.reset(0)
-    bound = 0.05 * task._obs_span
+    bound = 0.05 * task.terms.observation_span
     assert np.all(np.abs(noisy - clean) <= bound + 1e-12)
     assert np.all(np.abs(noisy - clean).max(axis=0) > 0.5 * bound)
     with pytest.raises(ValueError):
