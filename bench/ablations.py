@@ -64,16 +64,16 @@ def vibration_study(out: Path, episodes: int, horizon: int) -> list[dict]:
     for mode in STUDIES["action"][0].split("=", 1)[1].split(","):
         (spec,) = validate_jobs(SPEC, [[f"action={mode}"]])
         vib = high_frequency_magnitude(random_action_joint_angles(spec, episodes=episodes, horizon=horizon))
-        coarse = high_frequency_magnitude(random_action_joint_angles(spec, episodes, horizon, substeps=1))
+        coarse = high_frequency_magnitude(random_action_joint_angles(spec, episodes, horizon, physics_rate=False))
         rows.append({"action_mode": mode, "vibration_rad": vib, "smoothness": smoothness(vib),
                      "vibration_rad_control_rate": coarse, "smoothness_control_rate": smoothness(coarse),
-                     "episodes": episodes, "horizon": horizon, "substeps": 10})
+                     "episodes": episodes, "horizon": horizon})
     _write_csv(out / "vibration.csv", rows)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.5, 4))
     ax.bar([r["action_mode"] for r in rows], [r["smoothness"] for r in rows], color="tab:blue")
     ax.set_ylabel("smoothness = -log10(high-freq. |FFT| sum, rad)\nhigher = fewer vibrations")
-    ax.set_xlabel("action mode (random actions at 10 Hz, joints sampled at 100 Hz; no training)")
+    ax.set_xlabel("action mode (random actions at the control rate, physics-rate joint trace; no training)")
     ax.set_title("Vibration metric of joint-angle trajectories")
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
@@ -164,6 +164,14 @@ def _run_records(sweep: Path) -> list[dict]:
              **{k: r.summary.get(k) for k in keys}} for r in find_runs(sweep)]
 
 
+def _git_version() -> str:
+    """The commit the runs' code came from (physics and runtime change while the team works), '+dirty' if edited."""
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True).stdout
+    dirty = subprocess.run(["git", "status", "--porcelain", "--", "dexspec"], cwd=REPO, capture_output=True,
+                           text=True).stdout
+    return head.strip() + ("+dirty" if dirty.strip() else "")
+
+
 def _plt():
     import matplotlib
 
@@ -202,7 +210,7 @@ def main() -> None:
     for study in studies:
         out = args.out / ("action" if study == "vibration" else study)
         out.mkdir(parents=True, exist_ok=True)
-        record: dict = {"study": study, "budget": json.loads(json.dumps(
+        record: dict = {"study": study, "code": _git_version(), "budget": json.loads(json.dumps(
             {k: v for k, v in vars(args).items() if k != "study"}, default=str))}
         if study == "vibration":
             record["vibration"] = vibration_study(out, episodes=16, horizon=200)

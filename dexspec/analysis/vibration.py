@@ -6,11 +6,11 @@ random trajectories". Here: uniform random normalized actions, a new one every c
 magnitudes divided by the number of samples) and the magnitudes of the highest ``top_fraction`` of the frequency bins
 are summed; the vibration V is the mean of that sum over joints and episodes (radians; lower = fewer vibrations).
 
-Vibrations happen inside a control period (the PD or torque transient after each new command), so the joint angles
-are sampled ``substeps`` times per control period: the task is compiled at ``substeps`` x the control rate and each
-random action is held for ``substeps`` steps (the integrating modes use the control period as dt, so a held action
-commands the same motion per spec period). ``substeps=1`` samples at the control rate only, where i.i.d. random
-position targets look like white noise and the integrating modes look smooth.
+Vibrations happen inside a control period (the PD or torque transient after each new command), so by default the
+trajectories are the task's physics-rate joint trace (``SimVectorTask.set_substep_recording``: the joint angles
+after every physics step, e.g. 100 Hz for the 10 Hz valve with its 10 ms step). ``physics_rate=False`` uses the
+control-rate observation instead, where i.i.d. random position targets look like white noise and the integrating
+modes look smooth.
 
 The paper plots a metric where higher means fewer vibrations; we plot ``smoothness = -log10(V)`` (higher is
 smoother), the log because position and torque modes differ by orders of magnitude.
@@ -38,25 +38,24 @@ def smoothness(vibration: float) -> float:
 
 
 def random_action_joint_angles(spec, episodes: int = 16, horizon: int = 200, seed: int = 0,
-                               substeps: int = 10) -> np.ndarray:
-    """Joint angles (episodes, horizon * substeps, joints) of the sim task under uniform random actions, one new
-    action per control period of ``spec``, sampled ``substeps`` times per period."""
+                               physics_rate: bool = True) -> np.ndarray:
+    """Joint angles of the sim task under uniform random actions (one per control period): (episodes,
+    horizon * frame_skip, joints) from the physics-rate trace, or (episodes, horizon, joints) at the control rate."""
     from ..compile import make_task
 
-    fine = spec.model_copy(deep=True)
-    fine.robot.control_rate = spec.robot.control_rate * substeps
-    task = make_task(fine, num_envs=episodes)
+    task = make_task(spec, num_envs=episodes)
     try:
         joints = [i for i, name in enumerate(task.observation_names) if name.startswith("q/")]
         if not joints:
             raise ValueError(f"spec '{spec.name}' does not observe joint angles (observation term joint_angles)")
+        if physics_rate:
+            task.set_substep_recording(True)
         rng = np.random.default_rng(seed)
         task.reset(seed=seed)
-        out = np.empty((episodes, horizon * substeps, len(joints)))
-        for t in range(horizon * substeps):
-            if t % substeps == 0:
-                action = rng.uniform(-1.0, 1.0, size=(episodes, task.action_size))
-            out[:, t, :] = task.step(action).observation[:, joints]
-        return out
+        chunks = []
+        for _ in range(horizon):
+            step = task.step(rng.uniform(-1.0, 1.0, size=(episodes, task.action_size)))
+            chunks.append(step.info["joint_angles_substeps"] if physics_rate else step.observation[:, None, joints])
+        return np.concatenate(chunks, axis=1)
     finally:
         task.close()

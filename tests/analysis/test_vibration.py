@@ -28,11 +28,14 @@ def test_slow_motion_has_no_high_frequency_content_and_noise_has() -> None:
 def test_random_action_trajectories_from_the_sim_task() -> None:
     from dexspec.schema.loader import load_spec
 
-    spec = load_spec(REPO / "specs" / "valve_npg.yaml", ["action=velocity"])
-    traj = random_action_joint_angles(spec, episodes=2, horizon=16, substeps=4)
-    assert traj.shape == (2, 64, 9) and np.all(np.isfinite(traj))
-    assert np.ptp(traj, axis=1).max() > 1e-3  # random actions do move the joints
-    position = load_spec(REPO / "specs" / "valve_npg.yaml", ["action=position"])
-    moves = np.abs(np.diff(random_action_joint_angles(position, episodes=2, horizon=16, substeps=4), axis=1))
-    # A new target every 4 samples: the PD moves fastest right after it and settles towards the period's end.
-    assert moves[:, 0::4].mean() > moves[:, 3::4].mean()
+    spec = load_spec(REPO / "specs" / "valve_npg.yaml", ["action=position"])
+    fine = random_action_joint_angles(spec, episodes=2, horizon=16)
+    coarse = random_action_joint_angles(spec, episodes=2, horizon=16, physics_rate=False)
+    assert coarse.shape == (2, 16, 9) and np.all(np.isfinite(fine))
+    substeps = fine.shape[1] // 16
+    assert fine.shape == (2, 16 * substeps, 9) and substeps > 1
+    # The same episodes: the physics trace ends each control period where the control-rate observation is.
+    assert np.abs(fine[:, substeps - 1 :: substeps, :] - coarse).max() < 1e-9
+    moves = np.abs(np.diff(fine, axis=1))
+    # A new PD target every period: the joints move fastest right after it and settle towards the period's end.
+    assert moves[:, 0::substeps].mean() > moves[:, substeps - 2 :: substeps].mean()
