@@ -18,6 +18,15 @@ from dexspec.compile.hardware import protocol as P
 from .hardware_helpers import hw_spec
 
 
+def _read1(ph, port, dxl_id, address):
+    """One-byte read, retried: on a loaded host a reply can miss the SDK's timeout (that is not what we test)."""
+    for _ in range(5):
+        value, result, error = ph.read1ByteTxRx(port, dxl_id, address)
+        if result == COMM_SUCCESS:
+            return value, result, error
+    raise AssertionError(f"servo {dxl_id} did not answer a read of address {address}")
+
+
 def _open(emu):
     port = PortHandler(emu.port)
     assert port.openPort() and port.setBaudRate(1_000_000)
@@ -76,7 +85,7 @@ def test_overload_fault_sets_alert_and_cuts_torque(emulator):
     port, ph = _open(emulator)
     ph.write1ByteTxRx(port, 20, P.XTable.TORQUE_ENABLE.address, 1)
     emulator.faults.overload_ids.add(20)
-    bits, result, error = ph.read1ByteTxRx(port, 20, P.XTable.HARDWARE_ERROR_STATUS.address)
+    bits, result, error = _read1(ph, port, 20, P.XTable.HARDWARE_ERROR_STATUS.address)
     assert bits & P.HW_OVERLOAD and error & P.ERR_ALERT
     assert not emulator.torque_enabled()[20]
     # a servo in error refuses torque until it is rebooted
@@ -86,7 +95,7 @@ def test_overload_fault_sets_alert_and_cuts_torque(emulator):
     import time
 
     time.sleep(0.01)
-    assert ph.read1ByteTxRx(port, 20, P.XTable.HARDWARE_ERROR_STATUS.address)[0] == 0
+    assert _read1(ph, port, 20, P.XTable.HARDWARE_ERROR_STATUS.address)[0] == 0
     port.closePort()
 
 

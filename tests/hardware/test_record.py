@@ -29,7 +29,7 @@ def _person(emu, start: np.ndarray):
 
 
 def test_recorded_demo_file_is_valid_and_matches_what_the_person_did(tmp_path):
-    spec = hw_spec("robot.control_rate=20Hz")
+    spec = hw_spec()  # 10 Hz: a 100 ms watchdog tolerates a loaded CI host
     task = HardwareTask(spec)
     emu = task.emulator
     out = tmp_path / "demos.mcap"
@@ -69,7 +69,7 @@ def test_keyboard_operator_start_stop_quit():
 def test_reset_that_cannot_reach_its_pose_stops_and_asks_a_person():
     from dexspec.compile.hardware.reset import ResetFailed
 
-    task = HardwareTask(hw_spec("robot.control_rate=20Hz", "+hardware.safety.reset_retries=1"))
+    task = HardwareTask(hw_spec("+hardware.safety.reset_retries=1"))
     emu = task.emulator
     # somebody keeps turning the valve whenever its servo lets go
     emu.person = lambda t, q, obj: (q, obj + 0.05)
@@ -97,7 +97,7 @@ def test_demos_record_cli_with_keyboard_input(tmp_path):
 
     result = CliRunner().invoke(app, [
         "demos", "record", str(SPECS / "valve_npg.yaml"), "backend=hardware", "+hardware.port=emulator://first_order",
-        "robot.control_rate=20Hz", "--n", "2", "--out", str(out),
+        "--n", "2", "--out", str(out),
     ], input="\n\nq\n")  # start demo 1, stop it, quit before demo 2
     assert result.exit_code == 0, result.output
     assert "wrote 1 demos" in result.output

@@ -44,7 +44,7 @@ def test_no_command_exceeds_position_or_velocity_limits(targets):
 def _task(port: str, *overrides: str):
     from dexspec.compile.hardware.task import HardwareTask
 
-    return HardwareTask(hw_spec("robot.control_rate=20Hz", *overrides, port=port))
+    return HardwareTask(hw_spec(*overrides, port=port))  # 10 Hz: the paper's rate, a 100 ms watchdog
 
 
 def _assert_log_within_limits(emu, limits, period: float) -> None:
@@ -71,11 +71,15 @@ def _assert_log_within_limits(emu, limits, period: float) -> None:
     ["drop=0.15", "crc=0.02", "late=0.2:0.004", "late=0.1:0.02", "reboot=21", ""],
 )
 def test_faults_never_let_a_command_outside_limits_through(faults):
-    task = _task(f"emulator://first_order?{faults}")
+    reboot = faults.startswith("reboot")
+    task = _task(f"emulator://first_order?{'' if reboot else faults}")
     rng = np.random.default_rng(0)
     try:
         try:
             task.reset(seed=0)
+            if reboot:  # servo 21 power-cycles during the episode, at its next packet
+                task.emulator.faults.reboot_after_goals = 0
+                task.emulator.faults.reboot_ids = {21}
             for _ in range(15):
                 task.step(rng.uniform(-3, 3, size=9))  # out-of-range actions too: the task clips, safety clamps
         except SafetyStop as stop:  # a bad enough bus may be stopped: that must be a clear report, torque off

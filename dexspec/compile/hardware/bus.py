@@ -57,6 +57,42 @@ def _make_port_handler(port: str, latency_ms: float) -> object:
     return _Port(port)
 
 
+def _make_packet_handler() -> object:
+    from dynamixel_sdk import COMM_RX_CORRUPT, COMM_SUCCESS, Protocol2PacketHandler
+
+    class _Checked(Protocol2PacketHandler):
+        """The SDK's handler, but a status packet must carry exactly the bytes that were asked for.
+
+        The SDK slices ``length`` bytes out of whatever status packet of the right id comes next; after a timeout
+        that can be the late reply to an earlier, different read (a 21-byte state block read as a 7-byte flag
+        block, say). Such a packet is reported as corrupt instead, and the caller retries.
+        """
+
+        def readRx(self, port, dxl_id, length):  # noqa: N802 (SDK name)
+            while True:
+                rxpacket, result = self.rxPacket(port, False)
+                if result != COMM_SUCCESS or rxpacket[4] == dxl_id:
+                    break
+            if result != COMM_SUCCESS:
+                return [], result, 0
+            if (rxpacket[5] | (rxpacket[6] << 8)) != length + 4:  # INST + ERR + params + CRC
+                return [], COMM_RX_CORRUPT, 0
+            return list(rxpacket[9 : 9 + length]), result, rxpacket[8]
+
+        def readTxRx(self, port, dxl_id, address, length):  # noqa: N802 (SDK name)
+            tx = [0] * 14
+            tx[4], tx[5], tx[6], tx[7] = dxl_id, 7, 0, 0x02  # READ: address (2), length (2)
+            tx[8:12] = [address & 0xFF, address >> 8, length & 0xFF, length >> 8]
+            rxpacket, result, error = self.txRxPacket(port, tx)
+            if result != COMM_SUCCESS:
+                return [], result, error
+            if (rxpacket[5] | (rxpacket[6] << 8)) != length + 4:
+                return [], COMM_RX_CORRUPT, 0
+            return list(rxpacket[9 : 9 + length]), result, error
+
+    return _Checked()
+
+
 class DynamixelBus:
     """Finger servos (``motor_ids``, catalogue joint order) and the object servo of one spec."""
 
@@ -83,8 +119,6 @@ class DynamixelBus:
     # ------------------------------------------------------------ port
 
     def open(self) -> None:
-        from dynamixel_sdk import PacketHandler
-
         port = _make_port_handler(self.port_name, self.latency_ms)
         try:
             opened = port.openPort() and port.setBaudRate(self.baud)
@@ -92,7 +126,7 @@ class DynamixelBus:
             raise BusError(f"cannot open port {self.port_name}: {exc}") from None
         if not opened:
             raise BusError(f"cannot open port {self.port_name} at {self.baud} baud (unsupported baud rate?)")
-        self._port, self._ph = port, PacketHandler(2.0)
+        self._port, self._ph = port, _make_packet_handler()
         self.last_reply = time.monotonic()
 
     def close(self) -> None:
