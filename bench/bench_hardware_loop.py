@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dexspec.compile.hardware.safety import SafetyStop
 from dexspec.compile.hardware.task import HardwareTask
 from dexspec.compile.hardware.timing import LoopTimer
 from dexspec.schema.loader import load_spec
@@ -35,16 +36,23 @@ def hardware_loop(rate: float, steps: int, plant: str) -> dict[str, float]:
     spec = load_spec(SPEC, ["backend=hardware", f"+hardware.port='emulator://{plant}'", f"robot.control_rate={rate}"])
     task = HardwareTask(spec)
     rng = np.random.default_rng(0)
+    done = 0
+    stopped = ""
     try:
         task.reset(seed=0)
         task.timer.intervals.clear()  # measure the episode, not the reset's moves
         task.timer.overruns = 0
-        for _ in range(steps):
+        for done in range(1, steps + 1):
             task.step(rng.uniform(-1, 1, size=task.action_size))
+    except SafetyStop as stop:  # on an overloaded host the watchdog may fire: that is a result too
+        stopped = str(stop)
+    finally:
         stats = task.timer.stats()
         stats["failed_transactions"] = float(task.bus.failures)
-    finally:
+        stats["steps"] = float(done)
         task.close()
+    if stopped:
+        print(f"  {rate:g} Hz: safety stop after {done} steps: {stopped}")
     return stats
 
 
@@ -62,7 +70,7 @@ def main() -> None:
         print(f"{rate:5g} Hz  bare: {base['achieved_hz']:.3f} Hz, p99 jitter {base['jitter_p99_ms']:.3f} ms | "
               f"hardware ({args.plant}): {hw['achieved_hz']:.3f} Hz, p50 {hw['jitter_p50_ms']:.3f} ms, "
               f"p99 {hw['jitter_p99_ms']:.3f} ms, max {hw['jitter_max_ms']:.3f} ms, overruns {hw['overruns']:.0f}, "
-              f"failed transactions {hw['failed_transactions']:.0f}")
+              f"failed transactions {hw['failed_transactions']:.0f} in {hw['steps']:.0f} steps")
     print(json.dumps(results, indent=1))
 
 
