@@ -42,8 +42,9 @@ def hardware_loop(rate: float, steps: int, plant: str) -> dict[str, float]:
         task.reset(seed=0)
         task.timer.intervals.clear()  # measure the episode, not the reset's moves
         task.timer.overruns = 0
-        for done in range(1, steps + 1):
+        for _ in range(steps):
             task.step(rng.uniform(-1, 1, size=task.action_size))
+            done += 1
     except SafetyStop as stop:  # on an overloaded host the watchdog may fire: that is a result too
         stopped = str(stop)
     finally:
