@@ -1,10 +1,14 @@
 """Hardware backend: the D'Claw on Dynamixel Protocol 2.0 servos, and an emulator of that bus.
 
 ``build_hardware_task(spec)`` is what ``dexspec.compile.make_task`` calls for ``backend: hardware``. Modules:
-``protocol`` (bytes on the wire), ``emulator`` + ``physics`` (virtual robot on a pty), ``bus`` (dynamixel_sdk
-driver), ``safety`` + ``reset`` (limits, watchdog, scripted reset), ``task`` (VectorTask), ``preflight``
-(``dexspec validate --hardware``), ``record`` (kinesthetic demos). Imports are lazy: importing this package does
-not open ports or import MuJoCo.
+``protocol`` (bytes on the wire, X-series control table), ``calibration`` (ticks <-> radians), ``emulator`` +
+``physics`` + ``faults`` (a virtual robot on a pty, MuJoCo or first-order plant, fault injection), ``bus``
+(dynamixel_sdk driver), ``safety`` + ``reset`` (limits, current limiting, watchdog, scripted reset), ``timing``
+(fixed-rate loop, jitter), ``task`` (the VectorTask), ``preflight`` (``dexspec validate --hardware``, robot-time
+estimate), ``record`` (kinesthetic demos). Imports are lazy: importing this package opens no port, imports no MuJoCo.
+
+Without a robot, ``hardware.port: emulator://mujoco`` (or ``first_order``; add ``?lockstep=1`` for physics that
+ignores host timing, ``?missing=21&drop=0.1`` etc. for faults, see ``faults.py``) runs everything in-process.
 """
 
 from __future__ import annotations
