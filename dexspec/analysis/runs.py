@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -139,6 +140,23 @@ def _job_order(path: Path) -> tuple:
     return tuple((0, int(p), "") if p.isdigit() else (1, 0, p) for p in path.parts)
 
 
+def _run_folders_below(root: Path) -> set[Path]:
+    """Run folders under ``root``, following symlinks (a folder of links can assemble one group from several
+    sweeps) but visiting each real folder once, so a link loop cannot recurse forever."""
+    found: set[Path] = set()
+    seen: set[str] = set()
+    for folder, subdirs, _files in os.walk(root, followlinks=True):
+        real = os.path.realpath(folder)
+        if real in seen:
+            subdirs[:] = []
+            continue
+        seen.add(real)
+        if is_run_folder(Path(folder)):
+            found.add(Path(folder))
+            subdirs[:] = [d for d in subdirs if d not in ("checkpoints", ".hydra")]
+    return found
+
+
 def find_runs(path: Path) -> list[Run]:
     """The run folder itself, or every run folder below a sweep folder, in job order."""
     path = Path(path)
@@ -146,7 +164,7 @@ def find_runs(path: Path) -> list[Run]:
         return [load_run(path)]
     if not path.is_dir():
         raise folder_error(path, "no such run folder or sweep folder")
-    found = sorted({p.parent for p in path.rglob("summary.json") if is_run_folder(p.parent)}, key=_job_order)
+    found = sorted(_run_folders_below(path), key=_job_order)
     if not found:
         raise folder_error(path, "no run folders below it (a run folder holds spec.yaml and summary.json)")
     return [load_run(p) for p in found]

@@ -80,3 +80,16 @@ def test_where_selects_groups_of_one_sweep(tmp_path: Path, valve_dump: dict) -> 
     assert {c["path"] for c in result["spec_changes"]} == {"reward.near_bonus", "reward.close_bonus"}
     success = {r["metric"]: r for r in result["results"]}["success_rate"]
     assert abs(success["a"]["mean"] - 0.2) < 1e-12 and abs(success["difference"] - 0.5) < 1e-12
+
+
+def test_a_folder_of_links_pools_one_group_from_several_sweeps(tmp_path: Path, valve_dump: dict) -> None:
+    first = make_sweep(tmp_path / "s1", valve_dump, {"reward=valve": {}}, [0], {"reward=valve": [0.2]})
+    second = make_sweep(tmp_path / "s2", valve_dump, {"reward=valve": {}}, [1, 2], {"reward=valve": [0.4, 0.6]})
+    pool = tmp_path / "pool"
+    pool.mkdir()
+    (pool / "a").symlink_to(first)
+    (pool / "b").symlink_to(second)
+    (pool / "loop").symlink_to(pool)  # must not recurse forever
+    result = diff(str(pool), str(first / "0"))
+    assert result["a"]["runs"] == 3
+    assert result["varies_within"]["a"] == {"seed": [0, 1, 2]}
