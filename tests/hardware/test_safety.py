@@ -188,3 +188,15 @@ def test_temperature_over_threshold_stops_at_once():
     with pytest.raises(SafetyStop, match="servo 21: 61 C > max_temperature_c 60"):
         safety.check(r)
     assert bus.stopped == 1
+
+
+def test_a_reading_outside_the_physical_range_is_a_safe_stop():
+    task = _task("emulator://first_order")
+    try:
+        task.reset(seed=0)
+        task.step(np.zeros(9))
+        task.emulator.faults.position_bias = {22: 3.0}  # the horn of servo 22 slipped by 3 rad
+        with pytest.raises(SafetyStop, match="servo 22: reads .* outside the joint's physical range"):
+            task.step(np.zeros(9))
+    finally:
+        task.close()

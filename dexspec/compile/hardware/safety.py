@@ -21,6 +21,7 @@ from .bus import DynamixelBus, Reading
 
 OVER_CURRENT_S = 1.0  # seconds of over-current (despite backing off) before a safe stop
 BACKOFF_RAD = 0.05  # how far past its measured angle an over-current joint may still be commanded
+READING_SLACK = 0.3  # rad beyond the physical range a reading may lie (compliance, encoder noise) before a stop
 
 
 class SafetyStop(RuntimeError):
@@ -35,6 +36,8 @@ class Limits:
     max_current_ma: float
     max_temperature_c: float
     watchdog_s: float
+    physical_low: np.ndarray  # (n,) the robot's range (catalogue), before the spec narrowed it
+    physical_high: np.ndarray
 
     @property
     def mid(self) -> np.ndarray:
@@ -48,6 +51,7 @@ def limits_of(spec: object) -> Limits:
     robot = ROBOTS[spec.robot.type]
     low = np.array([j.low for j in robot.joints])
     high = np.array([j.high for j in robot.joints])
+    physical = (low.copy(), high.copy())
     for name, rng in spec.robot.joint_limits.items():
         if name not in robot.joint_names:
             raise ValueError(f"robot.joint_limits: unknown joint '{name}' (expected one of {robot.joint_names})")
@@ -68,6 +72,8 @@ def limits_of(spec: object) -> Limits:
         max_current_ma=float(s.max_current_ma),
         max_temperature_c=float(s.max_temperature_c),
         watchdog_s=float(min(s.watchdog_timeout, period)),
+        physical_low=physical[0],
+        physical_high=physical[1],
     )
 
 
@@ -169,6 +175,15 @@ class SafetyLayer:
                 problems.append(f"servo {dxl_id}: hardware error ({P.describe_hardware_error(bits)})")
         if reading.ok:
             self._measured = reading.positions.copy()
+            # an angle the joint cannot physically have means a slipped horn, a bad encoder or a wrong calibration:
+            # the model of the robot is wrong, so nothing commanded from it can be trusted
+            outside = (reading.positions < self.limits.physical_low - READING_SLACK) | (
+                reading.positions > self.limits.physical_high + READING_SLACK)
+            problems += [
+                f"servo {self.bus.ids[i]}: reads {reading.positions[i]:.3f} rad, outside the joint's physical range "
+                f"[{self.limits.physical_low[i]:.3f}, {self.limits.physical_high[i]:.3f}] (check calibration/horn)"
+                for i in np.nonzero(outside)[0]
+            ]
             hot = np.nonzero(reading.temperatures_c > self.limits.max_temperature_c)[0]
             problems += [
                 f"servo {self.bus.ids[i]}: {reading.temperatures_c[i]:.0f} C > max_temperature_c "
