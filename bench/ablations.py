@@ -210,7 +210,8 @@ def main() -> None:
     for study in studies:
         out = args.out / ("action" if study == "vibration" else study)
         out.mkdir(parents=True, exist_ok=True)
-        record: dict = {"study": study, "code": _git_version(), "budget": json.loads(json.dumps(
+        code_key = "report_code" if args.reuse else "code"  # --reuse: the runs were trained by earlier code
+        record: dict = {"study": study, code_key: _git_version(), "budget": json.loads(json.dumps(
             {k: v for k, v in vars(args).items() if k != "study"}, default=str))}
         if study == "vibration":
             record["vibration"] = vibration_study(out, episodes=16, horizon=200)
