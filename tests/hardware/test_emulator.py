@@ -134,3 +134,21 @@ def test_unknown_fault_or_plant_in_the_port_url_is_a_clear_error():
     with pytest.raises(ValueError, match="unknown emulator plant 'mujoko'"):
         parse_emulator_url("emulator://mujoko")
     assert parse_emulator_url("emulator")[0] == "auto"
+
+
+def test_profile_velocity_caps_the_servo_speed_whatever_the_goal_jump(emulator):
+    import time
+
+    port, ph = _open(emulator)
+    speed_units = 100  # 100 x 0.229 rpm = 2.4 rad/s
+    assert ph.write4ByteTxRx(port, 11, P.XTable.PROFILE_VELOCITY.address, speed_units) == (COMM_SUCCESS, 0)
+    ph.write1ByteTxRx(port, 11, P.XTable.TORQUE_ENABLE.address, 1)
+    ph.write4ByteTxRx(port, 11, P.XTable.GOAL_POSITION.address, 2048 + 1000)  # a 1.53 rad jump
+    t0 = time.monotonic()
+    time.sleep(0.2)
+    ticks, result, _ = ph.read4ByteTxRx(port, 11, P.XTable.PRESENT_POSITION.address)
+    moved = (ticks - 2048) * P.RAD_PER_TICK
+    elapsed = time.monotonic() - t0
+    assert result == COMM_SUCCESS
+    assert 0.05 < moved <= speed_units * P.RAD_S_PER_VELOCITY_UNIT * (elapsed + 0.02)
+    port.closePort()

@@ -206,6 +206,12 @@ class DynamixelBus:
         """Enable/disable torque servo by servo (with replies); returns the ids that did not confirm."""
         return [i for i in ids if not self.write(i, T.TORQUE_ENABLE, int(on))]
 
+    def set_profile_velocity(self, rad_s: float) -> list[int]:
+        """Cap every finger servo's own trajectory speed (Profile Velocity, 0.229 rpm units): a second velocity
+        limit, inside the servo, that holds even if a goal packet is lost; returns the ids that did not confirm."""
+        units = max(1, int(rad_s / P.RAD_S_PER_VELOCITY_UNIT))
+        return [i for i in self.ids if not self.write(i, T.PROFILE_VELOCITY, units)]
+
     def torque_off_all(self) -> None:
         """Emergency stop: broadcast Torque Enable = 0, twice, without waiting for any reply.
 

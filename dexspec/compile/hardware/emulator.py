@@ -128,6 +128,7 @@ class Emulator:
         self._sim_time = 0.0
         self._rebooted: set[int] = set()
         self._goals_received: dict[int, int] = {}
+        self._profile: np.ndarray | None = None  # the servos' internal trajectory targets (Profile Velocity)
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._master = self._slave = -1
@@ -197,7 +198,16 @@ class Emulator:
         torque = np.array([self.servos[i].torque for i in self.ids])
         obj = self.servos[self.object_id]
         obj_goal = self.calib.object_to_radians(obj.get(T.GOAL_POSITION))
-        self.plant.advance(dt, goals, torque, obj_goal, obj.torque)
+        # Profile Velocity (0 = unlimited): the servo's own trajectory generator walks its internal target to the
+        # goal at that speed, whatever the goal jumps by
+        units = np.array([self.servos[i].get(T.PROFILE_VELOCITY) for i in self.ids], dtype=float)
+        speed = np.where(units > 0, units * P.RAD_S_PER_VELOCITY_UNIT, np.inf)
+        q = self.plant.joint_positions()
+        if self._profile is None:
+            self._profile = q.copy()
+        step = np.clip(goals - self._profile, -speed * dt, speed * dt)
+        self._profile = np.where(torque, self._profile + step, q)
+        self.plant.advance(dt, self._profile, torque, obj_goal, obj.torque)
         self._sim_time += dt
         if self.person is not None:
             q, a = self.person(self._sim_time, self.plant.joint_positions(), self.plant.object_angle())

@@ -122,7 +122,8 @@ class Resetter:
             reading = read_until_ok(self.bus, self.safety)
             self.safety.sync_to(reading.positions)
             self.bus.write_goals(self.safety.last_command)
-            refused = self.bus.set_torque(self.bus.ids, True)
+            refused = self.bus.set_profile_velocity(self.spec.hardware.safety.max_velocity)
+            refused += self.bus.set_torque(self.bus.ids, True)
             if refused:
                 failures.append(f"attempt {attempt}: servos {refused} refused torque")
                 continue
