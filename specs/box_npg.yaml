@@ -8,4 +8,4 @@ description: "D'Claw flips a box about its long axis 0 -> 180 deg, TNPG"
 
 object:
   type: box
-  initial_angle: [0deg, 0deg]
+  initial_angle: [-3deg, 3deg]   # the reset servo's tolerance: no two evaluation rollouts start alike

@@ -15,7 +15,7 @@ robot:
 
 object:
   type: door
-  initial_angle: [0deg, 0deg]
+  initial_angle: [0deg, 3deg]    # closed against the frame stop, within the reset servo's tolerance
 
 goal:
   angle: 45deg              # the open target that d_theta is measured to (see reward/door.yaml)

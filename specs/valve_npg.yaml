@@ -18,7 +18,7 @@ object:
   type: valve
   material: rigid
   spokes: 3
-  initial_angle: [0deg, 0deg]
+  initial_angle: [-3deg, 3deg]   # where the station's reset servo leaves the valve; evaluation rollouts differ
 
 goal:
   angle: 180deg
