@@ -13,6 +13,14 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 
+class TaskError(RuntimeError):
+    """The task cannot go on (a robot's safety stop, a bus that stopped answering): the message says why.
+
+    The runtime lets it end the run; every finished iteration is kept in the run folder, so after fixing the cause
+    the run resumes from its last checkpoint.
+    """
+
+
 @dataclass
 class StepResult:
     observation: np.ndarray  # (N, obs_dim) float64, after the step

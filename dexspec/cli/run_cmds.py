@@ -74,9 +74,13 @@ def _resume(run_dir: Path, quiet: bool) -> None:
 def _fail_on_run_folder(exc: Exception) -> None:
     """A run folder the runtime refuses (already holds a run, nothing to resume): its message, not a traceback."""
     from ..runtime.run_folder import RunFolderError
+    from ..task import TaskError
 
     if isinstance(exc, RunFolderError):
         _fail([str(exc)])
+    if isinstance(exc, TaskError):
+        _fail([f"stopped: {exc}", "every finished iteration is kept in the run folder; fix the cause, then resume"
+               " with: dexspec run --resume RUN_DIR"])
 
 
 def register(app: typer.Typer) -> None:

@@ -118,3 +118,21 @@ def test_run_folder_refused_by_the_runtime_is_a_clean_error(monkeypatch: pytest.
     result = CliRunner().invoke(app, ["run", VALVE, "algorithm.iterations=1"])
     assert result.exit_code == 1 and "already holds a run" in result.output
     assert result.exception is None or isinstance(result.exception, SystemExit)
+
+
+def test_real_short_run_then_a_robot_stop_is_one_clear_message(monkeypatch: pytest.MonkeyPatch,
+                                                               tmp_path: Path) -> None:
+    """The real trainer through the CLI: a 2-iteration sim run completes; a hardware stop ends without traceback."""
+    monkeypatch.chdir(tmp_path)
+    ok = CliRunner().invoke(app, ["run", VALVE, "--quiet", "algorithm.iterations=2",
+                                  "algorithm.trajectories_per_iter=6", "algorithm.horizon=8", "evaluation.rollouts=2"])
+    assert ok.exit_code == 0, ok.output
+    (run_dir,) = [Path(line.split(": ", 1)[1]) for line in ok.stdout.splitlines() if line.startswith("run folder")]
+    _complete(run_dir)
+    hw = str(REPO / "specs" / "valve_hw.yaml")
+    stopped = CliRunner().invoke(app, ["run", hw, "--quiet", "hardware.port='emulator://first_order?missing=21'",
+                                       "algorithm.iterations=1", "algorithm.trajectories_per_iter=1",
+                                       "algorithm.horizon=3", "evaluation.rollouts=1"])
+    assert stopped.exit_code == 1
+    assert "stopped:" in stopped.stderr and "--resume" in stopped.stderr
+    assert "Traceback" not in stopped.output

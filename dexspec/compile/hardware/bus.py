@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...task import TaskError
 from . import protocol as P
 from .calibration import Calibration, calibration_of
 
@@ -23,7 +24,7 @@ _BLOCK_START = T.PRESENT_CURRENT.address
 _BLOCK_SIZE = T.PRESENT_TEMPERATURE.address + 1 - _BLOCK_START  # 21 bytes
 
 
-class BusError(RuntimeError):
+class BusError(TaskError):
     """The port cannot be used (missing device, permission, busy); the message says what to check."""
 
 

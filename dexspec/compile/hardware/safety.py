@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...task import TaskError
 from . import protocol as P
 from .bus import DynamixelBus, Reading
 
@@ -24,7 +25,7 @@ BACKOFF_RAD = 0.05  # how far past its measured angle an over-current joint may 
 READING_SLACK = 0.3  # rad beyond the physical range a reading may lie (compliance, encoder noise) before a stop
 
 
-class SafetyStop(RuntimeError):
+class SafetyStop(TaskError):
     """The robot was stopped (torque off) for a safety reason; the message says which servo and why."""
 
 
