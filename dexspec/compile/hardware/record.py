@@ -119,8 +119,8 @@ def record_episode(task: object, index: int, operator: Operator, max_steps: int)
         obs.append(task._observe(state)[0])
         after = BatchState(qpos=q[t + 1][None], qvel=v[t + 1][None], object_angle=ang[t + 1 : t + 2],
                            object_initial=ang[:1], goal=task.ctx.goal, last_action=actions[t][None])
-        rewards[t] = sum(w * fn(after, actions[t][None], p)[0] for fn, w, p in task._reward)
-        signals[t] = task._signal(after)[0]
+        rewards[t] = task.terms.rewards(after, actions[t][None]).sum()
+        signals[t] = task.terms.signal(after)[0]
     success = bool(task.episode_success(signals[:, None])[0])
     return DemoEpisode(np.array(obs), actions, rewards, success,
                        info={"object_angle_start": float(ang[0]), "object_angle_end": float(ang[-1])})

@@ -20,7 +20,8 @@ import numpy as np
 from ...schema.catalog import ROBOTS
 from ...task import StepResult
 from ..actions import ActionMapper
-from ..terms import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGNALS, BatchState, TermContext, episode_success
+from ..terms import BatchState, TermContext
+from ..terms.wiring import SpecTerms
 from .bus import BusError, DynamixelBus, Reading
 from .reset import Resetter, errors_until_ok, read_until_ok
 from .safety import SafetyLayer, SafetyStop
@@ -105,23 +106,14 @@ class HardwareTask:
             object_angle_range=info.object.angle_range,
             goal=float(spec.goal.angle),
         )
-        from ..sim_task import observation_term_names
-
-        self.obs_terms = observation_term_names(spec)
-        needs_sites = [t for t in self.obs_terms if OBSERVATION_TERMS[t].sites]
-        if needs_sites:
-            raise BusError(f"observation terms {needs_sites} need positions the D'Claw bus cannot measure")
-        self.reward_term_names = tuple(spec.reward)
-        self._reward = [(REWARD_TERMS[t.term], t.weight, dict(t.params)) for t in spec.reward.values()]
-        self._signal = SUCCESS_SIGNALS[spec.success.signal]
-        labels: list[str] = []
-        spans = []
-        for t in self.obs_terms:
-            labels += OBSERVATION_TERMS[t].labels(self.ctx)
-            spans.append(np.asarray(OBSERVATION_TERMS[t].span(self.ctx), dtype=float))
-        self.observation_names = tuple(labels)
-        self._obs_span = np.concatenate(spans)
-        self.observation_size = len(labels)
+        self.terms = SpecTerms(spec, self.ctx)
+        self.obs_terms = self.terms.observation_terms
+        if self.terms.site_roles:
+            raise BusError(f"spec '{spec.name}': terms need positions ({', '.join(self.terms.site_roles)}) that the "
+                           "D'Claw bus cannot measure")
+        self.reward_term_names = self.terms.reward_names
+        self.observation_names = self.terms.observation_names
+        self.observation_size = self.terms.observation_size
         self.action_size = len(parts.joint_names)
         self.obs_noise, self.act_noise = spec.observation.noise, spec.action.noise
         self._rng = np.random.default_rng(spec.seed)
@@ -169,20 +161,17 @@ class HardwareTask:
         self._reading = reading
         self._last_action[:] = a
         state = self._state(reading)
-        terms = np.empty((1, len(self._reward)))
-        for k, (fn, weight, params) in enumerate(self._reward):
-            terms[:, k] = weight * fn(state, a, params)
+        terms = self.terms.rewards(state, a)
         return StepResult(
             observation=self._observe(state),
             reward=terms.sum(axis=1),
             reward_terms=terms,
-            success_signal=self._signal(state),
+            success_signal=self.terms.signal(state),
             info={"object_angle": state.object_angle.copy(), "object_opening": state.object_angle - self._initial},
         )
 
     def episode_success(self, success_signals: np.ndarray) -> np.ndarray:
-        s = self.spec.success
-        return episode_success(success_signals, s.criterion, s.threshold, s.min_fraction)
+        return self.terms.episode_success(success_signals)
 
     def set_noise(self, observation: float, action: float) -> None:
         if not (0 <= observation <= 1 and 0 <= action <= 1):
@@ -227,10 +216,7 @@ class HardwareTask:
         )
 
     def _observe(self, state: BatchState) -> np.ndarray:
-        obs = np.concatenate([OBSERVATION_TERMS[t].fn(state) for t in self.obs_terms], axis=1)
-        if self.obs_noise > 0:
-            obs = obs + self._rng.uniform(-1.0, 1.0, size=obs.shape) * (self.obs_noise * self._obs_span)
-        return obs
+        return self.terms.observe(state, self.obs_noise, self._rng)
 
 
 _OPEN: dict[str, list] = {}  # hardware.port -> [task, users]: one robot is one task, however often it is asked for
