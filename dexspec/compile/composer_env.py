@@ -311,9 +311,7 @@ class SpecTask(composer.Task):
         return bool(self.terms.episode_success(np.asarray(self.success_signals)[:, None])[0])
 
     def set_noise(self, observation: float, action: float) -> None:
-        if not (0 <= observation <= 1 and 0 <= action <= 1):
-            raise ValueError(f"noise fractions must lie in [0, 1], got observation={observation}, action={action}")
-        self.obs_noise, self.act_noise = float(observation), float(action)
+        self.obs_noise, self.act_noise = self.terms.check_noise(observation, action)
 
 
 def build_env(spec, seed: int | None = None, time_limit: float | None = None) -> composer.Environment:

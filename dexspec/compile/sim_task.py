@@ -145,9 +145,7 @@ class SimVectorTask:
         return self.terms.episode_success(success_signals)
 
     def set_noise(self, observation: float, action: float) -> None:
-        if not (0 <= observation <= 1 and 0 <= action <= 1):
-            raise ValueError(f"noise fractions must lie in [0, 1], got observation={observation}, action={action}")
-        self.obs_noise, self.act_noise = float(observation), float(action)
+        self.obs_noise, self.act_noise = self.terms.check_noise(observation, action)
 
     def set_substep_recording(self, enabled: bool) -> None:
         """Also report the joint angles after every physics step: ``info["joint_angles_substeps"]``, shaped

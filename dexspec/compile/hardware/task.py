@@ -174,9 +174,7 @@ class HardwareTask:
         return self.terms.episode_success(success_signals)
 
     def set_noise(self, observation: float, action: float) -> None:
-        if not (0 <= observation <= 1 and 0 <= action <= 1):
-            raise ValueError(f"noise fractions must lie in [0, 1], got observation={observation}, action={action}")
-        self.obs_noise, self.act_noise = float(observation), float(action)
+        self.obs_noise, self.act_noise = self.terms.check_noise(observation, action)
 
     def close(self) -> None:
         """Torque off, stop the watchdog, close the port (and the in-process emulator); log the loop's timing."""

@@ -25,7 +25,7 @@ import numpy as np
 
 from dexspec.schema.catalog import ROBOTS
 
-from .base import RobotParts, commanded_ranges
+from .base import RobotParts, add_position_servos, commanded_ranges
 
 PALM_LENGTH = 0.095  # m, wrist edge to knuckle line
 PALM_WIDTH = 0.095
@@ -137,14 +137,7 @@ def build(spec) -> RobotParts:
 
     default_range = np.array([(j.low, j.high) for j in info.joints])
     ctrl = commanded_ranges(spec, names, default_range)
-    kp = spec.robot.gains.kp or KP
-    kd = KD if spec.robot.gains.kd is None else spec.robot.gains.kd
-    for j, name in enumerate(names):
-        root.actuator.add(
-            "general", name=name, joint=name, ctrllimited=True, ctrlrange=ctrl[j], forcelimited=True,
-            forcerange=(-MAX_TORQUE, MAX_TORQUE), gaintype="fixed", gainprm=(kp,), biastype="affine",
-            biasprm=(0, -kp, -kd),
-        )
+    kp, kd = add_position_servos(root, names, ctrl, spec, KP, KD, MAX_TORQUE)
     n = len(names)
     pose = np.array(FINGER_POSE * 3 + THUMB_POSE)
     return RobotParts(

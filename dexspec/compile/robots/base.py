@@ -82,3 +82,21 @@ def commanded_ranges(spec: object, joint_names: tuple[str, ...], defaults: np.nd
             )
         ranges[joint_names.index(name)] = (rng.low, rng.high)
     return ranges
+
+
+def add_position_servos(root: object, joint_names: tuple[str, ...], ctrl_range: np.ndarray, spec: object,
+                        default_kp: float, default_kd: float, max_torque: float) -> tuple[float, float]:
+    """One PD position servo per joint (general actuator, affine bias), as Dynamixel and Allegro firmware do.
+
+    Gains come from ``spec.robot.gains`` when set, else the robot's defaults; returns the (kp, kd) used. The
+    simulated task rewrites these gains per action mode (``actions.configure_actuators``).
+    """
+    kp = spec.robot.gains.kp or default_kp
+    kd = default_kd if spec.robot.gains.kd is None else spec.robot.gains.kd
+    for j, name in enumerate(joint_names):
+        root.actuator.add(
+            "general", name=name, joint=name, ctrllimited=True, ctrlrange=ctrl_range[j], forcelimited=True,
+            forcerange=(-max_torque, max_torque), gaintype="fixed", gainprm=(kp,), biastype="affine",
+            biasprm=(0, -kp, -kd),
+        )
+    return kp, kd

@@ -20,7 +20,7 @@ import numpy as np
 
 from dexspec.schema.catalog import ROBOTS
 
-from .base import ROBOT_COLLISION_BITS, RobotParts, commanded_ranges
+from .base import ROBOT_COLLISION_BITS, RobotParts, add_position_servos, commanded_ranges
 
 MOUNT_RADIUS = 0.06  # m, plate centre to the finger's base axis
 LINK1 = 0.05  # m, base axis -> mid axis
@@ -96,14 +96,7 @@ def build(spec) -> RobotParts:
         _finger(root.worldbody, i, info)
     default_range = np.array([(j.low, j.high) for j in info.joints])
     ctrl = commanded_ranges(spec, names, default_range)
-    kp = spec.robot.gains.kp or KP
-    kd = KD if spec.robot.gains.kd is None else spec.robot.gains.kd
-    for j, name in enumerate(names):
-        root.actuator.add(
-            "general", name=name, joint=name, ctrllimited=True, ctrlrange=ctrl[j], forcelimited=True,
-            forcerange=(-MAX_TORQUE, MAX_TORQUE), gaintype="fixed", gainprm=(kp,), biastype="affine",
-            biasprm=(0, -kp, -kd),
-        )
+    kp, kd = add_position_servos(root, names, ctrl, spec, KP, KD, MAX_TORQUE)
     n = len(names)
     return RobotParts(
         mjcf_root=root,

@@ -35,6 +35,13 @@ class SpecTerms:
         roles |= {r for t in spec.reward.values() for r in REWARD_SITES.get(t.term, ())}
         self.site_roles: list[str] = sorted(roles)  # model sites whose positions some term reads
 
+    @staticmethod
+    def check_noise(observation: float, action: float) -> tuple[float, float]:
+        """The (observation, action) noise fractions of ``set_noise``, refused outside [0, 1]."""
+        if not (0 <= observation <= 1 and 0 <= action <= 1):
+            raise ValueError(f"noise fractions must lie in [0, 1], got observation={observation}, action={action}")
+        return float(observation), float(action)
+
     @property
     def observation_size(self) -> int:
         return len(self.observation_names)
