@@ -6,8 +6,8 @@ controller registers itself there from its own module). ``dexspec demos generate
 
 The D'Claw valve gait: every finger repeats lift -> move behind the next spoke -> lower -> push it counter-clockwise
 along a circle around the hinge, using the claw's analytic inverse kinematics; it holds the fingers up once the
-valve is within a few degrees of the goal. The box push: the fingers press down on the top face off the hinge axis,
-then sweep across it, rolling the box over its hinge.
+valve is within a few degrees of the goal. The box push: finger 0 goes down behind a corner and drags it round
+the hinge, lifts, and repeats; each stage is chosen from where the tip and the box are, not from the time.
 """
 
 from __future__ import annotations
@@ -44,6 +44,23 @@ def object_angle_from(obs: np.ndarray, spec, slices: dict[str, slice]) -> np.nda
         sc = obs[:, slices["object_angle_sincos"]]
         return np.arctan2(sc[:, 0], sc[:, 1])
     raise ValueError(f"spec '{spec.name}': a scripted controller needs an object term in the observation")
+
+
+def tip_positions(q: np.ndarray) -> np.ndarray:
+    """Forward kinematics of the D'Claw: fingertip centres (N, 3 fingers, xyz), world frame, from joint angles (N, 9).
+
+    The inverse of ``dclaw.inverse_kinematics``; it lets a controller decide from where its fingers really are."""
+    q = q.reshape(q.shape[0], 3, 3)
+    q0, q1, q2 = q[..., 0], q[..., 1], q[..., 2]
+    u = -dclaw.LINK2 * np.sin(q1) - dclaw.LINK3 * np.sin(q1 + q2)  # radial, from the mount
+    v = -dclaw.LINK2 * np.cos(q1) - dclaw.LINK3 * np.cos(q1 + q2)  # along the hanging link, from the mid axis
+    d = dclaw.LINK1 - v
+    tangential, down = d * np.sin(q0), -d * np.cos(q0)
+    phi = np.array([dclaw.finger_azimuth(i) for i in range(3)])
+    r = dclaw.MOUNT_RADIUS + u
+    x = r * np.cos(phi) - tangential * np.sin(phi)
+    y = r * np.sin(phi) + tangential * np.cos(phi)
+    return np.stack([x, y, dclaw.base_height() + down], axis=-1)
 
 
 class _PositionController:
@@ -140,17 +157,25 @@ class ValveGait(_PositionController):
 class BoxPush(_PositionController):
     """Finger 0 (the one on the box's long axis: its base joint swings it across the box) rolls the box.
 
-    The tip travels on circles around the box's hinge (the x axis): lift outside the box's sweep, move behind the
-    next corner, move in, then sweep the corner over in the rolling direction. Fingers 1 and 2 stay tucked up.
+    The tip travels on circles around the box's hinge (the x axis): lift out of the corners' sweep, move over to
+    behind the next corner, go down, then sweep the corner over in the rolling direction. Fingers 1 and 2 stay
+    tucked up. Every decision is taken from the observation alone, with no clock and no memory: where the tip
+    really is (forward kinematics of the measured joint angles) picks the stage, the box angle picks the corner
+    and the direction, so a perturbed tip or box simply re-enters the right stage, and the closed loop rolls the
+    box back when it overshoots. That makes demos that survive execution noise and that a memoryless policy
+    can clone (the demo labels are a function of the observation).
     """
 
     PUSH_RADIUS = 0.044  # m from the hinge axis: the tip overlaps the corners (0.036) but not the faces (0.03)
     CLEAR_HEIGHT = 0.125  # m above the floor: over the box's highest corner
-    CONTACT = math.radians(20)  # how far before the corner the tip touches it
-    BEHIND = math.radians(30)
-    REACH = math.radians(70)
-    PUSH_STEPS = 3
-    DONE = math.radians(4)
+    BEHIND = math.radians(34)  # how far behind the next corner the tip goes down
+    REACH = math.radians(85)  # pushes end this far round the hinge from the top
+    END_MARGIN = math.radians(17)  # a tip this close to the reach lifts instead of pushing on
+    ADVANCE = math.radians(63)  # a pushing tip is commanded this far ahead of where it is (a stiff drag)
+    RING = 0.012  # m: a tip within PUSH_RADIUS + RING of the hinge is in the corners' sweep (pushing or lifting)
+    NEAR = 0.03  # m: a raised tip this close (in y) above the next push's start goes down
+    DONE = math.radians(10)  # this close to the goal the tip waits above the box
+    X0 = 0.065  # m: finger 0's tip plane along the box (its end is at 0.08), just outside the finger's mount
 
     def __init__(self, spec):
         super().__init__(spec)
@@ -160,39 +185,31 @@ class BoxPush(_PositionController):
         half_y, half_z = box.HALF_SIZE[1], box.HALF_SIZE[2]
         c = math.atan2(half_y, half_z)
         self.corners = np.array([c, math.pi - c, math.pi + c, 2 * math.pi - c])  # beta of each corner at angle 0
-        self.start = np.zeros(0)
-        self.end = np.zeros(0)
-        self.beta = np.zeros(0)
-
-    def reset(self, seed: int) -> None:
-        super().reset(seed)
-        self.beta = np.zeros(0)
 
     def act(self, observation: np.ndarray, t: int) -> np.ndarray:
+        """Normalized joint targets (N, 9) from the observation alone (``t`` is unused: there is no clock)."""
         n = observation.shape[0]
         theta = object_angle_from(observation, self.spec, self.slices)
-        if self.beta.shape != (n,):
-            self.beta, self.start, self.end = np.zeros(n), np.zeros(n), np.zeros(n)
-        phase = t % (3 + self.PUSH_STEPS)
-        if phase == 1:
-            rel = (self.corners[None, :] + theta[:, None] + np.pi) % (2 * np.pi) - np.pi
-            rel = np.where(rel >= -self.REACH + self.BEHIND, rel, np.inf).min(axis=1)
-            self.start = rel - self.BEHIND
-            remaining = np.maximum(self.spec.goal.angle - theta, 0.0)
-            self.end = np.minimum(self.REACH, self.start + self.BEHIND - self.CONTACT + remaining)
-        if phase >= 2:
-            k = max(phase - 2, 0)
-            self.beta = self.start + (self.end - self.start) * k / self.PUSH_STEPS
-        # beta is measured from +z towards -y (the box's positive roll moves its top towards -y)
-        y0 = -self.PUSH_RADIUS * np.sin(self.beta)
-        z0 = self.box.AXIS_HEIGHT + self.PUSH_RADIUS * np.cos(self.beta)
-        if phase == 1:  # over the box, above where the next push starts
-            y0 = -self.PUSH_RADIUS * np.sin(self.start)
-        if phase < 2:  # straight up from the last push's end, then across above the box
-            z0 = np.full(n, self.CLEAR_HEIGHT)
-        done = theta > self.spec.goal.angle - self.DONE
-        z0 = np.where(done, self.CLEAR_HEIGHT, z0)
-        x0 = dclaw.MOUNT_RADIUS
+        error = self.spec.goal.angle - theta
+        sign = np.where(error >= 0, 1.0, -1.0)  # roll towards the goal from either side; mirror y for a negative roll
+        tip = tip_positions(observation[:, self.slices["joint_angles"]])[:, 0]
+        y, h = sign * tip[:, 1], tip[:, 2] - self.box.AXIS_HEIGHT  # finger 0's tip around the hinge, mirrored
+        r_tip, beta_tip = np.hypot(y, h), np.arctan2(-y, h)  # beta from +z towards -y, the rolling direction
+        rel = (self.corners[None, :] + sign[:, None] * theta[:, None] + np.pi) % (2 * np.pi) - np.pi
+        start = np.where(rel >= -self.REACH + self.BEHIND, rel, np.inf).min(axis=1) - self.BEHIND
+        low = r_tip < self.PUSH_RADIUS + self.RING  # in the corners' sweep: touching or about to
+        pushing = low & (beta_tip < self.REACH - self.END_MARGIN)
+        ahead = np.minimum(beta_tip + self.ADVANCE, self.REACH)
+        y_start, z_start = -self.PUSH_RADIUS * np.sin(start), self.PUSH_RADIUS * np.cos(start)
+        above_start = np.abs(y - y_start) < self.NEAR
+        # pushing: drag the tip on round the hinge; low but at the reach: lift straight up; raised: move over
+        # to above the next start at the clear height, and go down once there
+        ty = np.where(pushing, -self.PUSH_RADIUS * np.sin(ahead), np.where(low, y, y_start))
+        tz = np.where(pushing, self.PUSH_RADIUS * np.cos(ahead) + self.box.AXIS_HEIGHT,
+                      np.where(low | ~above_start, self.CLEAR_HEIGHT, z_start + self.box.AXIS_HEIGHT))
+        done = np.abs(error) < self.DONE
+        ty, tz = np.where(done, y, ty), np.where(done, self.CLEAR_HEIGHT, tz)
+        y0, z0, x0 = sign * ty, tz, np.full(n, self.X0)
         az = np.stack([np.arctan2(y0, x0), np.full(n, dclaw.finger_azimuth(1)),
                        np.full(n, dclaw.finger_azimuth(2))], axis=1)
         radius = np.stack([np.hypot(x0, y0), np.full(n, 0.1), np.full(n, 0.1)], axis=1)
