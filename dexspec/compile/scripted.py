@@ -172,8 +172,9 @@ class BoxPush(_PositionController):
     REACH = math.radians(85)  # pushes end this far round the hinge from the top
     END_MARGIN = math.radians(17)  # a tip this close to the reach lifts instead of pushing on
     ADVANCE = math.radians(63)  # a pushing tip is commanded this far ahead of where it is (a stiff drag)
+    BLEND = math.radians(20)  # over this last stretch before the reach, the push blends into lifting (smooth labels)
     RING = 0.012  # m: a tip within PUSH_RADIUS + RING of the hinge is in the corners' sweep (pushing or lifting)
-    NEAR = 0.03  # m: a raised tip this close (in y) above the next push's start goes down
+    NEAR = 0.05  # m: a raised tip goes down as it comes this close (in y) above the next push's start
     DONE = math.radians(10)  # this close to the goal the tip waits above the box
     X0 = 0.065  # m: finger 0's tip plane along the box (its end is at 0.08), just outside the finger's mount
 
@@ -198,15 +199,16 @@ class BoxPush(_PositionController):
         rel = (self.corners[None, :] + sign[:, None] * theta[:, None] + np.pi) % (2 * np.pi) - np.pi
         start = np.where(rel >= -self.REACH + self.BEHIND, rel, np.inf).min(axis=1) - self.BEHIND
         low = r_tip < self.PUSH_RADIUS + self.RING  # in the corners' sweep: touching or about to
-        pushing = low & (beta_tip < self.REACH - self.END_MARGIN)
         ahead = np.minimum(beta_tip + self.ADVANCE, self.REACH)
-        y_start, z_start = -self.PUSH_RADIUS * np.sin(start), self.PUSH_RADIUS * np.cos(start)
-        above_start = np.abs(y - y_start) < self.NEAR
-        # pushing: drag the tip on round the hinge; low but at the reach: lift straight up; raised: move over
-        # to above the next start at the clear height, and go down once there
-        ty = np.where(pushing, -self.PUSH_RADIUS * np.sin(ahead), np.where(low, y, y_start))
-        tz = np.where(pushing, self.PUSH_RADIUS * np.cos(ahead) + self.box.AXIS_HEIGHT,
-                      np.where(low | ~above_start, self.CLEAR_HEIGHT, z_start + self.box.AXIS_HEIGHT))
+        # in the sweep: drag the tip on round the hinge, blending into lifting straight up near the reach
+        lift = np.clip((beta_tip - self.REACH + self.END_MARGIN + self.BLEND) / self.BLEND, 0.0, 1.0)
+        low_y = (1 - lift) * -self.PUSH_RADIUS * np.sin(ahead) + lift * y
+        low_z = (1 - lift) * (self.PUSH_RADIUS * np.cos(ahead) + self.box.AXIS_HEIGHT) + lift * self.CLEAR_HEIGHT
+        # raised: move over to above the next push's start at the clear height, going down as it gets there
+        y_start, z_start = -self.PUSH_RADIUS * np.sin(start), self.PUSH_RADIUS * np.cos(start) + self.box.AXIS_HEIGHT
+        down = np.clip(1.0 - np.abs(y - y_start) / self.NEAR, 0.0, 1.0)
+        ty = np.where(low, low_y, y_start)
+        tz = np.where(low, low_z, self.CLEAR_HEIGHT + down * (z_start - self.CLEAR_HEIGHT))
         done = np.abs(error) < self.DONE
         ty, tz = np.where(done, y, ty), np.where(done, self.CLEAR_HEIGHT, tz)
         y0, z0, x0 = sign * ty, tz, np.full(n, self.X0)
