@@ -78,6 +78,25 @@ def test_box_roll_survives_execution_noise():
     assert task.warnings == 0
 
 
+def test_fingertip_forward_kinematics_matches_the_simulator():
+    """The box controller picks its stage from where the tip really is, computed from the joint angles."""
+    import mujoco
+
+    from dexspec.compile.scripted import tip_positions
+
+    spec = load("box_npg.yaml")
+    task = make_task(spec, 1)
+    m, d = task.model, mujoco.MjData(task.model)
+    rng = np.random.default_rng(0)
+    sites = [m.site(f"robot/f{i}_tip_site").id for i in range(3)]
+    for _ in range(5):
+        q = rng.uniform([-0.45, -2.0, -2.0] * 3, [1.35, 2.0, 2.0] * 3)
+        d.qpos[:] = 0
+        d.qpos[task.qpos_idx] = q
+        mujoco.mj_forward(m, d)
+        np.testing.assert_allclose(tip_positions(q[None])[0], d.site_xpos[sites], atol=1e-9)
+
+
 def test_box_controller_rolls_back_an_overshoot():
     """Closed loop on the box angle: started past the goal, it rolls the box back into the success band."""
     spec = load("box_npg.yaml")
