@@ -48,11 +48,28 @@ def train(spec: Spec, run_dir: Path, resume: bool = False, quiet: bool = False,
 
     alg = spec.algorithm
     n_traj = alg.trajectories_per_iter
-    train_task = task or make_task(spec, num_envs=n_traj)
+    owned: list[VectorTask] = []  # tasks this call made, each closed once (a hardware task counts its users)
+    if task is None:
+        owned.append(make_task(spec, num_envs=n_traj))
+    train_task = task or owned[0]
     # A task that could not give the envs asked for is one robot (hardware): evaluate on it too, never open the bus
     # twice. In simulation a separate small batch keeps evaluation from stepping all training envs.
-    single = train_task.num_envs < n_traj
-    eval_task = train_task if task is not None or single else make_task(spec, num_envs=spec.evaluation.rollouts)
+    if task is None and train_task.num_envs >= n_traj:
+        owned.append(make_task(spec, num_envs=spec.evaluation.rollouts))
+    eval_task = owned[-1] if task is None else task
+    try:
+        return _run(spec, folder, state, spec_sha, train_task, eval_task, quiet)
+    finally:
+        for made in owned:
+            made.close()
+
+
+def _run(spec: Spec, folder: RunFolder, state: dict[str, Any] | None, spec_sha: str, train_task: VectorTask,
+         eval_task: VectorTask, quiet: bool) -> dict:
+    """The training loop proper, on tasks the caller owns (and closes, whatever happens here)."""
+    run_dir = folder.root
+    alg = spec.algorithm
+    n_traj = alg.trajectories_per_iter
     obs_dim, act_dim = train_task.observation_size, train_task.action_size
     torch.manual_seed(spec.seed)  # network initialization
     generator = torch.Generator().manual_seed(spec.seed)  # everything sampled during training
@@ -138,10 +155,6 @@ def train(spec: Spec, run_dir: Path, resume: bool = False, quiet: bool = False,
     finally:
         restore_sigint()
         episodes.close()
-        if task is None:
-            train_task.close()
-            if eval_task is not train_task:
-                eval_task.close()
 
 
 def _npg_iteration(spec: Spec, policy: GaussianMLPPolicy, baseline: ValueBaseline, ro: Rollouts,
