@@ -10,7 +10,7 @@ algorithm:
   name: dapg
   dapg:
     demos: demos/box_20.mcap
-    bc_epochs: 100
+    bc_epochs: 300
     bc_lr: 1.0e-3
     bc_batch_size: 32
     lambda0: 0.1
