@@ -81,6 +81,7 @@ def _run(spec: Spec, folder: RunFolder, state: dict[str, Any] | None, spec_sha: 
     episodes = EpisodeLog(run_dir / "episodes.mcap", list(spec.reward), enabled=spec.logging.mcap)
     rows: list[dict[str, Any]] = []
     if state is None:
+        setup_start = time.perf_counter()  # the random baseline and behaviour cloning count towards wall time
         counters = {"iteration": 0, "env_steps": 0, "wall_s": 0.0, "robot_s": 0.0, "trained_at": None,
                     "best_return": -math.inf}
         random_ro = collect(train_task, None, min(n_traj, 50), alg.horizon, seed=spec.seed * 100_003 + 999_999,
@@ -91,6 +92,7 @@ def _run(spec: Spec, folder: RunFolder, state: dict[str, Any] | None, spec_sha: 
                                          alg.dapg.bc_batch_size, generator, alg.dapg.bc_log_std)
             folder.log_line(f"behaviour cloning: {alg.dapg.bc_epochs} epochs, action mse {bc_mse:.4g}")
         episodes.start_fresh()
+        counters["wall_s"] = time.perf_counter() - setup_start
     else:
         policy.load_state_dict(state["policy"])
         baseline.load_state_dict(state["baseline"])
