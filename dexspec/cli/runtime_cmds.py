@@ -12,19 +12,15 @@ demos_app = typer.Typer(help="Demonstrations for DAPG: generate from scripted co
 
 
 def _fail(message: str, code: int = 1) -> None:
-    typer.secho(message, err=True, fg=typer.colors.RED)
-    raise typer.Exit(code)
+    from .common import fail
+
+    fail(message, code)
 
 
 def _load(spec_path: Path, overrides: list[str], require_demos: bool = True):
-    from ..schema.loader import SpecError, load_spec
+    from .common import load_spec_or_exit
 
-    if not spec_path.exists():
-        _fail(f"{spec_path}: no such spec file", 2)
-    try:
-        return load_spec(spec_path, overrides, require_demos=require_demos)
-    except SpecError as error:
-        _fail("\n".join(error.errors))
+    return load_spec_or_exit(spec_path, overrides, require_demos=require_demos)
 
 
 @demos_app.command("generate")

@@ -54,23 +54,9 @@ def bench(
     no_policy: bool = typer.Option(False, "--no-policy", help="skip the torch MLP measurement"),
     repeats: int = typer.Option(3, "--repeats", min=1, help="interleaved repetitions; each path keeps its best"),
 ) -> None:
-    from dexspec.schema.errors import SpecError
-    from dexspec.schema.loader import load_spec
+    from .common import load_spec_or_exit, split_spec_args
 
-    specs = [a for a in args if "=" not in a]
-    overrides = [a for a in args if "=" in a]
-    if len(specs) != 1:
-        typer.echo(f"error: expected one spec file, got {len(specs)} (dexspec bench SPEC [KEY=VALUE...])", err=True)
-        raise typer.Exit(2)
-    try:
-        spec = load_spec(specs[0], overrides, require_demos=False)
-    except SpecError as exc:
-        for line in exc.errors:
-            typer.echo(str(line), err=True)
-        raise typer.Exit(2 if exc.usage else 1) from None
-    if spec.backend != "sim":
-        typer.echo(f"error: {specs[0]}: backend is '{spec.backend}'; bench measures the simulation", err=True)
-        raise typer.Exit(2)
+    spec = load_spec_or_exit(*split_spec_args(args, "bench"), need_sim=True)
     from dexspec.compile.bench import run
 
     result = run(spec, envs, steps, threads, None if no_policy else _mlp_factory(), repeats)

@@ -30,25 +30,11 @@ Examples:
 """
 
 
-def _load_sim_spec(args: list[str]):
+def _load_sim_spec(args: list[str], command: str = "compile"):
     """SPEC [KEY=VALUE...] -> Spec; bad input exits with the spec's problems (1) or a usage error (2)."""
-    from dexspec.schema.loader import SpecError, load_spec
+    from .common import load_spec_or_exit, split_spec_args
 
-    paths = [a for a in args if "=" not in a and not a.startswith("~")]
-    overrides = [a for a in args if "=" in a or a.startswith("~")]
-    if len(paths) != 1:
-        typer.echo(f"error: expected one spec file, got {len(paths)}: {' '.join(paths) or 'none'}", err=True)
-        raise typer.Exit(2)
-    try:
-        spec = load_spec(paths[0], overrides, require_demos=False)
-    except SpecError as err:
-        for line in err.errors:
-            typer.echo(line, err=True)
-        raise typer.Exit(2 if err.usage else 1) from None
-    if spec.backend != "sim":
-        typer.echo(f"error: spec '{spec.name}' has backend '{spec.backend}'; this command needs backend=sim", err=True)
-        raise typer.Exit(2)
-    return spec
+    return load_spec_or_exit(*split_spec_args(args, command), need_sim=True)
 
 
 def _info_text(data: dict) -> str:
@@ -106,7 +92,7 @@ def render_cmd(
     if width % 16 or height % 16:
         typer.echo(f"error: --width and --height must be multiples of 16, got {width}x{height}", err=True)
         raise typer.Exit(2)
-    spec = _load_sim_spec(args)
+    spec = _load_sim_spec(args, "render")
     from dexspec.compile.render import RenderError, random_policy, render_episode, scripted_policy
     from dexspec.schema.catalog import ROBOTS
 

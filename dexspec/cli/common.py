@@ -1,0 +1,44 @@
+"""What every command that takes ``SPEC [KEY=VALUE...]`` does the same way: split, load, report, exit.
+
+Exit codes are the CLI's contract: 1 for an invalid spec (each problem as FILE:LINE:COL: field: message), 2 for a
+usage error (no such file, wrong arguments, a backend the command cannot serve).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import NoReturn
+
+import typer
+
+
+def fail(lines: list[str] | str, code: int = 1) -> NoReturn:
+    for line in [lines] if isinstance(lines, str) else lines:
+        typer.secho(str(line), err=True, fg=typer.colors.RED)
+    raise typer.Exit(code)
+
+
+def split_spec_args(args: list[str], command: str) -> tuple[str, list[str]]:
+    """One spec file, then Hydra overrides (``KEY=VALUE``, ``+KEY=VALUE``, ``~KEY``)."""
+    paths = [a for a in args if "=" not in a and not a.startswith("~")]
+    overrides = [a for a in args if "=" in a or a.startswith("~")]
+    if len(paths) != 1:
+        fail(f"error: expected one spec file, got {len(paths)}: {' '.join(paths) or 'none'} "
+             f"(dexspec {command} SPEC [KEY=VALUE...])", 2)
+    return paths[0], overrides
+
+
+def load_spec_or_exit(path: str | Path, overrides: list[str], require_demos: bool = False,
+                      need_sim: bool = False):
+    """The validated Spec, or the process ends with its problems (no traceback)."""
+    from ..schema.loader import SpecError, load_spec
+
+    if not Path(path).exists():
+        fail(f"{path}: no such spec file", 2)
+    try:
+        spec = load_spec(path, overrides, require_demos=require_demos)
+    except SpecError as error:
+        fail([str(e) for e in error.errors], 2 if error.usage else 1)
+    if need_sim and spec.backend != "sim":
+        fail(f"error: spec '{spec.name}' has backend '{spec.backend}'; this command needs backend=sim", 2)
+    return spec
