@@ -20,8 +20,11 @@ def fail(lines: list[str] | str, code: int = 1) -> NoReturn:
 
 def split_spec_args(args: list[str], command: str) -> tuple[str, list[str]]:
     """One spec file, then Hydra overrides (``KEY=VALUE``, ``+KEY=VALUE``, ``~KEY``)."""
-    paths = [a for a in args if "=" not in a and not a.startswith("~")]
-    overrides = [a for a in args if "=" in a or a.startswith("~")]
+    def is_path(arg: str) -> bool:  # an existing file is a spec even if its name has a '='
+        return Path(arg).is_file() or ("=" not in arg and not arg.startswith("~"))
+
+    paths = [a for a in args if is_path(a)]
+    overrides = [a for a in args if not is_path(a)]
     if len(paths) != 1:
         fail(f"error: expected one spec file, got {len(paths)}: {' '.join(paths) or 'none'} "
              f"(dexspec {command} SPEC [KEY=VALUE...])", 2)

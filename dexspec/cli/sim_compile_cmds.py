@@ -7,7 +7,9 @@ commands. Exit codes: 0 done, 1 invalid spec or failure (message on stderr), 2 u
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
+import numpy as np
 import typer
 
 COMPILE_HELP = """Compile a spec into its MuJoCo model: write the exact model the task simulates as one loadable MJCF
@@ -20,13 +22,15 @@ Examples:
   dexspec compile specs/allegro_valve_npg.yaml --info --json
 """
 
-RENDER_HELP = """Render a headless video (MP4, H.264) of the spec's task driven by the scripted controller or random
-actions, one frame per control step. Uses MUJOCO_GL=egl unless MUJOCO_GL is already set.
+RENDER_HELP = """Render a headless video (MP4, H.264) of the spec's task driven by the scripted controller, random
+actions, or a trained run's deterministic policy (--policy RUN_DIR), one frame per control step. Uses MUJOCO_GL=egl
+unless MUJOCO_GL is already set.
 
 \b
 Examples:
   dexspec render specs/door_npg.yaml --out door.mp4
   dexspec render specs/valve_npg.yaml --out valve.mp4 --policy random --steps 80 --seed 3
+  dexspec render outputs/2026-12-14/18-31-41/spec.yaml --policy outputs/2026-12-14/18-31-41 --out trained.mp4
 """
 
 
@@ -76,7 +80,7 @@ def compile_cmd(
 def render_cmd(
     args: list[str] = typer.Argument(..., metavar="SPEC [KEY=VALUE...]", help="spec file, then overrides"),
     out: str = typer.Option(..., "--out", metavar="FILE.mp4", help="video file to write"),
-    policy: str = typer.Option("scripted", "--policy", help="scripted | random"),
+    policy: str = typer.Option("scripted", "--policy", help="scripted | random | a run folder (its trained policy)"),
     steps: int = typer.Option(None, "--steps", min=1, help="control steps (default: one horizon)"),
     seed: int = typer.Option(None, "--seed", help="episode seed (default: the spec's)"),
     width: int = typer.Option(640, "--width", min=16, help="pixels, a multiple of 16"),
@@ -86,8 +90,9 @@ def render_cmd(
     import os
 
     os.environ.setdefault("MUJOCO_GL", "egl")
-    if policy not in ("scripted", "random"):
-        typer.echo(f"error: --policy must be 'scripted' or 'random', got '{policy}'", err=True)
+    run_dir = Path(policy)
+    if policy not in ("scripted", "random") and not (run_dir / "spec.yaml").is_file():
+        typer.echo(f"error: --policy must be 'scripted', 'random' or a run folder, got '{policy}'", err=True)
         raise typer.Exit(2)
     if width % 16 or height % 16:
         typer.echo(f"error: --width and --height must be multiples of 16, got {width}x{height}", err=True)
@@ -97,7 +102,9 @@ def render_cmd(
     from dexspec.schema.catalog import ROBOTS
 
     try:
-        if policy == "scripted":
+        if policy not in ("scripted", "random"):
+            act = _trained_policy(run_dir)
+        elif policy == "scripted":
             try:
                 act = scripted_policy(spec)
             except ValueError as err:
@@ -113,6 +120,16 @@ def render_cmd(
         f"wrote {result.path}: {result.frames} frames at {spec.robot.control_rate:g} fps, "
         f"{result.episodes} episode(s), success: {ok}; {result.seconds_per_frame * 1e3:.1f} ms/frame rendering"
     )
+
+
+def _trained_policy(run_dir: Path):
+    """A run's deterministic policy (the mean action) as an ``act_fn``; the runtime owns the networks."""
+    import torch
+
+    from dexspec.runtime.evaluate import load_run
+
+    _, net = load_run(run_dir)
+    return lambda obs, t: net.act(torch.from_numpy(np.asarray(obs, dtype=float)[None]), None, True).numpy()[0]
 
 
 def register(app: typer.Typer) -> None:

@@ -106,3 +106,23 @@ print("ok")
 """
     result = subprocess.run([sys.executable, "-c", code], env=ENV, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
+
+
+def test_render_cli_plays_a_trained_run(tmp_path):
+    """`--policy RUN_DIR`: the run's deterministic policy drives the composer environment of its own spec."""
+    from dexspec.runtime.trainer import train
+    from dexspec.schema.loader import load_spec
+
+    spec = load_spec(SPECS / "valve_npg.yaml", ["algorithm.iterations=1", "algorithm.trajectories_per_iter=4",
+                                                "algorithm.horizon=5", "evaluation.rollouts=1"])
+    run = tmp_path / "run"
+    train(spec, run, quiet=True)
+    out = tmp_path / "trained.mp4"
+    result = _dexspec("render", str(run / "spec.yaml"), "--policy", str(run), "--out", str(out),
+                      "--width", "160", "--height", "128")
+    assert result.returncode == 0, result.stderr
+    assert "5 frames" in result.stdout
+    n, size, _, _ = _frames(out)
+    assert n == 5 and size == (160, 128)
+    bad = _dexspec("render", str(run / "spec.yaml"), "--policy", str(tmp_path), "--out", str(out))
+    assert bad.returncode == 2 and "run folder" in bad.stderr
