@@ -163,10 +163,7 @@ class SpecTask(composer.Task):
         self.terms = SpecTerms(spec, self.ctx)
         self.obs_terms = self.terms.observation_terms
         self.reward_term_names = self.terms.reward_names
-        missing = sorted(set(self.terms.site_roles) - set(self.info.sites))
-        if missing:
-            raise ValueError(f"spec '{spec.name}' needs sites {missing} that the model does not define")
-        self._roles = self.terms.site_roles
+        self._roles = self.terms.require_sites(self.info.sites)
         self.action_size = len(robot.joint_names)
         self.obs_noise, self.act_noise = spec.observation.noise, spec.action.noise
         self.mapper = ActionMapper(spec.action.mode, spec.action.scale, timestep * self.frame_skip,

@@ -63,6 +63,15 @@ def tip_positions(q: np.ndarray) -> np.ndarray:
     return np.stack([x, y, dclaw.base_height() + down], axis=-1)
 
 
+def require_position_mode(spec) -> None:
+    """Scripted controllers output joint-position targets; any other action mode would misread them."""
+    if spec.action.mode != "position":
+        raise ValueError(
+            f"spec '{spec.name}': scripted controllers command joint positions; action.mode is "
+            f"'{spec.action.mode}' (use action=position for demos)"
+        )
+
+
 class _PositionController:
     """Shared plumbing: joint targets (radians) -> normalized position actions."""
 
@@ -72,11 +81,7 @@ class _PositionController:
                 f"spec '{spec.name}': the scripted {spec.object.type} controller drives the D'Claw, "
                 f"not '{spec.robot.type}'"
             )
-        if spec.action.mode != "position":
-            raise ValueError(
-                f"spec '{spec.name}': scripted controllers command joint positions; action.mode is "
-                f"'{spec.action.mode}' (use action=position for demos)"
-            )
+        require_position_mode(spec)
         parts = dclaw.build(spec)
         self.spec, self.low, self.high = spec, parts.ctrl_range[:, 0], parts.ctrl_range[:, 1]
         self.slices = observation_slices(spec, len(parts.joint_names))

@@ -73,10 +73,7 @@ class SimVectorTask:
         self.terms = SpecTerms(spec, self.ctx)
         self.obs_terms = self.terms.observation_terms
         self.reward_term_names = self.terms.reward_names
-        missing = sorted(set(self.terms.site_roles) - set(self.info.sites))
-        if missing:
-            raise ValueError(f"spec '{spec.name}' needs sites {missing} that the model does not define")
-        roles = self.terms.site_roles
+        roles = self.terms.require_sites(self.info.sites)
         self._site_ids = {r: m.site(self.info.sites[r]).id for r in roles}
         self._site_xpos = self.batch.bind("site_xpos") if roles else None
         self._stage = mujoco.mjtStage.mjSTAGE_POS if roles else mujoco.mjtStage.mjSTAGE_NONE

@@ -134,3 +134,10 @@ def test_foam_spokes_bend_under_the_fingers():
         bend = max(bend, float(np.abs(in_rotor_frame() - rest).max()))
     assert bend > 0.005  # more than 5 mm of deformation relative to the hub: the spokes are soft
     assert bend < 0.05  # but they stay attached and keep their shape
+
+
+def test_scripted_controllers_refuse_a_non_position_action_mode():
+    """Their outputs are joint-position targets; under another mode they would be read as something else."""
+    for name in ("valve_npg.yaml", "box_npg.yaml", "door_npg.yaml"):
+        with pytest.raises(ValueError, match="use action=position"):
+            make_scripted_controller(load(name, "action=velocity"))

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..robots import dclaw, sawyer_dclaw
-from ..scripted import CONTROLLERS, object_angle_from, observation_slices
+from ..scripted import CONTROLLERS, object_angle_from, observation_slices, require_position_mode
 from . import door
 
 APPROACH_S = 2.0  # s, longest approach (the phase ends earlier once the wrist has arrived)
@@ -45,11 +45,7 @@ class DoorPull:
     """``reset(seed)`` / ``act(observation (N, obs), t) -> (N, 10)`` for the door spec's task."""
 
     def __init__(self, spec):
-        if spec.action.mode != "position":
-            raise ValueError(
-                f"spec '{spec.name}': scripted controllers command joint positions; action.mode is "
-                f"'{spec.action.mode}' (use action=position for demos)"
-            )
+        require_position_mode(spec)
         if spec.robot.type != "sawyer_dclaw":
             raise ValueError(f"spec '{spec.name}': the door controller drives 'sawyer_dclaw', not '{spec.robot.type}'")
         parts = sawyer_dclaw.build(spec)

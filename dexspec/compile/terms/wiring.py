@@ -35,6 +35,13 @@ class SpecTerms:
         roles |= {r for t in spec.reward.values() for r in REWARD_SITES.get(t.term, ())}
         self.site_roles: list[str] = sorted(roles)  # model sites whose positions some term reads
 
+    def require_sites(self, available: dict[str, str] | set[str]) -> list[str]:
+        """The site roles the terms read, after checking that the model defines each of them."""
+        missing = sorted(set(self.site_roles) - set(available))
+        if missing:
+            raise ValueError(f"spec '{self.spec.name}' needs sites {missing} that the model does not define")
+        return self.site_roles
+
     @staticmethod
     def check_noise(observation: float, action: float) -> tuple[float, float]:
         """The (observation, action) noise fractions of ``set_noise``, refused outside [0, 1]."""
