@@ -57,8 +57,8 @@ def run_sweep(study: str, args: argparse.Namespace, workdir: Path) -> Path:
 
 def vibration_study(out: Path, episodes: int, horizon: int) -> list[dict]:
     """Vibration metric per action mode (random actions, no training); CSV + bar plot."""
-    from dexspec.analysis.hydra_app import validate_jobs
     from dexspec.analysis.vibration import high_frequency_magnitude, random_action_joint_angles, smoothness
+    from dexspec.launch.hydra_app import validate_jobs
 
     rows = []
     for mode in STUDIES["action"][0].split("=", 1)[1].split(","):

@@ -15,9 +15,9 @@ import tempfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from ..schema.loader import SpecError
-from .runs import SUMMARY_METRICS, Run, RunFolderError, find_runs, flatten, folder_error, spec_dump
-from .stats import Estimate, estimate, intervals_overlap
+from dexspec.analysis.runs import SUMMARY_METRICS, Run, RunFolderError, find_runs, flatten, folder_error, spec_dump
+from dexspec.analysis.stats import Estimate, estimate, intervals_overlap
+from dexspec.schema.loader import SpecError
 
 #: Fields that describe rather than define an experiment; compared only with include_meta.
 META_FIELDS = ("name", "description")
@@ -61,7 +61,7 @@ def resolve(arg: str, where: tuple[str, ...] = ()) -> Side:
     ``where``: keep only the runs whose Hydra overrides include all of these (``reward=r1``), so one side can be a
     group of a bigger sweep, or the same group collected from several sweeps below a common folder.
     """
-    from .hydra_app import validate_jobs
+    from dexspec.launch.hydra_app import validate_jobs
 
     path = Path(arg)
     if where:
@@ -93,7 +93,7 @@ def _git(cwd: Path, *args: str) -> bytes:
 
 def spec_at_revision(path: Path, rev: str) -> dict:
     """The spec as committed at ``rev``: its whole folder (config groups, parent specs) materialized from git."""
-    from .hydra_app import validate_jobs
+    from dexspec.launch.hydra_app import validate_jobs
 
     path = path.resolve()
     if not path.parent.is_dir():

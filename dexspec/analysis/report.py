@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .runs import Run, find_runs, group_runs
-from .stats import median_spread
+from dexspec.analysis.runs import Run, find_runs, group_runs
+from dexspec.analysis.stats import median_spread
 
 
 def _series(run: Run, column: str) -> np.ndarray:

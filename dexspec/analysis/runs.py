@@ -17,9 +17,9 @@ from pathlib import Path
 
 import yaml
 
-from ..schema import Spec
-from ..schema.errors import Problem
-from ..schema.loader import SpecError
+from dexspec.schema import Spec
+from dexspec.schema.errors import Problem
+from dexspec.schema.loader import SpecError
 
 #: Metrics compared by `dexspec diff` and tabulated by `dexspec report`: name -> (summary key, unit).
 SUMMARY_METRICS: dict[str, tuple[str, str]] = {
@@ -79,7 +79,7 @@ def spec_dump(spec: Spec) -> dict:
 
 def load_spec_file(path: Path) -> dict:
     """A resolved spec.yaml (no defaults list) validated as a Spec; a spec with a defaults list goes through Hydra."""
-    from .hydra_app import validate_jobs
+    from dexspec.launch.hydra_app import validate_jobs
 
     try:
         data = yaml.safe_load(path.read_text())

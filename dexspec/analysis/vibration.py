@@ -41,9 +41,9 @@ def random_action_joint_angles(spec, episodes: int = 16, horizon: int = 200, see
                                physics_rate: bool = True) -> np.ndarray:
     """Joint angles of the sim task under uniform random actions (one per control period): (episodes,
     horizon * frame_skip, joints) from the physics-rate trace, or (episodes, horizon, joints) at the control rate."""
-    from ..compile import make_task
+    from dexspec.compile.sim_task import SimVectorTask
 
-    task = make_task(spec, num_envs=episodes)
+    task = SimVectorTask(spec, num_envs=episodes)
     try:
         joints = [i for i, name in enumerate(task.observation_names) if name.startswith("q/")]
         if not joints:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import typer
 
-from . import analysis_cmds, hardware_cmds, run_cmds, runtime_cmds, sim_cmds, spec_cmds
+from dexspec.cli import analysis_cmds, hardware_cmds, run_cmds, runtime_cmds, sim_cmds, spec_cmds
 
 app = typer.Typer(
     name="dexspec",

@@ -23,9 +23,9 @@ def diff(
 ) -> None:
     """Spec changes A -> B (dotted paths, defaults resolved, units normalized) and, for runs, the result deltas
     (mean and 95% bootstrap CI over seeds, difference, whether the intervals overlap)."""
-    from ..analysis.diff import diff as run_diff
-    from ..analysis.diff import render
-    from ..schema.loader import SpecError
+    from dexspec.analysis.diff import diff as run_diff
+    from dexspec.analysis.diff import render
+    from dexspec.schema.loader import SpecError
 
     if fmt not in ("text", "md", "json"):
         _fail([f"--format {fmt}: expected one of text, md, json"])
@@ -42,8 +42,8 @@ def report(
 ) -> None:
     """Learning curves (normalized score), success vs iterations, per-term reward curves and the training-time
     table, as PNG + CSV, embedded in report.md."""
-    from ..analysis.report import build_report
-    from ..schema.loader import SpecError
+    from dexspec.analysis.report import build_report
+    from dexspec.schema.loader import SpecError
 
     try:
         path = build_report(list(paths), out)

@@ -34,7 +34,7 @@ def split_spec_args(args: list[str], command: str) -> tuple[str, list[str]]:
 def load_spec_or_exit(path: str | Path, overrides: list[str], require_demos: bool = False,
                       need_sim: bool = False):
     """The validated Spec, or the process ends with its problems (no traceback)."""
-    from ..schema.loader import SpecError, load_spec
+    from dexspec.schema.loader import SpecError, load_spec
 
     if not Path(path).exists():
         fail(f"{path}: no such spec file", 2)

@@ -14,10 +14,10 @@ import typer
 def record_command(spec: Path, n: int = 20, out: Path = Path("demos.mcap"), overrides: list[str] | None = None,
                    max_steps: int | None = None) -> int:
     """Record ``n`` kinesthetic demos of ``spec`` on its robot (or ``hardware.port: emulator``) into ``out``."""
-    from ..compile.hardware.bus import BusError
-    from ..compile.hardware.record import KeyboardOperator, record_demos
-    from ..compile.hardware.safety import SafetyStop
-    from ..schema.loader import SpecError, load_spec
+    from dexspec.hardware.bus import BusError
+    from dexspec.hardware.record import KeyboardOperator, record_demos
+    from dexspec.hardware.safety import SafetyStop
+    from dexspec.schema.loader import SpecError, load_spec
 
     try:
         loaded = load_spec(spec, overrides or [], require_demos=False)

@@ -26,7 +26,7 @@ def run(
 
     Every job of a sweep is validated before any simulation starts; errors name the file line or the override.
     """
-    from ..schema.loader import SpecError
+    from dexspec.schema.loader import SpecError
 
     overrides = list(overrides or [])
     if resume is not None:
@@ -37,7 +37,7 @@ def run(
     if spec is None:
         _fail(["missing SPEC: dexspec run SPEC [KEY=VALUE...] [-m]  (or dexspec run --resume RUN_DIR)"])
 
-    from ..analysis.hydra_app import launch
+    from dexspec.launch.hydra_app import launch
 
     try:
         run_dirs = launch(Path(spec), overrides, multirun=multirun, quiet=quiet)
@@ -52,9 +52,10 @@ def run(
 
 def _resume(run_dir: Path, quiet: bool) -> None:
     """Reload RUN_DIR/spec.yaml (validated as a Spec) and continue training in that same folder."""
-    from ..analysis.hydra_app import validate_jobs
-    from ..runtime import trainer
-    from ..schema.loader import SpecError
+    from dexspec.launch.hydra_app import validate_jobs
+    from dexspec.launch.tasks import make_task
+    from dexspec.runtime import trainer
+    from dexspec.schema.loader import SpecError
 
     spec_file = run_dir / "spec.yaml"
     if not spec_file.is_file():
@@ -64,7 +65,7 @@ def _resume(run_dir: Path, quiet: bool) -> None:
     except SpecError as exc:
         _fail(exc.errors)
     try:
-        trainer.train(spec, run_dir.resolve(), resume=True, quiet=quiet)
+        trainer.train(spec, run_dir.resolve(), make_task, resume=True, quiet=quiet)
     except Exception as exc:
         _fail_on_run_folder(exc)
         raise
@@ -73,8 +74,8 @@ def _resume(run_dir: Path, quiet: bool) -> None:
 
 def _fail_on_run_folder(exc: Exception) -> None:
     """A run folder the runtime refuses (already holds a run, nothing to resume): its message, not a traceback."""
-    from ..runtime.run_folder import RunFolderError
-    from ..task import TaskError
+    from dexspec.core.task import TaskError
+    from dexspec.runtime.run_folder import RunFolderError
 
     if isinstance(exc, RunFolderError):
         _fail([str(exc)])

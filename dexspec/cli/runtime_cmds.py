@@ -12,13 +12,13 @@ demos_app = typer.Typer(help="Demonstrations for DAPG: generate from scripted co
 
 
 def _fail(message: str, code: int = 1) -> None:
-    from .common import fail
+    from dexspec.cli.common import fail
 
     fail(message, code)
 
 
 def _load(spec_path: Path, overrides: list[str], require_demos: bool = True):
-    from .common import load_spec_or_exit
+    from dexspec.cli.common import load_spec_or_exit
 
     return load_spec_or_exit(spec_path, overrides, require_demos=require_demos)
 
@@ -35,7 +35,8 @@ def generate(
 
     Example: dexspec demos generate specs/valve_dapg_wide.yaml --n 20 --out specs/demos/valve_wide_20.mcap
     """
-    from ..runtime.demos import DemoFileError, generate_demos, write_demos
+    from dexspec.demos.format import DemoFileError, write_demos
+    from dexspec.demos.generate import generate_demos
 
     loaded = _load(spec, overrides or [], require_demos=False)  # the demos are what we are about to make
     try:
@@ -55,7 +56,7 @@ def show(file: Path = typer.Argument(..., help="demo .mcap file"),
     """
     import numpy as np
 
-    from ..runtime.demos import DemoFileError, read_demos
+    from dexspec.demos.format import DemoFileError, read_demos
 
     try:
         meta, episodes = read_demos(file)
@@ -85,9 +86,9 @@ def record(
     """
     loaded = _load(spec, overrides or [], require_demos=False)
     try:
-        from ..compile.hardware.record import record_demos_interactive
+        from dexspec.hardware.record import record_demos_interactive
     except ImportError:
-        _fail("kinesthetic recording needs the hardware backend (dexspec.compile.hardware.record)")
+        _fail("kinesthetic recording needs the hardware backend (dexspec.hardware.record)")
     count = record_demos_interactive(loaded, n, out)
     typer.echo(f"wrote {count} demos to {out}")
 
@@ -103,12 +104,13 @@ def eval_command(
 
     Example: dexspec eval outputs/2026-12-14/18-00-00 --sweep init_angle=-45deg:45deg:7 --sweep noise=0:0.2:5
     """
-    from ..runtime.evaluate import evaluate_run, parse_sweep
-    from ..runtime.run_folder import RunFolderError
+    from dexspec.launch.tasks import make_task
+    from dexspec.runtime.evaluate import evaluate_run, parse_sweep
+    from dexspec.runtime.run_folder import RunFolderError
 
     try:
         sweeps = [parse_sweep(s) for s in sweep or []]
-        rows = evaluate_run(run_dir, rollouts, sweeps, seed)
+        rows = evaluate_run(run_dir, make_task, rollouts, sweeps, seed)
     except (ValueError, RunFolderError) as error:
         _fail(str(error), 2 if isinstance(error, ValueError) else 1)
     typer.echo(f"{'sweep':>10} {'value':>10} {'success':>8} {'return':>10}")

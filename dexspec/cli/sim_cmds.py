@@ -54,7 +54,7 @@ def bench(
     no_policy: bool = typer.Option(False, "--no-policy", help="skip the torch MLP measurement"),
     repeats: int = typer.Option(3, "--repeats", min=1, help="interleaved repetitions; each path keeps its best"),
 ) -> None:
-    from .common import load_spec_or_exit, split_spec_args
+    from dexspec.cli.common import load_spec_or_exit, split_spec_args
 
     spec = load_spec_or_exit(*split_spec_args(args, "bench"), need_sim=True)
     from dexspec.compile.bench import run
@@ -77,6 +77,6 @@ def bench(
 def register(app: typer.Typer) -> None:
     """Add this module's commands to the app."""
     app.command("bench", help=BENCH_HELP, no_args_is_help=True)(bench)
-    from . import sim_compile_cmds  # `compile` and `render` (their own module: a second owner)
+    from dexspec.cli import sim_compile_cmds  # `compile` and `render` (their own module: a second owner)
 
     sim_compile_cmds.register(app)

@@ -36,7 +36,7 @@ Examples:
 
 def _load_sim_spec(args: list[str], command: str = "compile"):
     """SPEC [KEY=VALUE...] -> Spec; bad input exits with the spec's problems (1) or a usage error (2)."""
-    from .common import load_spec_or_exit, split_spec_args
+    from dexspec.cli.common import load_spec_or_exit, split_spec_args
 
     return load_spec_or_exit(*split_spec_args(args, command), need_sim=True)
 
@@ -98,7 +98,8 @@ def render_cmd(
         typer.echo(f"error: --width and --height must be multiples of 16, got {width}x{height}", err=True)
         raise typer.Exit(2)
     spec = _load_sim_spec(args, "render")
-    from dexspec.compile.render import RenderError, random_policy, render_episode, scripted_policy
+    from dexspec.compile.render import RenderError, random_policy, render_episode
+    from dexspec.demos.generate import scripted_policy
     from dexspec.schema.catalog import ROBOTS
 
     try:

@@ -106,18 +106,18 @@ def validate(
 def _robot_time(spec: object) -> float | None:
     """The hardware engineer's estimate of the robot time a run of this spec costs, if that module is there."""
     try:
-        from dexspec.compile.hardware.preflight import estimate_robot_time_s
+        from dexspec.hardware.preflight import estimate_robot_time_s
     except ImportError:
         return None
     return float(estimate_robot_time_s(spec))
 
 
 def _preflight(spec: object, spec_path: str) -> list:
-    """`dexspec.compile.hardware.preflight.run_preflight(spec) -> list[str]`, owned by the hardware engineer."""
+    """`dexspec.hardware.preflight.run_preflight(spec) -> list[str]`, owned by the hardware engineer."""
     from dexspec.schema.errors import Problem
 
     try:
-        from dexspec.compile.hardware.preflight import run_preflight
+        from dexspec.hardware.preflight import run_preflight
     except ImportError:
         _err("hardware preflight not available")
         return []

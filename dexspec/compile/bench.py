@@ -77,9 +77,9 @@ def run(spec, envs: int, steps: int, threads: int = 2,
     The three paths are measured interleaved ``repeats`` times and each keeps its best run, so that load from
     other processes on a shared machine biases every path alike instead of whichever ran during a burst.
     """
-    from . import make_task
+    from dexspec.compile.sim_task import SimVectorTask
 
-    task = make_task(spec, envs, num_threads=threads)
+    task = SimVectorTask(spec, envs, num_threads=threads)
     policy = policy_factory(task.observation_size, task.action_size) if policy_factory is not None else None
     best = {"rollout": 0.0, "random": 0.0, "policy": 0.0}
     for k in range(repeats):

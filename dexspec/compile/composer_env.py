@@ -3,7 +3,7 @@
 ``build_env(spec)`` assembles the same MJCF as the batched ``SimVectorTask`` (same builders, same arena, same attach
 order, checked against ``model.build`` when the environment is made) from small composer Entities: ``RobotEntity``
 (the hand, or arm + hand) and ``ObjectEntity`` (valve, box or door) attached to an ``ArenaEntity``. ``SpecTask``
-only wires them: its observables, reward and success call the very term functions of ``dexspec.compile.terms``
+only wires them: its observables, reward and success call the very term functions of ``dexspec.core.terms``
 (with a one-environment ``BatchState``), its actions go through the same ``ActionMapper`` and actuator
 configuration, and its resets draw the initial angle exactly as ``SimVectorTask.reset(seed)`` does for N = 1. So a
 policy sees the same numbers here, in the batched sampler and (through the gym adapter) in other libraries.
@@ -23,10 +23,7 @@ from dm_control import composer, mjcf
 from dm_control.composer.observation import observable
 from dm_env import specs
 
-from dexspec.schema.catalog import ROBOTS
-
-from .actions import PD_MODES, ActionMapper, configure_actuators
-from .model import (
+from dexspec.compile.model import (
     DEFAULT_MAX_TIMESTEP,
     OBJECT_BUILDERS,
     ROBOT_BUILDERS,
@@ -36,11 +33,13 @@ from .model import (
     build,
     timing,
 )
-from .objects.base import ObjectParts
-from .randomize import Randomizer
-from .robots.base import RobotParts
-from .terms import OBSERVATION_TERMS, BatchState, TermContext
-from .terms.wiring import SpecTerms
+from dexspec.compile.objects.base import ObjectParts
+from dexspec.compile.randomize import Randomizer
+from dexspec.compile.robots.base import RobotParts
+from dexspec.core.actions import PD_MODES, ActionMapper, configure_actuators
+from dexspec.core.terms import OBSERVATION_TERMS, BatchState, TermContext
+from dexspec.core.terms.wiring import SpecTerms
+from dexspec.schema.catalog import ROBOTS
 
 
 class _PartEntity(composer.Entity):

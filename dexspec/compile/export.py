@@ -20,7 +20,7 @@ class ExportError(RuntimeError):
 
 def task_info(spec, task=None) -> dict:
     """Observation/action sizes, control rate, timestep, frame skip and model sizes of the spec's task."""
-    from .sim_task import SimVectorTask
+    from dexspec.compile.sim_task import SimVectorTask
 
     task = task or SimVectorTask(spec, num_envs=1, num_threads=1)
     m = task.model
@@ -47,7 +47,7 @@ def export_mjcf(spec, out_path: str | Path) -> dict:
     """Write the spec's model to ``out_path`` (one file, no external assets); returns ``task_info``."""
     import mujoco
 
-    from .sim_task import SimVectorTask
+    from dexspec.compile.sim_task import SimVectorTask
 
     task = SimVectorTask(spec, num_envs=1, num_threads=1)
     root, m = task.info.root, task.model

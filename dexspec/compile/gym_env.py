@@ -15,7 +15,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .composer_env import build_env
+from dexspec.compile.composer_env import build_env
 
 
 class DexspecGymEnv(gym.Env):
@@ -74,7 +74,7 @@ class DexspecGymEnv(gym.Env):
             return None
         import mujoco
 
-        from .render import default_camera
+        from dexspec.compile.render import default_camera
 
         physics = self.env.physics
         if self._renderer is None:

@@ -17,8 +17,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .objects.base import ObjectParts
-from .robots.base import RobotParts
+from dexspec.compile.objects.base import ObjectParts
+from dexspec.compile.robots.base import RobotParts
 
 if TYPE_CHECKING:
     import mujoco

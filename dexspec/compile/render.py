@@ -42,20 +42,6 @@ def random_policy(action_size: int, seed: int) -> ActFn:
     return lambda obs, t: rng.uniform(-1.0, 1.0, size=action_size)
 
 
-def scripted_policy(spec) -> ActFn:
-    """The spec's scripted controller (``dexspec.compile.scripted``) as an ``act_fn``."""
-    from .scripted import make_scripted_controller
-
-    controller = make_scripted_controller(spec)
-
-    def act(obs: np.ndarray, t: int) -> np.ndarray:
-        if t == 0:  # a new episode
-            controller.reset(spec.seed)
-        return controller.act(np.asarray(obs)[None, :], t)[0]
-
-    return act
-
-
 def _writer(out_path: Path, width: int, height: int, fps: float):
     try:
         import imageio_ffmpeg
@@ -97,7 +83,7 @@ def render_episode(spec, act_fn: ActFn, out_path: str | Path, steps: int | None 
     """
     import time
 
-    from .composer_env import build_env
+    from dexspec.compile.composer_env import build_env
 
     if width % 16 or height % 16:
         raise ValueError(f"width and height must be multiples of 16 (H.264 blocks), got {width}x{height}")

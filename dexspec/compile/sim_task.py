@@ -11,15 +11,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from dexspec.compile.model import ModelInfo, build, compile_model, joint_dof_index, joint_qpos_index
+from dexspec.compile.randomize import Randomizer
+from dexspec.core.actions import PD_MODES, ActionMapper, configure_actuators
+from dexspec.core.task import StepResult
+from dexspec.core.terms import BatchState, TermContext
+from dexspec.core.terms.wiring import SpecTerms
 from dexspec.schema.catalog import ROBOTS
 from dexspec.schema.sizes import observed_terms
-from dexspec.task import StepResult
-
-from .actions import PD_MODES, ActionMapper, configure_actuators
-from .model import ModelInfo, build, compile_model, joint_dof_index, joint_qpos_index
-from .randomize import Randomizer
-from .terms import BatchState, TermContext
-from .terms.wiring import SpecTerms
 
 
 def observation_term_names(spec) -> list[str]:
@@ -29,7 +28,7 @@ def observation_term_names(spec) -> list[str]:
 
 
 class SimVectorTask:
-    """The batched simulated task (implements ``dexspec.task.VectorTask``)."""
+    """The batched simulated task (implements ``dexspec.core.task.VectorTask``)."""
 
     reset_duration = 0.0
 

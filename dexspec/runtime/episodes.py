@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .mcap_io import STEP_SCHEMA, SUMMARY_SCHEMA, JsonMcapWriter, read_messages
-from .sampler import Rollouts
+from dexspec.core.mcap_io import STEP_SCHEMA, SUMMARY_SCHEMA, JsonMcapWriter, read_messages
+from dexspec.runtime.sampler import Rollouts
 
 TOPICS = {"/episode/step": STEP_SCHEMA, "/episode/summary": SUMMARY_SCHEMA}
 

@@ -16,11 +16,12 @@ import numpy as np
 import torch
 import yaml
 
-from ..schema import Spec
-from ..schema.units import parse_angle
-from .policy import GaussianMLPPolicy
-from .run_folder import RunFolder, RunFolderError, atomic_write_text
-from .sampler import collect
+from dexspec.core.task import TaskFactory
+from dexspec.runtime.policy import GaussianMLPPolicy
+from dexspec.runtime.run_folder import RunFolder, RunFolderError, atomic_write_text
+from dexspec.runtime.sampler import collect
+from dexspec.schema import Spec
+from dexspec.schema.units import parse_angle
 
 SWEEPABLE = ("init_angle", "noise")
 
@@ -66,13 +67,12 @@ def load_run(run_dir: Path) -> tuple[Spec, GaussianMLPPolicy]:
     return spec, policy
 
 
-def evaluate_run(run_dir: Path, rollouts: int | None, sweeps: list[Sweep], seed: int = 0) -> list[dict]:
+def evaluate_run(run_dir: Path, make_task: TaskFactory, rollouts: int | None, sweeps: list[Sweep],
+                 seed: int = 0) -> list[dict]:
     """Rows of (sweep, value, success_rate, return_mean); written to RUN_DIR/eval/ as CSV and JSON."""
-    from ..compile import make_task
-
     spec, policy = load_run(run_dir)
     n = rollouts or spec.evaluation.rollouts
-    task = make_task(spec, num_envs=n)
+    task = make_task(spec, n)
     rows: list[dict] = []
     try:
         # Without sweeps: one plain evaluation under the spec's own conditions.

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import torch
 from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
-from .policy import GaussianMLPPolicy
+from dexspec.runtime.policy import GaussianMLPPolicy
 
 
 @dataclass

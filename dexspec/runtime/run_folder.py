@@ -17,7 +17,7 @@ from typing import Any
 import torch
 import yaml
 
-from ..schema import Spec
+from dexspec.schema import Spec
 
 METRIC_COLUMNS = [
     "iteration", "env_steps", "wall_s", "robot_s", "return_mean", "return_std", "return_min", "return_max",

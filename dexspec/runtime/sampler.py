@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from ..task import VectorTask
-from .policy import GaussianMLPPolicy
+from dexspec.core.task import VectorTask
+from dexspec.runtime.policy import GaussianMLPPolicy
 
 
 @dataclass

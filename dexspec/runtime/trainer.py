@@ -18,24 +18,22 @@ from typing import Any
 import numpy as np
 import torch
 
-from .. import __version__
-from ..schema import Spec
-from ..task import VectorTask
-from . import npg
-from .episodes import EpisodeLog
-from .policy import GaussianMLPPolicy, ValueBaseline
-from .progress import Progress
-from .run_folder import RunFolder, RunFolderError
-from .sampler import Rollouts, collect
+from dexspec import __version__
+from dexspec.core.task import TaskFactory, VectorTask
+from dexspec.runtime import npg
+from dexspec.runtime.episodes import EpisodeLog
+from dexspec.runtime.policy import GaussianMLPPolicy, ValueBaseline
+from dexspec.runtime.progress import Progress
+from dexspec.runtime.run_folder import RunFolder, RunFolderError
+from dexspec.runtime.sampler import Rollouts, collect
+from dexspec.schema import Spec
 
 DTYPE = torch.float64
 
 
-def train(spec: Spec, run_dir: Path, resume: bool = False, quiet: bool = False,
-          task: VectorTask | None = None) -> dict:
-    """Train the spec's algorithm into ``run_dir``; returns the final summary (also in summary.json)."""
-    from ..compile import make_task
-
+def train(spec: Spec, run_dir: Path, make_task: TaskFactory, resume: bool = False, quiet: bool = False) -> dict:
+    """Train the spec's algorithm into ``run_dir`` on tasks from ``make_task``; returns the final summary (also in
+    summary.json). The factory is the caller's: the runtime knows only the task interface."""
     run_dir = Path(run_dir)
     folder = RunFolder(run_dir, list(spec.reward))
     if folder.has_checkpoint() and not resume:
@@ -48,15 +46,13 @@ def train(spec: Spec, run_dir: Path, resume: bool = False, quiet: bool = False,
 
     alg = spec.algorithm
     n_traj = alg.trajectories_per_iter
-    owned: list[VectorTask] = []  # tasks this call made, each closed once (a hardware task counts its users)
-    if task is None:
-        owned.append(make_task(spec, num_envs=n_traj))
-    train_task = task or owned[0]
+    owned: list[VectorTask] = [make_task(spec, n_traj)]  # each closed once (a hardware task counts its users)
+    train_task = owned[0]
     # A task that could not give the envs asked for is one robot (hardware): evaluate on it too, never open the bus
     # twice. In simulation a separate small batch keeps evaluation from stepping all training envs.
-    if task is None and train_task.num_envs >= n_traj:
-        owned.append(make_task(spec, num_envs=spec.evaluation.rollouts))
-    eval_task = owned[-1] if task is None else task
+    if train_task.num_envs >= n_traj:
+        owned.append(make_task(spec, spec.evaluation.rollouts))
+    eval_task = owned[-1]
     try:
         return _run(spec, folder, state, spec_sha, train_task, eval_task, quiet)
     finally:
@@ -189,7 +185,7 @@ def _npg_iteration(spec: Spec, policy: GaussianMLPPolicy, baseline: ValueBaselin
 
 
 def _load_demos(spec: Spec, obs_dim: int, act_dim: int) -> npg.Demos:
-    from .demos import read_demos
+    from dexspec.demos.format import read_demos
 
     path = spec.algorithm.dapg.demos
     if not path:

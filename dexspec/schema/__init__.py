@@ -1,5 +1,5 @@
 """The spec language: pydantic models, units, vocabulary. Knows nothing of MuJoCo or torch."""
 
-from .models import Spec
+from dexspec.schema.models import Spec
 
 __all__ = ["Spec"]

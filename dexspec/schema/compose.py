@@ -16,9 +16,9 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from .errors import Problem, SpecError, suggest, unknown_field_message, unwrap_type
-from .models import Spec
-from .provenance import display_name, parse_file
+from dexspec.schema.errors import Problem, SpecError, suggest, unknown_field_message, unwrap_type
+from dexspec.schema.models import Spec
+from dexspec.schema.provenance import display_name, parse_file
 
 
 @contextlib.contextmanager

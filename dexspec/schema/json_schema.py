@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from . import catalog
-from .models import Spec
-from .units import _ANGLE_SCHEMA, _DURATION_SCHEMA, _FREQUENCY_SCHEMA
+from dexspec.schema import catalog
+from dexspec.schema.models import Spec
+from dexspec.schema.units import _ANGLE_SCHEMA, _DURATION_SCHEMA, _FREQUENCY_SCHEMA
 
 SCHEMA_ID = "urn:dexspec:schema:spec"
 

@@ -16,7 +16,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from .compose import (
+from dexspec.schema.compose import (
     ValueAtKeyError,
     compose_spec_dict,
     compose_with_defaults,
@@ -24,9 +24,9 @@ from .compose import (
     key_parts,
     parse_overrides,
 )
-from .errors import Problem, SpecError, describe, strip_union_tags
-from .models import Spec
-from .provenance import SourceMap, display_name, node_sources, parse_file
+from dexspec.schema.errors import Problem, SpecError, describe, strip_union_tags
+from dexspec.schema.models import Spec
+from dexspec.schema.provenance import SourceMap, display_name, node_sources, parse_file
 
 __all__ = ["CheckResult", "Problem", "SpecError", "check_spec", "compose_spec_dict", "load_spec"]
 
@@ -93,7 +93,7 @@ def check_spec(path: str | Path, overrides: Sequence[str] = (), *, require_demos
     except ValidationError as exc:
         sources = build_source_map(path, overrides, defaults)
         return CheckResult(None, _in_file_order(_validation_problems(exc, data, sources)))
-    from .semantic import check as semantic_check
+    from dexspec.schema.semantic import check as semantic_check
 
     issues = semantic_check(spec, path.parent, require_demos=require_demos)
     problems = []

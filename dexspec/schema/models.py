@@ -21,8 +21,8 @@ from pydantic import (
 from pydantic.json_schema import JsonSchemaValue
 from pydantic_core import core_schema as cs
 
-from .catalog import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGNALS
-from .units import _ANGLE_SCHEMA, Angle, Duration, Frequency
+from dexspec.schema.catalog import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGNALS
+from dexspec.schema.units import _ANGLE_SCHEMA, Angle, Duration, Frequency
 
 PositiveFloat = Annotated[float, Field(gt=0)]
 UnitInterval = Annotated[float, Field(ge=0, le=1)]
@@ -160,7 +160,7 @@ class RewardTerm(StrictModel):
     @classmethod
     def _params(cls, params: dict[str, float | int | str], info: ValidationInfo) -> dict[str, float | int | str]:
         # A field validator (not a model validator) so the error points at `params`, not the whole term.
-        from .units import parse_angle
+        from dexspec.schema.units import parse_angle
 
         term = info.data.get("term")
         if term not in REWARD_TERMS:

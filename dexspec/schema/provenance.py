@@ -16,7 +16,7 @@ from pathlib import Path
 
 import yaml
 
-from .errors import Problem
+from dexspec.schema.errors import Problem
 
 Path_ = tuple[str | int, ...]
 
@@ -91,7 +91,7 @@ def _parse_file(path: Path) -> tuple[yaml.Node | None, list[Problem]]:
 
 
 def _duplicates(node: yaml.Node, at: Path_, name: str, problems: list[Problem]) -> None:
-    from .errors import dotted
+    from dexspec.schema.errors import dotted
 
     if isinstance(node, yaml.MappingNode):
         seen: dict[str, int] = {}
@@ -183,7 +183,7 @@ class SourceMap:
     def problem(self, loc: Sequence[str | int], message: str, *, at_key: bool = False,
                 severity: str = "error") -> Problem:
         """A `Problem` for ``loc`` placed at the value (or, with ``at_key`` or a missing value, at its key)."""
-        from .errors import dotted
+        from dexspec.schema.errors import dotted
 
         src, shown, complete = self.resolve(loc)
         if src is None:

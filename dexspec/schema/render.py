@@ -10,9 +10,9 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from . import catalog
-from .models import Observation, Range, RewardTerm
-from .units import format_angle_exact, format_frequency, parse_angle, parse_frequency
+from dexspec.schema import catalog
+from dexspec.schema.models import Observation, Range, RewardTerm
+from dexspec.schema.units import format_angle_exact, format_frequency, parse_angle, parse_frequency
 
 
 def _formatter(model: type[BaseModel], field: str) -> Any:

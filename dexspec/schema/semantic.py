@@ -11,11 +11,11 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import catalog
-from .errors import suggest
-from .models import Spec
-from .provenance import display_name
-from .sizes import action_size, observation_size, observed_terms
+from dexspec.schema import catalog
+from dexspec.schema.errors import suggest
+from dexspec.schema.models import Spec
+from dexspec.schema.provenance import display_name
+from dexspec.schema.sizes import action_size, observation_size, observed_terms
 
 Loc = tuple[str | int, ...]
 
@@ -175,7 +175,7 @@ def _demos(spec: Spec, spec_dir: Path, require: bool) -> Iterator[Issue]:
         yield Issue(loc, f"demo file {display_name(file)} does not exist; record or generate it first "
                     "(`dexspec demos generate SPEC`)", severity="error" if require else "warning")
         return
-    from .demo_meta import DemoMetaError, read_demo_meta
+    from dexspec.schema.demo_meta import DemoMetaError, read_demo_meta
 
     try:
         meta = read_demo_meta(file)

@@ -6,8 +6,8 @@ The compiled task (sim or hardware) must produce exactly these sizes; demo files
 
 from __future__ import annotations
 
-from . import catalog
-from .models import Spec
+from dexspec.schema import catalog
+from dexspec.schema.models import Spec
 
 
 def observed_terms(spec: Spec) -> list[str]:

@@ -4,12 +4,10 @@ import shutil
 from pathlib import Path
 
 import pytest
+from conftest import REPO
 
+from analysis.fakerun import write_run
 from dexspec.schema.loader import load_spec
-
-from .fakerun import write_run
-
-REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture

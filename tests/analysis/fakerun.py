@@ -51,7 +51,7 @@ def write_run(run_dir: Path, spec_dump: dict, returns: list[float], success: lis
     return run_dir
 
 
-def fake_train(spec, run_dir: Path, resume: bool = False, quiet: bool = False) -> dict:
+def fake_train(spec, run_dir: Path, make_task=None, resume: bool = False, quiet: bool = False) -> dict:
     """Same signature as the real trainer; records each call in CALLS."""
     CALLS.append({"spec": spec, "run_dir": Path(run_dir), "resume": resume, "quiet": quiet})
     iterations = spec.algorithm.iterations

@@ -5,11 +5,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from conftest import REPO
 from typer.testing import CliRunner
 
+from analysis.conftest import make_sweep
 from dexspec.cli import app
-
-from .conftest import REPO, make_sweep
 
 
 def test_diff_cli_formats_and_errors(tmp_path: Path, valve_dump: dict) -> None:

@@ -7,10 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.conftest import make_sweep
 from dexspec.analysis.diff import diff, render
 from dexspec.analysis.stats import bootstrap_ci, estimate, intervals_overlap
-
-from .conftest import make_sweep
 
 
 def _exact_bootstrap_quantiles(values: list[float]) -> tuple[float, float]:

@@ -6,11 +6,10 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from conftest import REPO
 
 from dexspec.analysis.diff import diff, diff_specs, render
 from dexspec.schema.loader import SpecError, load_spec
-
-from .conftest import REPO
 
 
 def _dump(path: Path, overrides: list[str] | None = None) -> dict:

@@ -5,11 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from conftest import REPO
 
-from dexspec.analysis.hydra_app import expand_jobs, hydra_overrides, validate_jobs
+from dexspec.launch.hydra_app import expand_jobs, hydra_overrides, validate_jobs
 from dexspec.schema.loader import SpecError
-
-from .conftest import REPO
 
 VALVE = REPO / "specs" / "valve_npg.yaml"
 
@@ -71,7 +70,7 @@ def test_user_hydra_settings_win_over_ours() -> None:
 
 
 def test_missing_spec_file(tmp_path: Path) -> None:
-    from dexspec.analysis.hydra_app import launch
+    from dexspec.launch.hydra_app import launch
 
     with pytest.raises(SpecError):
         launch(tmp_path / "nope.yaml", [], multirun=False)

@@ -7,9 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from analysis.conftest import make_sweep
 from dexspec.analysis.report import build_report
-
-from .conftest import make_sweep
 
 
 def _rows(path: Path) -> list[dict]:
@@ -92,7 +91,7 @@ def test_report_on_a_folder_without_runs_fails_clearly(tmp_path: Path) -> None:
 
 
 def test_each_run_is_zeroed_on_its_own_random_policy(tmp_path: Path, valve_dump: dict) -> None:
-    from .fakerun import write_run
+    from analysis.fakerun import write_run
 
     # Same reward, different action modes: random policies differ (-20 vs -60); both reach the best return 40.
     for job, (mode, random) in enumerate((("position", -20.0), ("torque", -60.0))):

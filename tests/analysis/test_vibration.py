@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import REPO
 
 from dexspec.analysis.vibration import high_frequency_magnitude, random_action_joint_angles, smoothness
-
-from .conftest import REPO
 
 
 def test_nyquist_oscillation_of_known_amplitude() -> None:

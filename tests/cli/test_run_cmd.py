@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 import yaml
+from conftest import REPO
 from typer.testing import CliRunner
 
 from dexspec.cli import app
 
-REPO = Path(__file__).resolve().parents[2]
 VALVE = str(REPO / "specs" / "valve_npg.yaml")
 _spec = importlib.util.spec_from_file_location("fakerun_cli", REPO / "tests" / "analysis" / "fakerun.py")
 fakerun = importlib.util.module_from_spec(_spec)

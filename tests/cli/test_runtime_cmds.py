@@ -4,17 +4,15 @@ from __future__ import annotations
 
 import csv
 import json
-from pathlib import Path
 
+from conftest import SPECS
 from typer.testing import CliRunner
 
 from dexspec.cli import app
-from dexspec.runtime.demos import read_demos
+from dexspec.demos.format import read_demos
+from dexspec.launch.tasks import make_task
 from dexspec.runtime.trainer import train
 from dexspec.schema.loader import load_spec
-
-REPO = Path(__file__).resolve().parents[2]
-SPECS = REPO / "specs"
 
 
 def test_shipped_demo_files_match_their_specs():
@@ -42,7 +40,7 @@ def test_eval_sweeps_noise_and_rejects_a_bad_sweep(tmp_path):
     spec = load_spec(SPECS / "valve_npg.yaml", ["algorithm.iterations=1", "algorithm.trajectories_per_iter=4",
                                                "algorithm.horizon=6", "evaluation.rollouts=2"])
     run = tmp_path / "run"
-    train(spec, run, quiet=True)
+    train(spec, run, make_task, quiet=True)
     result = CliRunner().invoke(app, ["eval", str(run), "--rollouts", "3", "--sweep", "noise=0:0.2:3",
                                       "--sweep", "init_angle=-10deg,10deg"])
     assert result.exit_code == 0, result.output

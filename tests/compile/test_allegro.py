@@ -5,13 +5,12 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from conftest import load
 
-from dexspec.compile import make_task
 from dexspec.compile.model import build, compile_model
 from dexspec.compile.robots import allegro
+from dexspec.compile.sim_task import SimVectorTask
 from dexspec.schema.catalog import ROBOTS
-
-from .conftest import load
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +70,7 @@ def test_palm_faces_down_and_flexion_curls_the_fingers_towards_the_valve(compile
 
 
 def test_thousand_random_steps_without_nan_or_warnings(allegro_spec):
-    task = make_task(allegro_spec, 2)
+    task = SimVectorTask(allegro_spec, 2)
     task.reset(0)
     rng = np.random.default_rng(0)
     for _ in range(1000):

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import json
 
+from conftest import SPECS
 from typer.testing import CliRunner
 
 from dexspec.cli import app
-
-from .conftest import SPECS
 
 runner = CliRunner()
 

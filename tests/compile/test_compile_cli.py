@@ -8,12 +8,11 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from conftest import SPECS, load
 from typer.testing import CliRunner
 
 from dexspec.cli import app
 from dexspec.compile.sim_task import SimVectorTask
-
-from .conftest import SPECS, load
 
 runner = CliRunner()
 

@@ -5,13 +5,12 @@ from __future__ import annotations
 import dm_env
 import numpy as np
 import pytest
+from conftest import load
 from dm_control import composer
 
 from dexspec.compile import build_env
 from dexspec.compile.composer_env import same_model_as_batched
 from dexspec.compile.sim_task import SimVectorTask
-
-from .conftest import load
 
 CASES = [
     ("valve_npg.yaml",),

@@ -7,13 +7,12 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from conftest import load
 
-from dexspec.compile import make_task
 from dexspec.compile.model import build, compile_model
 from dexspec.compile.robots import sawyer_dclaw
-from dexspec.compile.scripted import make_scripted_controller
-
-from .conftest import load
+from dexspec.compile.sim_task import SimVectorTask
+from dexspec.demos.scripted import make_scripted_controller
 
 
 @pytest.fixture(scope="module")
@@ -22,7 +21,7 @@ def door_spec():
 
 
 def _episode(spec, act, n: int = 2, seed: int = 0):
-    task = make_task(spec, n)
+    task = SimVectorTask(spec, n)
     obs = task.reset(seed)
     signals, angles, wrist = [], [], []
     for t in range(spec.algorithm.horizon):
@@ -78,7 +77,7 @@ def test_the_hand_rides_on_an_articulated_arm_not_on_a_slide(door_spec):
 
 def test_commanded_wrist_x_moves_the_wrist_level_at_constant_height(door_spec):
     spec = door_spec
-    task = make_task(spec, 1)
+    task = SimVectorTask(spec, 1)
     task.reset(0)
     low, high = task.info.robot.ctrl_range[-1]
     shoulder = task.model.joint("robot/shoulder").id
@@ -149,7 +148,7 @@ def test_door_angle_is_the_opening_and_the_frame_stops_it_at_closed(door_spec):
 
 
 def test_thousand_random_steps_without_nan_or_warnings(door_spec):
-    task = make_task(door_spec, 2)
+    task = SimVectorTask(door_spec, 2)
     task.reset(1)
     rng = np.random.default_rng(1)
     for _ in range(1000):

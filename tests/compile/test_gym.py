@@ -7,12 +7,12 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import load
 from gymnasium.utils.env_checker import check_env
 
-from dexspec.compile import gym_env, make_task
-from dexspec.compile.scripted import make_scripted_controller
-
-from .conftest import load
+from dexspec.compile import gym_env
+from dexspec.compile.sim_task import SimVectorTask
+from dexspec.demos.scripted import make_scripted_controller
 
 
 @pytest.mark.parametrize("name", ["valve_npg.yaml", "door_npg.yaml"])
@@ -30,7 +30,7 @@ def test_gymnasium_env_checker_passes(name):
 def test_reset_with_a_seed_matches_the_batched_task():
     spec = load("valve_dapg_wide.yaml")
     env = gym_env(spec)
-    task = make_task(spec, 1)
+    task = SimVectorTask(spec, 1)
     for seed in (0, 11):
         obs, info = env.reset(seed=seed)
         np.testing.assert_allclose(obs, task.reset(seed)[0], atol=1e-12)

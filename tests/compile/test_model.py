@@ -6,11 +6,10 @@ import math
 
 import numpy as np
 import pytest
+from conftest import load
 
 from dexspec.compile import model
 from dexspec.compile.robots import dclaw
-
-from .conftest import load
 
 
 @pytest.mark.parametrize("rate", [10.0, 30.0, 40.0, 7.0, 1000.0])
@@ -59,9 +58,9 @@ def test_unregistered_or_missing_builders_are_named():
 
 
 def test_gains_from_the_spec_reach_the_actuators():
-    from dexspec.compile import make_task
+    from dexspec.compile.sim_task import SimVectorTask
 
-    task = make_task(load("valve_npg.yaml", "+robot.gains.kp=3.0", "+robot.gains.kd=0.2"), 1)
+    task = SimVectorTask(load("valve_npg.yaml", "+robot.gains.kp=3.0", "+robot.gains.kd=0.2"), 1)
     ids = task.act_ids
     np.testing.assert_allclose(task.model.actuator_gainprm[ids, 0], 3.0)
     np.testing.assert_allclose(task.model.actuator_biasprm[ids, 1], -3.0)

@@ -12,8 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
-
-from .conftest import SPECS
+from conftest import SPECS
 
 ENV = {**os.environ, "MUJOCO_GL": "egl"}
 PROBE = "import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco/>'); mujoco.Renderer(m, 16, 16).render()"
@@ -110,13 +109,14 @@ print("ok")
 
 def test_render_cli_plays_a_trained_run(tmp_path):
     """`--policy RUN_DIR`: the run's deterministic policy drives the composer environment of its own spec."""
+    from dexspec.launch.tasks import make_task
     from dexspec.runtime.trainer import train
     from dexspec.schema.loader import load_spec
 
     spec = load_spec(SPECS / "valve_npg.yaml", ["algorithm.iterations=1", "algorithm.trajectories_per_iter=4",
                                                 "algorithm.horizon=5", "evaluation.rollouts=1"])
     run = tmp_path / "run"
-    train(spec, run, quiet=True)
+    train(spec, run, make_task, quiet=True)
     out = tmp_path / "trained.mp4"
     result = _dexspec("render", str(run / "spec.yaml"), "--policy", str(run), "--out", str(out),
                       "--width", "160", "--height", "128")

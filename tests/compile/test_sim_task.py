@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import load
 
-from dexspec.compile import make_task
+from dexspec.compile.sim_task import SimVectorTask
+from dexspec.core.task import VectorTask
 from dexspec.schema import sizes
-from dexspec.task import VectorTask
-
-from .conftest import load
 
 OWNED = [
     ("valve_npg.yaml", ()),
@@ -31,7 +30,7 @@ OWNED = [
 @pytest.mark.parametrize(("name", "overrides"), OWNED)
 def test_1000_random_steps_without_nan_or_warnings(name, overrides):
     spec = load(name, *overrides)
-    task = make_task(spec, 2)
+    task = SimVectorTask(spec, 2)
     assert isinstance(task, VectorTask)
     assert task.observation_size == sizes.observation_size(spec) == len(task.observation_names)
     assert task.action_size == sizes.action_size(spec)
@@ -56,8 +55,8 @@ def _trajectory(task, seed: int, steps: int = 15) -> np.ndarray:
 
 def test_same_seed_same_trajectory_and_another_seed_differs():
     spec = load("valve_npg.yaml", "sim2real=B", "observation.noise=0.02", "object.initial_angle=[-45deg,45deg]")
-    a = _trajectory(make_task(spec, 3), seed=7)
-    task = make_task(spec, 3, num_threads=1)
+    a = _trajectory(SimVectorTask(spec, 3), seed=7)
+    task = SimVectorTask(spec, 3, num_threads=1)
     b = _trajectory(task, seed=7)
     np.testing.assert_array_equal(a, b)
     assert not np.allclose(_trajectory(task, seed=8), a)
@@ -65,7 +64,7 @@ def test_same_seed_same_trajectory_and_another_seed_differs():
 
 def test_reset_does_not_recompile_and_restores_the_start_state():
     spec = load("valve_npg.yaml")
-    task = make_task(spec, 4)
+    task = SimVectorTask(spec, 4)
     model, batch = task.model, task.batch
     first = task.reset(0)
     for _ in range(5):
@@ -78,7 +77,7 @@ def test_reset_does_not_recompile_and_restores_the_start_state():
 
 def test_init_angle_overrides_the_initial_distribution():
     spec = load("valve_dapg_wide.yaml")
-    task = make_task(spec, 5)
+    task = SimVectorTask(spec, 5)
     obs = task.reset(0)
     theta = obs[:, task.observation_names.index("theta")]
     assert np.all(np.abs(theta) <= np.pi / 4) and np.ptp(theta) > 0
@@ -90,7 +89,7 @@ def test_init_angle_overrides_the_initial_distribution():
 @pytest.mark.parametrize("mode", ["position", "velocity", "acceleration", "torque", "torque_rate"])
 def test_each_action_mode_moves_the_joints_in_the_commanded_direction(mode):
     spec = load("valve_npg.yaml", f"action={mode}")
-    task = make_task(spec, 1)
+    task = SimVectorTask(spec, 1)
     task.reset(0)
     q0 = task._qpos[0, task.qpos_idx].copy()
     action = np.zeros((1, task.action_size))
@@ -107,7 +106,7 @@ def test_each_action_mode_moves_the_joints_in_the_commanded_direction(mode):
 
 def test_set_noise_perturbs_observations_within_the_fraction_of_range():
     spec = load("valve_npg.yaml")
-    task = make_task(spec, 64)
+    task = SimVectorTask(spec, 64)
     clean = task.reset(0)
     task.set_noise(0.05, 0.0)
     noisy = task.reset(0)
@@ -120,7 +119,7 @@ def test_set_noise_perturbs_observations_within_the_fraction_of_range():
 
 def test_randomization_writes_per_env_parameters_within_the_ranges():
     spec = load("valve_npg.yaml", "sim2real=B", "+randomization.damping=[0.8,1.2]")
-    task = make_task(spec, 16)
+    task = SimVectorTask(spec, 16)
     task.reset(3)
     m = task.model
     ids = task.act_ids
@@ -141,7 +140,7 @@ def test_randomization_writes_per_env_parameters_within_the_ranges():
 
 def test_previous_action_in_state_appends_last_action():
     spec = load("valve_npg.yaml", "sim2real=C")
-    task = make_task(spec, 2)
+    task = SimVectorTask(spec, 2)
     task.reset(0)
     a = np.random.default_rng(0).uniform(-1, 1, (2, task.action_size))
     obs = task.step(a).observation
@@ -150,7 +149,7 @@ def test_previous_action_in_state_appends_last_action():
 
 def test_action_noise_perturbs_the_commanded_targets_within_bounds():
     spec = load("valve_npg.yaml", "action.noise=0.1")
-    task = make_task(spec, 32)
+    task = SimVectorTask(spec, 32)
     task.reset(0)
     task.step(np.zeros((32, task.action_size)))
     lo, hi = task.info.robot.ctrl_range[:, 0], task.info.robot.ctrl_range[:, 1]
@@ -163,7 +162,7 @@ def test_action_noise_perturbs_the_commanded_targets_within_bounds():
 
 def test_substep_recording_gives_the_physics_rate_joint_trace_of_the_same_trajectory():
     spec = load("valve_npg.yaml", "action=torque")
-    plain, traced = make_task(spec, 2), make_task(spec, 2)
+    plain, traced = SimVectorTask(spec, 2), SimVectorTask(spec, 2)
     traced.set_substep_recording(True)
     plain.reset(0)
     traced.reset(0)

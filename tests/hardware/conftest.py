@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from .hardware_helpers import hw_spec
+from hardware.hardware_helpers import hw_spec
 
 
 @pytest.fixture
@@ -14,7 +14,7 @@ def spec():
 
 @pytest.fixture
 def emulator(spec):
-    from dexspec.compile.hardware.emulator import Emulator
+    from dexspec.hardware.emulator import Emulator
 
     with Emulator(spec, plant="first_order") as emu:
         yield emu

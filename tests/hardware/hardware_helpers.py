@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+from conftest import SPECS
 
 from dexspec.schema.loader import load_spec
-
-SPECS = Path(__file__).resolve().parents[2] / "specs"
 
 
 def hw_spec(*overrides: str, port: str = "emulator://first_order", name: str = "valve_npg.yaml"):

@@ -13,9 +13,8 @@ from dynamixel_sdk import (
     PortHandler,
 )
 
-from dexspec.compile.hardware import protocol as P
-
-from .hardware_helpers import hw_spec
+from dexspec.hardware import protocol as P
+from hardware.hardware_helpers import hw_spec
 
 
 def _read1(ph, port, dxl_id, address):
@@ -109,7 +108,7 @@ def test_crc_fault_makes_sdk_report_corrupt(emulator):
 
 
 def test_lockstep_physics_advances_one_control_tick_per_state_read():
-    from dexspec.compile.hardware.task import HardwareTask
+    from dexspec.hardware.task import HardwareTask
 
     task = HardwareTask(hw_spec(port="emulator://first_order?lockstep=1&drop=0"))
     emu = task.emulator
@@ -127,7 +126,7 @@ def test_lockstep_physics_advances_one_control_tick_per_state_read():
 
 
 def test_unknown_fault_or_plant_in_the_port_url_is_a_clear_error():
-    from dexspec.compile.hardware.faults import parse_emulator_url
+    from dexspec.hardware.faults import parse_emulator_url
 
     with pytest.raises(ValueError, match="unknown emulator fault 'dorp'.*drop"):
         parse_emulator_url("emulator://mujoco?dorp=0.1")

@@ -8,9 +8,8 @@ import json
 import numpy as np
 import pytest
 
-from dexspec.compile.hardware.preflight import estimate_robot_time_s, run_preflight
-
-from .hardware_helpers import hw_spec
+from dexspec.hardware.preflight import estimate_robot_time_s, run_preflight
+from hardware.hardware_helpers import hw_spec
 
 
 def test_preflight_passes_against_the_emulator():
@@ -36,7 +35,7 @@ def test_preflight_unopenable_port_is_one_clear_line():
 
 
 def test_preflight_never_enables_torque():
-    from dexspec.compile.hardware.emulator import Emulator
+    from dexspec.hardware.emulator import Emulator
 
     spec = hw_spec()
     with Emulator(spec, plant="first_order") as emu:
@@ -45,7 +44,7 @@ def test_preflight_never_enables_torque():
 
 
 def test_robot_time_estimate_scales_with_the_run():
-    from dexspec.compile.hardware.preflight import estimate_reset_s
+    from dexspec.hardware.preflight import estimate_reset_s
 
     short, long = hw_spec("algorithm.iterations=10"), hw_spec("algorithm.iterations=20")
     reset = estimate_reset_s(short)
@@ -55,12 +54,13 @@ def test_robot_time_estimate_scales_with_the_run():
 
 
 def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_sim(tmp_path, monkeypatch):
+    from dexspec.launch.tasks import make_task
     from dexspec.runtime.trainer import train
 
     # 4 Hz: a 250 ms watchdog window, so a loaded CI host cannot trip it; this test is about the run folder.
     tiny = ["algorithm.iterations=2", "algorithm.trajectories_per_iter=2", "algorithm.horizon=5",
             "evaluation.rollouts=1", "robot.control_rate=4Hz"]
-    from dexspec.compile.hardware import task as hw_task
+    from dexspec.hardware import task as hw_task
 
     hw = hw_spec(*tiny, port="emulator://mujoco")
     goals: list = []
@@ -71,17 +71,17 @@ def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_si
         goals.append(self.emulator)
 
     monkeypatch.setattr(hw_task.HardwareTask, "__init__", spy)
-    summary = train(hw, tmp_path / "hw", quiet=True)  # exactly what `dexspec run` calls
+    summary = train(hw, tmp_path / "hw", make_task, quiet=True)  # exactly what `dexspec run` calls
     assert len(goals) == 1  # training and evaluation episodes ran on the one (emulated) robot
     assert hw_task._OPEN == {}  # and it was closed at the end
     received = [g for g in goals[0].goal_log if g.id != 50]
     assert len(received) >= 9 * (2 + 2 + 1) * 5  # every random-baseline, training and evaluation step reached all nine
+    from conftest import SPECS
+
     from dexspec.schema.loader import load_spec
 
-    from .hardware_helpers import SPECS
-
     sim = load_spec(SPECS / "valve_npg.yaml", tiny)
-    train(sim, tmp_path / "sim", quiet=True)
+    train(sim, tmp_path / "sim", make_task, quiet=True)
     hw_files = sorted(p.relative_to(tmp_path / "hw").as_posix() for p in (tmp_path / "hw").rglob("*"))
     sim_files = sorted(p.relative_to(tmp_path / "sim").as_posix() for p in (tmp_path / "sim").rglob("*"))
     assert hw_files == sim_files
@@ -97,13 +97,13 @@ def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_si
 
 
 def test_a_fault_mid_run_keeps_finished_iterations_and_the_run_resumes(tmp_path):
-    from dexspec.compile import make_task
-    from dexspec.compile.hardware.safety import SafetyStop
+    from dexspec.hardware.safety import SafetyStop
+    from dexspec.launch.tasks import make_task
     from dexspec.runtime.trainer import train
 
     spec = hw_spec("algorithm.iterations=2", "algorithm.trajectories_per_iter=1", "algorithm.horizon=4",
                    "evaluation.rollouts=1", "robot.control_rate=4Hz", port="emulator://first_order")
-    task = make_task(spec, num_envs=1)
+    task = make_task(spec, 1)
     steps = {"n": 0}
     step = task.step
 
@@ -116,14 +116,14 @@ def test_a_fault_mid_run_keeps_finished_iterations_and_the_run_resumes(tmp_path)
     task.step = faulty_step
     try:
         with pytest.raises(SafetyStop, match="servo 31.*overload"):
-            train(spec, tmp_path / "run", quiet=True, task=task)
+            train(spec, tmp_path / "run", make_task, quiet=True)
         rows = list(csv.DictReader(open(tmp_path / "run" / "metrics.csv")))
         assert [r["iteration"] for r in rows] == ["1"]  # iteration 1 is kept, checkpointed
         assert (tmp_path / "run" / "checkpoints" / "latest.pt").exists()
         # a person fixes the servo (here: the fault clears and the servo is rebooted), then resumes
         task.emulator.faults.overload_ids = set()
         assert task.bus.reboot(31)
-        summary = train(spec, tmp_path / "run", resume=True, quiet=True, task=task)
+        summary = train(spec, tmp_path / "run", make_task, resume=True, quiet=True)
     finally:
         task.close()
     assert summary["finished"] and summary["iterations"] == 2
@@ -132,7 +132,7 @@ def test_a_fault_mid_run_keeps_finished_iterations_and_the_run_resumes(tmp_path)
 
 
 def test_object_servo_resets_the_valve_then_lets_it_spin():
-    from dexspec.compile.hardware.task import HardwareTask
+    from dexspec.hardware.task import HardwareTask
 
     task = HardwareTask(hw_spec(port="emulator://mujoco"))
     emu = task.emulator
@@ -151,9 +151,9 @@ def test_object_servo_resets_the_valve_then_lets_it_spin():
 
 
 def test_box_station_resets_with_a_finger_resting_on_the_box_and_steps():
-    from dexspec.compile import make_task
+    from dexspec.launch.tasks import make_task
 
-    task = make_task(hw_spec(name="box_npg.yaml", port="emulator://mujoco"), num_envs=1)
+    task = make_task(hw_spec(name="box_npg.yaml", port="emulator://mujoco"), 1)
     try:
         obs = task.reset(seed=0)
         assert obs.shape == (1, task.observation_size)

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from dexspec.compile.hardware import protocol as P
+from dexspec.hardware import protocol as P
 
 
 def test_known_vectors_from_the_emanual():

@@ -6,11 +6,10 @@ import io
 
 import numpy as np
 
-from dexspec.compile.hardware.record import KeyboardOperator, ScriptedOperator, record_demos
-from dexspec.compile.hardware.task import HardwareTask
-from dexspec.runtime.demos import read_demos
-
-from .hardware_helpers import hw_spec
+from dexspec.demos.format import read_demos
+from dexspec.hardware.record import KeyboardOperator, ScriptedOperator, record_demos
+from dexspec.hardware.task import HardwareTask
+from hardware.hardware_helpers import hw_spec
 
 
 def _person(emu, start: np.ndarray):
@@ -67,7 +66,7 @@ def test_keyboard_operator_start_stop_quit():
 
 
 def test_reset_that_cannot_reach_its_pose_stops_and_asks_a_person():
-    from dexspec.compile.hardware.reset import ResetFailed
+    from dexspec.hardware.reset import ResetFailed
 
     task = HardwareTask(hw_spec("+hardware.safety.reset_retries=1"))
     emu = task.emulator
@@ -93,7 +92,7 @@ def test_demos_record_cli_with_keyboard_input(tmp_path):
     from dexspec.cli import app
 
     out = tmp_path / "kinesthetic.mcap"
-    from .hardware_helpers import SPECS
+    from conftest import SPECS
 
     result = CliRunner().invoke(app, [
         "demos", "record", str(SPECS / "valve_npg.yaml"), "backend=hardware", "+hardware.port=emulator://first_order",

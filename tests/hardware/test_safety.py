@@ -10,9 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from dexspec.compile.hardware.safety import SafetyStop, clamp_command, limits_of
-
-from .hardware_helpers import hw_spec
+from dexspec.hardware.safety import SafetyStop, clamp_command, limits_of
+from hardware.hardware_helpers import hw_spec
 
 SPEC = hw_spec("+robot.joint_limits.f0_mid=[-1.0,0.5]")
 LIMITS = limits_of(SPEC)
@@ -42,7 +41,7 @@ def test_no_command_exceeds_position_or_velocity_limits(targets):
 
 
 def _task(port: str, *overrides: str):
-    from dexspec.compile.hardware.task import HardwareTask
+    from dexspec.hardware.task import HardwareTask
 
     return HardwareTask(hw_spec(*overrides, port=port))  # 10 Hz: the paper's rate, a 100 ms watchdog
 
@@ -110,7 +109,7 @@ def test_hardware_error_is_a_safe_stop(fault, needle):
 
 
 def test_watchdog_cuts_torque_within_one_control_period():
-    from dexspec.compile.hardware.task import HardwareTask
+    from dexspec.hardware.task import HardwareTask
 
     task = HardwareTask(hw_spec(port="emulator://first_order"))  # 10 Hz: the paper's rate
     emu = task.emulator
@@ -150,14 +149,14 @@ class _FakeBus:
 
 
 def _reading(q, current_ma):
-    from dexspec.compile.hardware.bus import Reading
+    from dexspec.hardware.bus import Reading
 
     n = len(q)
     return Reading(0.0, np.array(q, float), np.zeros(n), np.full(n, float(current_ma)), np.full(n, 35.0), 0.0, [])
 
 
 def test_over_current_backs_off_then_stops_when_sustained():
-    from dexspec.compile.hardware.safety import BACKOFF_RAD, SafetyLayer
+    from dexspec.hardware.safety import BACKOFF_RAD, SafetyLayer
 
     spec = hw_spec()  # 10 Hz: one second of over-current = 10 readings
     bus = _FakeBus()
@@ -179,7 +178,7 @@ def test_over_current_backs_off_then_stops_when_sustained():
 
 
 def test_temperature_over_threshold_stops_at_once():
-    from dexspec.compile.hardware.safety import SafetyLayer
+    from dexspec.hardware.safety import SafetyLayer
 
     bus = _FakeBus()
     safety = SafetyLayer(hw_spec("+hardware.safety.max_temperature_c=60"), bus)

@@ -10,21 +10,25 @@ import sys
 import time
 from pathlib import Path
 
-from dexspec.runtime.mcap_io import read_messages
+from conftest import SPECS
+
+from dexspec.core.mcap_io import read_messages
+from dexspec.launch.tasks import make_task
 from dexspec.runtime.trainer import train
 from dexspec.schema.loader import load_spec
 
-SPEC = Path(__file__).parents[2] / "specs" / "valve_npg.yaml"
+SPEC = SPECS / "valve_npg.yaml"
 OVERRIDES = ["algorithm.iterations=8", "algorithm.trajectories_per_iter=12", "algorithm.horizon=12",
              "evaluation.rollouts=2", "evaluation.every=2", "++evaluation.stop_when_trained=false", "seed=5"]
 
 CHILD = """
 import sys
 from pathlib import Path
+from dexspec.launch.tasks import make_task
 from dexspec.runtime.trainer import train
 from dexspec.schema.loader import load_spec
 spec = load_spec(sys.argv[1], sys.argv[3:])
-train(spec, Path(sys.argv[2]), quiet=True)
+train(spec, Path(sys.argv[2]), make_task, quiet=True)
 """
 
 
@@ -40,7 +44,7 @@ def episode_messages(run: Path) -> list[tuple[str, dict]]:
 def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path):
     spec = load_spec(SPEC, OVERRIDES)
     reference = tmp_path / "reference"
-    train(spec, reference, quiet=True)
+    train(spec, reference, make_task, quiet=True)
 
     killed = tmp_path / "killed"
     child = subprocess.Popen([sys.executable, "-c", CHILD, str(SPEC), str(killed), *OVERRIDES],
@@ -59,7 +63,7 @@ def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path):
     # The torn MCAP file is readable up to its last complete chunk.
     assert len(episode_messages(killed)) > 0
 
-    summary = train(spec, killed, resume=True, quiet=True)
+    summary = train(spec, killed, make_task, resume=True, quiet=True)
     assert summary["finished"] and summary["iterations"] == 8
     assert rows_without_time(killed) == rows_without_time(reference)
     assert episode_messages(killed) == episode_messages(reference)
@@ -80,5 +84,5 @@ def test_ctrl_c_finishes_the_iteration_and_exits_cleanly(tmp_path):
     assert "interrupted after iteration" in log and "--resume" in log
     done = len(rows_without_time(run))
     assert 1 <= done < 8
-    summary = train(load_spec(SPEC, OVERRIDES), run, resume=True, quiet=True)
+    summary = train(load_spec(SPEC, OVERRIDES), run, make_task, resume=True, quiet=True)
     assert summary["finished"] and summary["iterations"] == 8

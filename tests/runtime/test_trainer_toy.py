@@ -8,11 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from dexspec.runtime.mcap_io import read_messages
+from dexspec.core.mcap_io import read_messages
 from dexspec.runtime.run_folder import RunFolderError
 from dexspec.runtime.trainer import train
-
-from .toy_task import PointReachTask
+from runtime.toy_task import PointReachTask
 
 
 def metrics(run: Path) -> list[dict[str, str]]:
@@ -25,7 +24,7 @@ def without_time(rows: list[dict[str, str]]) -> list[dict[str, str]]:
 
 
 def test_npg_improves_return_in_a_few_iterations(tmp_path, toy_spec):
-    summary = train(toy_spec, tmp_path / "run", quiet=True, task=PointReachTask(64))
+    summary = train(toy_spec, tmp_path / "run", (lambda s, n, t=PointReachTask(64): t), quiet=True)
     rows = metrics(tmp_path / "run")
     assert len(rows) == 14 and summary["iterations"] == 14
     first, last = float(rows[0]["return_mean"]), float(rows[-1]["return_mean"])
@@ -36,7 +35,7 @@ def test_npg_improves_return_in_a_few_iterations(tmp_path, toy_spec):
 
 def test_run_folder_has_every_promised_file(tmp_path, toy_spec):
     run = tmp_path / "run"
-    train(toy_spec, run, quiet=True, task=PointReachTask(64))
+    train(toy_spec, run, (lambda s, n, t=PointReachTask(64): t), quiet=True)
     for name in ("spec.yaml", "metrics.csv", "summary.json", "episodes.mcap", "checkpoints/latest.pt", "train.log"):
         assert (run / name).exists(), name
     summary = json.loads((run / "summary.json").read_text())
@@ -53,34 +52,34 @@ def test_run_folder_has_every_promised_file(tmp_path, toy_spec):
 
 
 def test_same_seed_same_metrics(tmp_path, toy_spec):
-    train(toy_spec, tmp_path / "a", quiet=True, task=PointReachTask(64))
-    train(toy_spec, tmp_path / "b", quiet=True, task=PointReachTask(64))
+    train(toy_spec, tmp_path / "a", (lambda s, n, t=PointReachTask(64): t), quiet=True)
+    train(toy_spec, tmp_path / "b", (lambda s, n, t=PointReachTask(64): t), quiet=True)
     assert without_time(metrics(tmp_path / "a")) == without_time(metrics(tmp_path / "b"))
 
 
 def test_resume_continues_to_identical_metrics(tmp_path, toy_spec):
     full = tmp_path / "full"
-    train(toy_spec, full, quiet=True, task=PointReachTask(64))
+    train(toy_spec, full, (lambda s, n, t=PointReachTask(64): t), quiet=True)
     part = tmp_path / "part"
     train(toy_spec.model_copy(update={"algorithm": toy_spec.algorithm.model_copy(update={"iterations": 3})}),
-          part, quiet=True, task=PointReachTask(64))
+          part, (lambda s, n, t=PointReachTask(64): t), quiet=True)
     # resume under the full budget: the spec on disk must match, so rewrite it as the full one would be
     import shutil
 
     shutil.copy(full / "spec.yaml", part / "spec.yaml")
     with pytest.raises(RunFolderError, match="differs"):
-        train(toy_spec, part, resume=True, quiet=True, task=PointReachTask(64))
+        train(toy_spec, part, (lambda s, n, t=PointReachTask(64): t), resume=True, quiet=True)
 
 
 def test_existing_run_is_not_overwritten(tmp_path, toy_spec):
-    train(toy_spec, tmp_path / "run", quiet=True, task=PointReachTask(64))
+    train(toy_spec, tmp_path / "run", (lambda s, n, t=PointReachTask(64): t), quiet=True)
     with pytest.raises(RunFolderError, match="--resume"):
-        train(toy_spec, tmp_path / "run", quiet=True, task=PointReachTask(64))
+        train(toy_spec, tmp_path / "run", (lambda s, n, t=PointReachTask(64): t), quiet=True)
 
 
 def test_corrupted_checkpoint_gives_a_clear_error(tmp_path, toy_spec):
     run = tmp_path / "run"
-    train(toy_spec, run, quiet=True, task=PointReachTask(64))
+    train(toy_spec, run, (lambda s, n, t=PointReachTask(64): t), quiet=True)
     (run / "checkpoints" / "latest.pt").write_bytes(b"\x00garbage" * 10)
     with pytest.raises(RunFolderError, match="corrupted"):
-        train(toy_spec, run, resume=True, quiet=True, task=PointReachTask(64))
+        train(toy_spec, run, (lambda s, n, t=PointReachTask(64): t), resume=True, quiet=True)

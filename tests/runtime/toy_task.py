@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dexspec.task import StepResult
+from dexspec.core.task import StepResult
 
 
 class PointReachTask:

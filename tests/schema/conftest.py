@@ -7,12 +7,11 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from conftest import SPECS
 
 from dexspec.schema.errors import Problem
 from dexspec.schema.loader import check_spec
 
-REPO = Path(__file__).resolve().parents[2]
-SPECS = REPO / "specs"
 SHIPPED = sorted(SPECS.glob("*.yaml"))
 
 

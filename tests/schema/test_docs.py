@@ -6,10 +6,9 @@ import re
 
 import jsonschema
 import yaml
+from conftest import REPO
 
 from dexspec.schema.json_schema import spec_json_schema
-
-from .conftest import REPO
 
 
 def _example() -> str:

@@ -6,12 +6,11 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from conftest import SPECS
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from dexspec.schema.loader import check_spec
-
-from .conftest import SPECS
 
 BASE = (SPECS / "valve_npg.yaml").read_text()
 NOISE = st.sampled_from(list(":-[]{}#'\"\n ,.09az_=&*!|>%@`\t~+$"))

@@ -6,6 +6,7 @@ import jsonschema
 import numpy as np
 import pytest
 import yaml
+from conftest import SPECS
 
 from dexspec.schema import Spec
 from dexspec.schema.demo_meta import read_demo_meta, write_demo_meta_only
@@ -13,8 +14,7 @@ from dexspec.schema.json_schema import spec_json_schema
 from dexspec.schema.loader import check_spec, compose_spec_dict, load_spec
 from dexspec.schema.render import spec_yaml
 from dexspec.schema.sizes import action_size, observation_size
-
-from .conftest import SHIPPED, SPECS
+from schema.conftest import SHIPPED
 
 PAPER_SPECS = {"valve_npg", "valve_dapg", "valve_dapg_wide", "foam_valve_npg", "box_npg", "box_dapg", "door_npg",
                "allegro_valve_npg"}
@@ -115,7 +115,7 @@ def test_show_output_loads_back_identically(path) -> None:
 
 
 def test_demo_meta_written_by_the_runtime_is_read(tmp_path) -> None:
-    demos = pytest.importorskip("dexspec.runtime.demos")
+    demos = pytest.importorskip("dexspec.demos.format")
     spec = load_spec(SPECS / "valve_npg.yaml")
     obs, act = observation_size(spec), action_size(spec)
     episode = demos.DemoEpisode(observations=np.zeros((3, obs)), actions=np.zeros((3, act)))

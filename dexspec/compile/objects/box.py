@@ -20,7 +20,7 @@ def build(spec):
     """The box station's MJCF, root frame on the floor under the box centre."""
     from dm_control import mjcf
 
-    from .base import ObjectParts
+    from dexspec.compile.objects.base import ObjectParts
 
     root = mjcf.RootElement(model="box")
     for side in (-1, 1):

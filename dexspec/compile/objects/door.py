@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from .base import HANDLE_SITE, ObjectParts
+from dexspec.compile.objects.base import HANDLE_SITE, ObjectParts
 
 HINGE = "hinge"
 DOOR_WIDTH = 0.36  # hinge to free edge

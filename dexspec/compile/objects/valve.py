@@ -32,7 +32,7 @@ def build(spec):
     """The valve's MJCF (rigid or foam), its root frame on the floor at the hinge axis."""
     from dm_control import mjcf
 
-    from .base import ObjectParts
+    from dexspec.compile.objects.base import ObjectParts
 
     n = spec.object.spokes
     root = mjcf.RootElement(model="valve")
@@ -47,7 +47,7 @@ def build(spec):
     option: dict[str, str] = {}
     max_timestep = 0.01  # s: fingertip-fin contacts penetrate < 0.2 mm at this step
     if spec.object.material == "foam":
-        from .foam import add_foam_spokes
+        from dexspec.compile.objects.foam import add_foam_spokes
 
         option, max_timestep = add_foam_spokes(root, rotor, n, spoke_offset(n))
     else:

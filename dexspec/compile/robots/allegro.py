@@ -23,9 +23,8 @@ import math
 
 import numpy as np
 
+from dexspec.compile.robots.base import RobotParts, add_position_servos, commanded_ranges
 from dexspec.schema.catalog import ROBOTS
-
-from .base import RobotParts, add_position_servos, commanded_ranges
 
 PALM_LENGTH = 0.095  # m, wrist edge to knuckle line
 PALM_WIDTH = 0.095

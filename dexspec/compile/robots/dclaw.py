@@ -18,9 +18,8 @@ import math
 
 import numpy as np
 
+from dexspec.compile.robots.base import ROBOT_COLLISION_BITS, RobotParts, add_position_servos, commanded_ranges
 from dexspec.schema.catalog import ROBOTS
-
-from .base import ROBOT_COLLISION_BITS, RobotParts, add_position_servos, commanded_ranges
 
 MOUNT_RADIUS = 0.06  # m, plate centre to the finger's base axis
 LINK1 = 0.05  # m, base axis -> mid axis

@@ -23,10 +23,9 @@ import math
 
 import numpy as np
 
+from dexspec.compile.robots import dclaw
+from dexspec.compile.robots.base import WRIST_SITE, RobotParts, commanded_ranges
 from dexspec.schema.catalog import ROBOTS
-
-from . import dclaw
-from .base import WRIST_SITE, RobotParts, commanded_ranges
 
 LINK = 0.40  # m, upper arm and forearm (equal, so the wrist height equals the shoulder height)
 SHOULDER = (-0.46, 0.0, 0.30)  # m, shoulder axis in the robot frame; the hand works at this height

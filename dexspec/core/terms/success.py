@@ -1,0 +1,30 @@
+"""Success signals (per step) and the episode criteria over them."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from dexspec.core.terms.state import BatchState
+
+SUCCESS_SIGNALS: dict[str, Callable[[BatchState], np.ndarray]] = {
+    "object_angle_error": lambda s: np.abs(s.goal_distance),
+    "object_opening": lambda s: s.object_angle - s.object_initial,
+}
+
+
+def episode_success(signals: np.ndarray, criterion: str, threshold: float, min_fraction: float) -> np.ndarray:
+    """(T, N) per-step signals -> (N,) bool.
+
+    ``fraction_below``: the signal is below the threshold in at least ``min_fraction`` of the steps;
+    ``any_above``: it exceeds the threshold at some step.
+    """
+    signals = np.asarray(signals, dtype=float)
+    if signals.ndim == 1:
+        signals = signals[:, None]
+    if criterion == "fraction_below":
+        return np.mean(signals < threshold, axis=0) >= min_fraction
+    if criterion == "any_above":
+        return np.any(signals > threshold, axis=0)
+    raise ValueError(f"unknown success criterion '{criterion}' (expected fraction_below or any_above)")

@@ -1,0 +1,72 @@
+"""Scripted demonstrations in simulation: DAPG's 20 demos without a robot, and the scripted controller as a policy.
+
+The paper collects 20 kinesthetic demos a task; without a robot we generate them with hand-written, deliberately
+slow controllers (`dexspec.demos.scripted`) from the spec's initial-state distribution, and keep only successful
+episodes (`dexspec demos generate`). The same file format holds demos recorded on hardware (`dexspec demos record`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from dexspec.compile.sim_task import SimVectorTask
+from dexspec.demos.format import DemoEpisode, DemoFileError
+from dexspec.demos.scripted import make_scripted_controller
+from dexspec.schema import Spec
+
+
+def generate_demos(spec: Spec, n: int, seed: int = 0, execution_noise: float = 0.1,
+                   max_attempts_factor: int = 4) -> list[DemoEpisode]:
+    """Roll the task's scripted controller from the spec's initial states; keep the first ``n`` successes.
+
+    The executed action is the controller's plus Gaussian noise (std ``execution_noise``), and the recorded label is
+    the controller's own action: a person's demonstrations never repeat exactly, and twenty identical episodes
+    would teach behaviour cloning one trajectory with no idea how to recover from a small deviation (noise
+    injection in the style of DART).
+    """
+    horizon = spec.algorithm.horizon
+    task = SimVectorTask(spec, num_envs=n)
+    controller = make_scripted_controller(spec)
+    kept: list[DemoEpisode] = []
+    noise_rng = np.random.default_rng(seed)
+    try:
+        for attempt in range(max_attempts_factor):
+            obs = task.reset(seed=seed * 7919 + attempt)
+            controller.reset(seed=seed * 7919 + attempt)
+            obs_buf = np.empty((horizon, task.num_envs, task.observation_size))
+            act_buf = np.empty((horizon, task.num_envs, task.action_size))
+            rew_buf = np.empty((horizon, task.num_envs))
+            sig_buf = np.empty((horizon, task.num_envs))
+            for t in range(horizon):
+                obs_buf[t] = obs
+                action = np.clip(controller.act(obs, t), -1.0, 1.0)
+                act_buf[t] = action
+                executed = action + execution_noise * noise_rng.standard_normal(action.shape)
+                step = task.step(np.clip(executed, -1.0, 1.0))
+                obs, rew_buf[t], sig_buf[t] = step.observation, step.reward, step.success_signal
+            success = task.episode_success(sig_buf)
+            for i in np.flatnonzero(success):
+                kept.append(DemoEpisode(obs_buf[:, i].copy(), act_buf[:, i].copy(), rew_buf[:, i].copy(), True,
+                                        {"attempt": attempt}))
+            if len(kept) >= n:
+                return kept[:n]
+    finally:
+        task.close()
+    raise DemoFileError(
+        f"the scripted controller of {spec.name} succeeded in only {len(kept)} of {n * max_attempts_factor} "
+        f"episodes; need {n}"
+    )
+
+
+def scripted_policy(spec) -> Callable[[np.ndarray, int], np.ndarray]:
+    """The spec's scripted controller as an ``act_fn(obs, t)`` for ``dexspec.compile.render``."""
+    controller = make_scripted_controller(spec)
+
+    def act(obs: np.ndarray, t: int) -> np.ndarray:
+        if t == 0:  # a new episode
+            controller.reset(spec.seed)
+        return controller.act(np.asarray(obs)[None, :], t)[0]
+
+    return act

@@ -1,0 +1,251 @@
+"""Scripted controllers: slow, suboptimal, but successful, like kinesthetic demonstrations.
+
+They read only the ``VectorTask`` observation (so they can drive the hardware task too) and return normalized
+position actions; ``make_scripted_controller(spec)`` picks one by object type through ``CONTROLLERS`` (the door's
+controller registers itself there from its own module). ``dexspec demos generate`` reuses them.
+
+The D'Claw valve gait: every finger repeats lift -> move behind the next spoke -> lower -> push it counter-clockwise
+along a circle around the hinge, using the claw's analytic inverse kinematics; it holds the fingers up once the
+valve is within a few degrees of the goal. The box push: finger 0 goes down behind a corner and drags it round
+the hinge, lifts, and repeats; each stage is chosen from where the tip and the box are, not from the time.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from dexspec.compile.robots import dclaw
+from dexspec.compile.sim_task import observation_term_names
+
+_SIZES = {"object_angle": 1, "object_angle_sincos": 2, "goal_distance": 1, "arm_position": 3,
+          "handle_position": 3}
+
+
+def observation_slices(spec, n_joints: int) -> dict[str, slice]:
+    """Where each observation term sits in the observation vector of the spec's task."""
+    out, k = {}, 0
+    for name in observation_term_names(spec):
+        size = _SIZES.get(name, n_joints)
+        out[name] = slice(k, k + size)
+        k += size
+    return out
+
+
+def object_angle_from(obs: np.ndarray, spec, slices: dict[str, slice]) -> np.ndarray:
+    """The object angle from whichever object term the observation has (angle, goal distance or sin/cos)."""
+    if "object_angle" in slices:
+        return obs[:, slices["object_angle"]][:, 0]
+    if "goal_distance" in slices:
+        return obs[:, slices["goal_distance"]][:, 0] + spec.goal.angle
+    if "object_angle_sincos" in slices:
+        sc = obs[:, slices["object_angle_sincos"]]
+        return np.arctan2(sc[:, 0], sc[:, 1])
+    raise ValueError(f"spec '{spec.name}': a scripted controller needs an object term in the observation")
+
+
+def tip_positions(q: np.ndarray) -> np.ndarray:
+    """Forward kinematics of the D'Claw: fingertip centres (N, 3 fingers, xyz), world frame, from joint angles (N, 9).
+
+    The inverse of ``dclaw.inverse_kinematics``; it lets a controller decide from where its fingers really are."""
+    q = q.reshape(q.shape[0], 3, 3)
+    q0, q1, q2 = q[..., 0], q[..., 1], q[..., 2]
+    u = -dclaw.LINK2 * np.sin(q1) - dclaw.LINK3 * np.sin(q1 + q2)  # radial, from the mount
+    v = -dclaw.LINK2 * np.cos(q1) - dclaw.LINK3 * np.cos(q1 + q2)  # along the hanging link, from the mid axis
+    d = dclaw.LINK1 - v
+    tangential, down = d * np.sin(q0), -d * np.cos(q0)
+    phi = np.array([dclaw.finger_azimuth(i) for i in range(3)])
+    r = dclaw.MOUNT_RADIUS + u
+    x = r * np.cos(phi) - tangential * np.sin(phi)
+    y = r * np.sin(phi) + tangential * np.cos(phi)
+    return np.stack([x, y, dclaw.base_height() + down], axis=-1)
+
+
+def require_position_mode(spec) -> None:
+    """Scripted controllers output joint-position targets; any other action mode would misread them."""
+    if spec.action.mode != "position":
+        raise ValueError(
+            f"spec '{spec.name}': scripted controllers command joint positions; action.mode is "
+            f"'{spec.action.mode}' (use action=position for demos)"
+        )
+
+
+class _PositionController:
+    """Shared plumbing: joint targets (radians) -> normalized position actions."""
+
+    def __init__(self, spec):
+        if spec.robot.type != "dclaw":
+            raise ValueError(
+                f"spec '{spec.name}': the scripted {spec.object.type} controller drives the D'Claw, "
+                f"not '{spec.robot.type}'"
+            )
+        require_position_mode(spec)
+        parts = dclaw.build(spec)
+        self.spec, self.low, self.high = spec, parts.ctrl_range[:, 0], parts.ctrl_range[:, 1]
+        self.slices = observation_slices(spec, len(parts.joint_names))
+        self.action_size = len(parts.joint_names)
+        self.rng = np.random.default_rng(0)
+
+    def normalize(self, q: np.ndarray) -> np.ndarray:
+        return np.clip(2.0 * (q - self.low) / (self.high - self.low) - 1.0, -1.0, 1.0)
+
+    def reset(self, seed: int) -> None:
+        self.rng = np.random.default_rng(seed)
+
+
+class ValveGait(_PositionController):
+    """Finger gait for the D'Claw valve (any spoke count)."""
+
+    RADIUS = 0.07  # m, contact circle around the hinge
+    LOW, HIGH = 0.045, 0.09  # m, tip height pushing / moving over the spokes
+    BEHIND = math.radians(22)  # how far behind (clockwise of) a spoke a tip is lowered
+    REACH = math.radians(85)  # the tips move within +-REACH of their finger's azimuth
+    PUSH_STEPS = 3
+    CONTACT = math.radians(15)  # tip + spoke half-widths, as an angle on the contact circle
+    DONE = math.radians(4)  # stop pushing this close to the goal
+
+    def __init__(self, spec):
+        super().__init__(spec)
+        from dexspec.compile.objects.valve import spoke_offset
+
+        self.n_spokes = spec.object.spokes
+        self.offset = spoke_offset(self.n_spokes)
+        self.alpha = np.zeros(0)
+        self.start = np.zeros(0)
+        self.end = np.zeros(0)
+
+    def reset(self, seed: int) -> None:
+        super().reset(seed)
+        self.alpha = np.zeros(0)
+
+    def _spoke_to_push(self, theta: np.ndarray) -> np.ndarray:
+        """Relative azimuth (to each finger, the same for all by symmetry) of the spoke to push next, (N,)."""
+        k = np.arange(self.n_spokes)
+        rel = self.offset + theta[:, None] + 2 * np.pi * k[None, :] / self.n_spokes
+        rel = (rel + np.pi) % (2 * np.pi) - np.pi
+        lowest = -self.REACH + self.BEHIND
+        rel = np.where(rel >= lowest, rel, np.inf)
+        return rel.min(axis=1)
+
+    def act(self, observation: np.ndarray, t: int) -> np.ndarray:
+        n = observation.shape[0]
+        theta = object_angle_from(observation, self.spec, self.slices)
+        if self.alpha.shape != (n,):
+            self.alpha = np.zeros(n)
+            self.start = np.zeros(n)
+            self.end = np.zeros(n)
+        cycle = 3 + self.PUSH_STEPS
+        phase = t % cycle
+        height = np.full(n, self.LOW)
+        if phase == 0:  # lift where the last push ended
+            height[:] = self.HIGH
+        elif phase == 1:  # move behind the next spoke
+            self.start = self._spoke_to_push(theta) - self.BEHIND
+            remaining = np.maximum(self.spec.goal.angle - theta, 0.0)
+            self.end = np.minimum(self.REACH, self.start + self.BEHIND - self.CONTACT + remaining)
+            self.alpha = self.start.copy()
+            height[:] = self.HIGH
+        elif phase == 2:  # lower behind it
+            self.alpha = self.start.copy()
+        else:  # push, in equal angle increments up to the reach
+            k = phase - 2
+            self.alpha = self.start + (self.end - self.start) * k / self.PUSH_STEPS
+        done = theta > self.spec.goal.angle - self.DONE
+        height[done] = self.HIGH
+        az = self.alpha[:, None] + np.array([dclaw.finger_azimuth(i) for i in range(3)])[None, :]
+        q = dclaw.inverse_kinematics(az, np.full((n, 3), self.RADIUS), np.repeat(height[:, None], 3, axis=1))
+        return self.normalize(q)
+
+
+class BoxPush(_PositionController):
+    """Finger 0 (the one on the box's long axis: its base joint swings it across the box) rolls the box.
+
+    The tip travels on circles around the box's hinge (the x axis): lift out of the corners' sweep, move over to
+    behind the next corner, go down, then sweep the corner over in the rolling direction. Fingers 1 and 2 stay
+    tucked up. Every decision is taken from the observation alone, with no clock and no memory: where the tip
+    really is (forward kinematics of the measured joint angles) picks the stage, the box angle picks the corner
+    and the direction, so a perturbed tip or box simply re-enters the right stage, and the closed loop rolls the
+    box back when it overshoots. That makes demos that survive execution noise and that a memoryless policy
+    can clone (the demo labels are a function of the observation).
+    """
+
+    PUSH_RADIUS = 0.044  # m from the hinge axis: the tip overlaps the corners (0.036) but not the faces (0.03)
+    CLEAR_HEIGHT = 0.125  # m above the floor: over the box's highest corner
+    BEHIND = math.radians(34)  # how far behind the next corner the tip goes down
+    REACH = math.radians(85)  # pushes end this far round the hinge from the top
+    END_MARGIN = math.radians(17)  # a tip this close to the reach lifts instead of pushing on
+    ADVANCE = math.radians(63)  # a pushing tip is commanded this far ahead of where it is (a stiff drag)
+    BLEND = math.radians(20)  # over this last stretch before the reach, the push blends into lifting (smooth labels)
+    RING = 0.012  # m: a tip within PUSH_RADIUS + RING of the hinge is in the corners' sweep (pushing or lifting)
+    NEAR = 0.05  # m: a raised tip goes down as it comes this close (in y) above the next push's start
+    DONE = math.radians(10)  # this close to the goal the tip waits above the box
+    X0 = 0.065  # m: finger 0's tip plane along the box (its end is at 0.08), just outside the finger's mount
+
+    def __init__(self, spec):
+        super().__init__(spec)
+        from dexspec.compile.objects import box
+
+        self.box = box
+        half_y, half_z = box.HALF_SIZE[1], box.HALF_SIZE[2]
+        c = math.atan2(half_y, half_z)
+        self.corners = np.array([c, math.pi - c, math.pi + c, 2 * math.pi - c])  # beta of each corner at angle 0
+
+    def act(self, observation: np.ndarray, t: int) -> np.ndarray:
+        """Normalized joint targets (N, 9) from the observation alone (``t`` is unused: there is no clock)."""
+        n = observation.shape[0]
+        theta = object_angle_from(observation, self.spec, self.slices)
+        error = self.spec.goal.angle - theta
+        sign = np.where(error >= 0, 1.0, -1.0)  # roll towards the goal from either side; mirror y for a negative roll
+        tip = tip_positions(observation[:, self.slices["joint_angles"]])[:, 0]
+        y, h = sign * tip[:, 1], tip[:, 2] - self.box.AXIS_HEIGHT  # finger 0's tip around the hinge, mirrored
+        r_tip, beta_tip = np.hypot(y, h), np.arctan2(-y, h)  # beta from +z towards -y, the rolling direction
+        rel = (self.corners[None, :] + sign[:, None] * theta[:, None] + np.pi) % (2 * np.pi) - np.pi
+        start = np.where(rel >= -self.REACH + self.BEHIND, rel, np.inf).min(axis=1) - self.BEHIND
+        low = r_tip < self.PUSH_RADIUS + self.RING  # in the corners' sweep: touching or about to
+        ahead = np.minimum(beta_tip + self.ADVANCE, self.REACH)
+        # in the sweep: drag the tip on round the hinge, blending into lifting straight up near the reach
+        lift = np.clip((beta_tip - self.REACH + self.END_MARGIN + self.BLEND) / self.BLEND, 0.0, 1.0)
+        low_y = (1 - lift) * -self.PUSH_RADIUS * np.sin(ahead) + lift * y
+        low_z = (1 - lift) * (self.PUSH_RADIUS * np.cos(ahead) + self.box.AXIS_HEIGHT) + lift * self.CLEAR_HEIGHT
+        # raised: move over to above the next push's start at the clear height, going down as it gets there
+        y_start, z_start = -self.PUSH_RADIUS * np.sin(start), self.PUSH_RADIUS * np.cos(start) + self.box.AXIS_HEIGHT
+        down = np.clip(1.0 - np.abs(y - y_start) / self.NEAR, 0.0, 1.0)
+        ty = np.where(low, low_y, y_start)
+        tz = np.where(low, low_z, self.CLEAR_HEIGHT + down * (z_start - self.CLEAR_HEIGHT))
+        done = np.abs(error) < self.DONE
+        ty, tz = np.where(done, y, ty), np.where(done, self.CLEAR_HEIGHT, tz)
+        y0, z0, x0 = sign * ty, tz, np.full(n, self.X0)
+        az = np.stack([np.arctan2(y0, x0), np.full(n, dclaw.finger_azimuth(1)),
+                       np.full(n, dclaw.finger_azimuth(2))], axis=1)
+        radius = np.stack([np.hypot(x0, y0), np.full(n, 0.1), np.full(n, 0.1)], axis=1)
+        height = np.stack([z0, np.full(n, 0.13), np.full(n, 0.13)], axis=1)
+        return self.normalize(dclaw.inverse_kinematics(az, radius, height))
+
+
+# object type -> controller class, or "module:Class" imported on first use (the door's lives with the door code).
+CONTROLLERS: dict[str, Callable[[object], object] | str] = {
+    "valve": ValveGait,
+    "box": BoxPush,
+    "door": "dexspec.demos.door_scripted:DoorPull",
+}
+
+
+def make_scripted_controller(spec):
+    """A controller with ``reset(seed)`` and ``act(observation (N, obs), t) -> (N, act)`` for the spec's task."""
+    key = spec.object.type
+    if key not in CONTROLLERS:
+        raise ValueError(f"no scripted controller for object '{key}' (known: {', '.join(CONTROLLERS)})")
+    entry = CONTROLLERS[key]
+    if isinstance(entry, str):
+        import importlib
+
+        module_name, _, attr = entry.partition(":")
+        try:
+            entry = getattr(importlib.import_module(module_name), attr)
+        except ModuleNotFoundError as err:
+            if err.name != module_name:
+                raise
+            raise ValueError(f"the scripted controller for '{key}' is not implemented yet ({entry})") from err
+    return entry(spec)

@@ -1,0 +1,315 @@
+"""The D'Claw's Dynamixel bus through ROBOTIS' `dynamixel_sdk` (Protocol 2.0): the only code that touches the port.
+
+One control step costs two bus transactions: a sync write of the finger goal positions (no reply) and one sync
+read of the 21-byte block Present Current (126) .. Present Temperature (146) from every servo, object included;
+Hardware Error Status (70) is polled with a second sync read. Every transaction goes through one lock, so the
+watchdog thread can cut torque between the control loop's retries, and records when the bus last answered
+(``last_reply``) and since when it has been failing (``failing_since``), which is what the watchdog watches.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from dexspec.core.task import TaskError
+from dexspec.hardware import protocol as P
+from dexspec.hardware.calibration import Calibration, calibration_of
+
+T = P.XTable
+_BLOCK_START = T.PRESENT_CURRENT.address
+_BLOCK_SIZE = T.PRESENT_TEMPERATURE.address + 1 - _BLOCK_START  # 21 bytes
+
+
+class BusError(TaskError):
+    """The port cannot be used (missing device, permission, busy); the message says what to check."""
+
+
+@dataclass
+class Reading:
+    """One sync read of every servo. Missing servos leave NaN and are listed in ``missing``."""
+
+    time: float
+    positions: np.ndarray  # (n,) joint radians, calibrated
+    velocities: np.ndarray  # (n,) rad/s
+    currents_ma: np.ndarray  # (n,)
+    temperatures_c: np.ndarray  # (n,)
+    object_angle: float  # rad, nan if the object servo did not answer
+    missing: list[int]
+
+    @property
+    def ok(self) -> bool:
+        return not self.missing
+
+
+def _make_port_handler(port: str, latency_ms: float) -> object:
+    from dynamixel_sdk import PortHandler
+
+    class _Port(PortHandler):
+        """SDK port whose reply timeout assumes the adapter's real latency timer (the SDK assumes 16 ms)."""
+
+        def setPacketTimeout(self, packet_length: int) -> None:  # noqa: N802 (SDK name)
+            self.packet_start_time = self.getCurrentTime()
+            self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * latency_ms + 2.0
+
+    return _Port(port)
+
+
+def _make_packet_handler() -> object:
+    from dynamixel_sdk import COMM_RX_CORRUPT, COMM_SUCCESS, Protocol2PacketHandler
+
+    class _Checked(Protocol2PacketHandler):
+        """The SDK's handler, but a status packet must carry exactly the bytes that were asked for.
+
+        The SDK slices ``length`` bytes out of whatever status packet of the right id comes next; after a timeout
+        that can be the late reply to an earlier, different read (a 21-byte state block read as a 7-byte flag
+        block, say). Such a packet is reported as corrupt instead, and the caller retries.
+        """
+
+        def readRx(self, port, dxl_id, length):  # noqa: N802 (SDK name)
+            while True:
+                rxpacket, result = self.rxPacket(port, False)
+                if result != COMM_SUCCESS or rxpacket[4] == dxl_id:
+                    break
+            if result != COMM_SUCCESS:
+                return [], result, 0
+            if (rxpacket[5] | (rxpacket[6] << 8)) != length + 4:  # INST + ERR + params + CRC
+                return [], COMM_RX_CORRUPT, 0
+            return list(rxpacket[9 : 9 + length]), result, rxpacket[8]
+
+        def readTxRx(self, port, dxl_id, address, length):  # noqa: N802 (SDK name)
+            tx = [0] * 14
+            tx[4], tx[5], tx[6], tx[7] = dxl_id, 7, 0, 0x02  # READ: address (2), length (2)
+            tx[8:12] = [address & 0xFF, address >> 8, length & 0xFF, length >> 8]
+            rxpacket, result, error = self.txRxPacket(port, tx)
+            if result != COMM_SUCCESS:
+                return [], result, error
+            if (rxpacket[5] | (rxpacket[6] << 8)) != length + 4:
+                return [], COMM_RX_CORRUPT, 0
+            return list(rxpacket[9 : 9 + length]), result, error
+
+    return _Checked()
+
+
+class DynamixelBus:
+    """Finger servos (``motor_ids``, catalogue joint order) and the object servo of one spec."""
+
+    def __init__(self, spec: object, port: str | None = None, latency_ms: float | None = None):
+        hw = spec.hardware
+        if hw is None:
+            raise BusError("spec has no 'hardware' section (port, baud, motor ids)")
+        self.port_name = port or hw.port
+        self.baud = hw.baud
+        self.ids = list(hw.motor_ids)
+        self.object_id = hw.object_motor_id
+        self.all_ids = [*self.ids, self.object_id]
+        self.calib: Calibration = calibration_of(spec)
+        self.latency_ms = latency_ms if latency_ms is not None else 16.0
+        self.lock = threading.RLock()
+        self.last_reply = 0.0
+        self.failing_since: float | None = None
+        self.transactions = 0
+        self.torque_flags: dict[int, bool] = {}
+        self.failures = 0
+        self._port = None
+        self._ph = None
+
+    # ------------------------------------------------------------ port
+
+    def open(self) -> None:
+        port = _make_port_handler(self.port_name, self.latency_ms)
+        try:
+            opened = port.openPort() and port.setBaudRate(self.baud)
+        except Exception as exc:  # pyserial raises SerialException/OSError subclasses
+            raise BusError(f"cannot open port {self.port_name}: {exc}") from None
+        if not opened:
+            raise BusError(f"cannot open port {self.port_name} at {self.baud} baud (unsupported baud rate?)")
+        self._port, self._ph = port, _make_packet_handler()
+        self.last_reply = time.monotonic()
+
+    def close(self) -> None:
+        if self._port is not None:
+            with self.lock:
+                self._port.closePort()
+            self._port = None
+
+    def __enter__(self) -> DynamixelBus:
+        self.open()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _mark(self, ok: bool) -> None:
+        now = time.monotonic()
+        self.transactions += 1
+        if ok:
+            self.last_reply, self.failing_since = now, None
+        else:
+            self.failures += 1
+            if self.failing_since is None:
+                self.failing_since = now
+
+    # ------------------------------------------------------------ single-servo instructions
+
+    def ping(self, dxl_id: int) -> int | None:
+        """Model number of the servo, or None when it does not answer."""
+        from dynamixel_sdk import COMM_SUCCESS
+
+        with self.lock:
+            model, result, _ = self._ph.ping(self._port, dxl_id)
+        self._mark(result == COMM_SUCCESS)
+        if result != COMM_SUCCESS:
+            self.drain()  # a late reply must not be taken for the answer to the next request
+            return None
+        return model
+
+    def read(self, dxl_id: int, field: P.Field) -> int | None:
+        from dynamixel_sdk import COMM_SUCCESS
+
+        reader = {1: self._ph.read1ByteTxRx, 2: self._ph.read2ByteTxRx, 4: self._ph.read4ByteTxRx}[field.size]
+        with self.lock:
+            value, result, _ = reader(self._port, dxl_id, field.address)
+        self._mark(result == COMM_SUCCESS)
+        if result != COMM_SUCCESS:
+            self.drain()
+            return None
+        return P.from_bytes(P.to_bytes(value, field.size), field.signed)
+
+    def write(self, dxl_id: int, field: P.Field, value: int, retries: int = 3) -> bool:
+        """Write with status reply; True only if the servo answered without error."""
+        from dynamixel_sdk import COMM_SUCCESS
+
+        writer = {1: self._ph.write1ByteTxRx, 2: self._ph.write2ByteTxRx, 4: self._ph.write4ByteTxRx}[field.size]
+        for _ in range(retries):  # a lost reply is retried (writes are idempotent); a servo's refusal is not
+            with self.lock:
+                result, error = writer(self._port, dxl_id, field.address, int(value) & ((1 << 8 * field.size) - 1))
+            self._mark(result == COMM_SUCCESS)
+            if result == COMM_SUCCESS:
+                return (error & 0x7F) == 0
+            self.drain()
+        return False
+
+    def reboot(self, dxl_id: int) -> bool:
+        from dynamixel_sdk import COMM_SUCCESS
+
+        with self.lock:
+            result, _ = self._ph.reboot(self._port, dxl_id)
+        self._mark(result == COMM_SUCCESS)
+        return result == COMM_SUCCESS
+
+    # ------------------------------------------------------------ torque
+
+    def set_torque(self, ids: list[int], on: bool) -> list[int]:
+        """Enable/disable torque servo by servo (with replies); returns the ids that did not confirm."""
+        return [i for i in ids if not self.write(i, T.TORQUE_ENABLE, int(on))]
+
+    def set_profile_velocity(self, rad_s: float) -> list[int]:
+        """Cap every finger servo's own trajectory speed (Profile Velocity, 0.229 rpm units): a second velocity
+        limit, inside the servo, that holds even if a goal packet is lost; returns the ids that did not confirm."""
+        units = max(1, int(rad_s / P.RAD_S_PER_VELOCITY_UNIT))
+        return [i for i in self.ids if not self.write(i, T.PROFILE_VELOCITY, units)]
+
+    def torque_off_all(self) -> None:
+        """Emergency stop: broadcast Torque Enable = 0, twice, without waiting for any reply.
+
+        Written straight to the serial device (our own encoder, no lock, no SDK state), so it goes out even while
+        the control loop's thread is blocked inside an SDK transaction that waits for a reply that never comes.
+        """
+        port = self._port
+        if port is None or port.ser is None:
+            return
+        packet = P.encode(P.BROADCAST_ID, P.WRITE, P.u16(T.TORQUE_ENABLE.address) + b"\x00")
+        try:
+            port.ser.write(packet + packet)
+        except Exception:  # noqa: BLE001 - a dead port cannot be stopped through; nothing else to do
+            pass
+
+    # ------------------------------------------------------------ group transactions
+
+    def write_goals(self, radians: np.ndarray) -> bool:
+        """Sync write of all finger goal positions (already clamped by the safety layer)."""
+        from dynamixel_sdk import COMM_SUCCESS, GroupSyncWrite
+
+        ticks = self.calib.all_to_ticks(radians)
+        group = GroupSyncWrite(self._port, self._ph, T.GOAL_POSITION.address, 4)
+        for dxl_id, t in zip(self.ids, ticks, strict=True):
+            group.addParam(dxl_id, list(P.to_bytes(int(t), 4)))
+        with self.lock:
+            result = group.txPacket()
+        return result == COMM_SUCCESS
+
+    def write_object_goal(self, radians: float) -> bool:
+        return self.write(self.object_id, T.GOAL_POSITION, self.calib.object_to_ticks(radians))
+
+    def read_state(self) -> Reading:
+        """One sync read of current/velocity/position/temperature of every servo."""
+        from dynamixel_sdk import GroupSyncRead
+
+        group = GroupSyncRead(self._port, self._ph, _BLOCK_START, _BLOCK_SIZE)
+        for dxl_id in self.all_ids:
+            group.addParam(dxl_id)
+        with self.lock:
+            group.txRxPacket()
+        n = len(self.ids)
+        raw = np.full((n, 4), np.nan)
+        missing = []
+        obj = float("nan")
+        for k, dxl_id in enumerate(self.all_ids):
+            block = bytes(group.data_dict.get(dxl_id) or b"")
+            if not group.isAvailable(dxl_id, _BLOCK_START, _BLOCK_SIZE) or len(block) != _BLOCK_SIZE:
+                missing.append(dxl_id)
+                continue
+            pos = P.from_bytes(block[6:10], signed=True)
+            if dxl_id == self.object_id:
+                obj = self.calib.object_to_radians(pos)
+                continue
+            raw[k] = (
+                pos,
+                P.from_bytes(block[2:6], signed=True),
+                P.from_bytes(block[0:2], signed=True),
+                block[_BLOCK_SIZE - 1],
+            )
+        self._mark(not missing)
+        return Reading(
+            time=time.monotonic(),
+            positions=self.calib.all_to_radians(raw[:, 0]),
+            velocities=self.calib.velocity_to_rad_s(raw[:, 1]),
+            currents_ma=np.abs(raw[:, 2]) * P.MA_PER_CURRENT_UNIT,
+            temperatures_c=raw[:, 3],
+            object_angle=obj,
+            missing=missing,
+        )
+
+    def read_hardware_errors(self) -> dict[int, int]:
+        """Hardware Error Status of every servo that answered (id -> bits; 0 = healthy).
+
+        Reads Torque Enable (64) .. Hardware Error Status (70) in one sync read, so ``torque_flags`` also learns
+        which servos hold torque: a servo that rebooted by itself shows up there as torque-off.
+        """
+        from dynamixel_sdk import GroupSyncRead
+
+        start = T.TORQUE_ENABLE.address
+        size = T.HARDWARE_ERROR_STATUS.address + 1 - start
+        group = GroupSyncRead(self._port, self._ph, start, size)
+        for dxl_id in self.all_ids:
+            group.addParam(dxl_id)
+        with self.lock:
+            group.txRxPacket()
+        out: dict[int, int] = {}
+        for i in self.all_ids:
+            block = group.data_dict.get(i) or []
+            if group.isAvailable(i, start, size) and len(block) == size:
+                out[i] = block[size - 1]
+                self.torque_flags[i] = bool(block[0])
+        self._mark(len(out) == len(self.all_ids))
+        return out
+
+    def drain(self) -> None:
+        """After a failed transaction: let late replies arrive, then discard them so none is taken for the next."""
+        time.sleep(1e-3 * self.latency_ms)
+        with self.lock:
+            self._port.clearPort()

@@ -1,0 +1,416 @@
+"""A D'Claw on a virtual serial port: Dynamixel Protocol 2.0 servos backed by a physics model of the spec.
+
+The emulator opens a pty; the driver (``dynamixel_sdk``, unmodified) opens its slave end like a USB2Dynamixel
+adapter. A thread answers ping, read, write, reg-write/action, sync read/write, bulk read and reboot with status
+packets, as the servos of ``spec.hardware`` would (finger ids + the object station servo), and advances the plant
+(`physics.py`) by the wall-clock time between packets (``lockstep_dt`` instead advances a fixed step per sync
+read of the present position, i.e. one control tick, so physics does not depend on the host's timing). It logs
+every goal position it receives, so tests can prove that nothing outside the limits ever reached a servo, and it
+injects the faults of a real bus (`Faults`).
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import select
+import sys
+import threading
+import time
+import tty
+from dataclasses import dataclass
+
+import numpy as np
+
+from dexspec.hardware import protocol as P
+from dexspec.hardware.calibration import Calibration, calibration_of
+from dexspec.hardware.faults import Faults
+
+T = P.XTable
+STALL_CURRENT_UNITS = 2300.0 / P.MA_PER_CURRENT_UNIT  # XM430-W210 at 12 V: 3.0 N m stall torque at 2.3 A
+
+
+@dataclass
+class GoalRecord:
+    time: float
+    id: int
+    ticks: int
+    radians: float
+    accepted: bool
+
+
+class Servo:
+    """The control table of one X-series servo."""
+
+    def __init__(self, dxl_id: int, model_number: int):
+        self.id = dxl_id
+        self.table = bytearray(T.SIZE)
+        self._put(T.MODEL_NUMBER, model_number)
+        self._put(T.FIRMWARE_VERSION, 46)
+        self._put(T.ID, dxl_id)
+        self._put(T.BAUD_RATE, 3)  # 1 Mbps
+        self._put(T.OPERATING_MODE, 3)  # position control
+        self._put(T.TEMPERATURE_LIMIT, 80)
+        self._put(T.CURRENT_LIMIT, 1193)
+        self._put(T.VELOCITY_LIMIT, 1023)
+        self._put(T.MAX_POSITION_LIMIT, P.TICKS_PER_REV - 1)
+        self._put(T.MIN_POSITION_LIMIT, 0)
+        self._put(T.SHUTDOWN, P.HW_OVERHEATING | P.HW_ELECTRICAL_SHOCK | P.HW_OVERLOAD)
+        self._put(T.STATUS_RETURN_LEVEL, 2)
+        self._put(T.PRESENT_INPUT_VOLTAGE, 120)
+        self._put(T.PRESENT_TEMPERATURE, 32)
+        self.registered: tuple[int, bytes] | None = None
+        self.silent_until = 0.0
+
+    def _put(self, f: P.Field, value: int) -> None:
+        self.table[f.address : f.address + f.size] = P.to_bytes(value, f.size)
+
+    def get(self, f: P.Field) -> int:
+        return P.from_bytes(bytes(self.table[f.address : f.address + f.size]), f.signed)
+
+    put = _put
+
+    @property
+    def torque(self) -> bool:
+        return bool(self.table[T.TORQUE_ENABLE.address])
+
+    @property
+    def hw_error(self) -> int:
+        return self.table[T.HARDWARE_ERROR_STATUS.address]
+
+
+class Emulator:
+    """Virtual Dynamixel bus for a spec. Use as a context manager; ``port`` is the device path to open."""
+
+    def __init__(
+        self,
+        spec: object,
+        plant: str = "auto",
+        faults: Faults | None = None,
+        seed: int = 0,
+        lockstep_dt: float | None = None,
+        q0: np.ndarray | None = None,
+    ):
+        from dexspec.hardware.physics import make_plant
+        from dexspec.schema.catalog import ROBOTS
+
+        hw = spec.hardware
+        if hw is None:
+            raise ValueError("spec has no hardware section")
+        self.spec = spec
+        self.joints = ROBOTS[spec.robot.type].joints
+        self.ids = list(hw.motor_ids)
+        self.object_id = hw.object_motor_id
+        self.calib: Calibration = calibration_of(spec)
+        model = hw.model_number or P.DEFAULT_MODEL_NUMBER
+        self.servos = {i: Servo(i, model) for i in [*self.ids, self.object_id]}
+        self.faults = faults or Faults()
+        self.rng = random.Random(seed)
+        self.lockstep_dt = lockstep_dt
+        start = np.array([np.clip(0.0, j.low, j.high) for j in self.joints]) if q0 is None else np.asarray(q0)
+        self.plant = make_plant(spec, start, plant)
+        for i, sid in enumerate(self.ids):
+            ticks = self.calib.to_ticks(i, float(start[i]))
+            self.servos[sid].put(T.GOAL_POSITION, ticks)
+            # EEPROM position limits = the joint's physical range, as a configured robot has them
+            ends = sorted(self.calib.to_ticks(i, x) for x in (self.joints[i].low, self.joints[i].high))
+            self.servos[sid].put(T.MIN_POSITION_LIMIT, ends[0])
+            self.servos[sid].put(T.MAX_POSITION_LIMIT, ends[1])
+        self.servos[self.object_id].put(T.OPERATING_MODE, 4)  # extended position: counts turns
+        self.servos[self.object_id].put(T.GOAL_POSITION, P.CENTER_TICK)
+        self.goal_log: list[GoalRecord] = []
+        self.torque_log: list[tuple[float, int, bool]] = []  # (time.monotonic(), id, on) of every torque write
+        self.packets_received = 0
+        self.person = None  # callable(t, q, obj) -> (q, obj): moves torque-off joints (kinesthetic demos)
+        self._lock = threading.RLock()
+        self._t_last = time.monotonic()
+        self._t0 = self._t_last
+        self._sim_time = 0.0
+        self._rebooted: set[int] = set()
+        self._goals_received: dict[int, int] = {}
+        self._profile: np.ndarray | None = None  # the servos' internal trajectory targets (Profile Velocity)
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._master = self._slave = -1
+        self.port = ""
+        self._sync_state()
+
+    # ------------------------------------------------------------ lifecycle
+
+    def start(self) -> str:
+        # The driver busy-polls the port while it waits for a reply; with the default 5 ms GIL switch interval the
+        # emulator thread (same process) would answer too late for the driver's timeout. Restored by stop().
+        self._switch_interval = sys.getswitchinterval()
+        sys.setswitchinterval(min(self._switch_interval, 1e-4))
+        self._master, self._slave = os.openpty()
+        tty.setraw(self._slave)
+        self.port = os.ttyname(self._slave)
+        self._thread = threading.Thread(target=self._serve, name="dxl-emulator", daemon=True)
+        self._thread.start()
+        return self.port
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        for fd in (self._master, self._slave):
+            if fd >= 0:
+                try:
+                    os.close(fd)
+                except OSError:
+                    pass
+        self._master = self._slave = -1
+        if getattr(self, "_switch_interval", None) is not None:
+            sys.setswitchinterval(self._switch_interval)
+            self._switch_interval = None
+
+    def __enter__(self) -> Emulator:
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    # ------------------------------------------------------------ state
+
+    @property
+    def sim_time(self) -> float:
+        return self._sim_time
+
+    def joint_positions(self) -> np.ndarray:
+        with self._lock:
+            return self.plant.joint_positions()
+
+    def object_angle(self) -> float:
+        with self._lock:
+            return self.plant.object_angle()
+
+    def torque_enabled(self) -> dict[int, bool]:
+        with self._lock:
+            return {i: s.torque for i, s in self.servos.items()}
+
+    def goal_radians(self, dxl_id: int) -> float:
+        i = self.ids.index(dxl_id)
+        return self.calib.to_radians(i, self.servos[dxl_id].get(T.GOAL_POSITION))
+
+    def _advance(self, dt: float) -> None:
+        goals = np.array([self.goal_radians(i) for i in self.ids])
+        torque = np.array([self.servos[i].torque for i in self.ids])
+        obj = self.servos[self.object_id]
+        obj_goal = self.calib.object_to_radians(obj.get(T.GOAL_POSITION))
+        # Profile Velocity (0 = unlimited): the servo's own trajectory generator walks its internal target to the
+        # goal at that speed, whatever the goal jumps by
+        units = np.array([self.servos[i].get(T.PROFILE_VELOCITY) for i in self.ids], dtype=float)
+        speed = np.where(units > 0, units * P.RAD_S_PER_VELOCITY_UNIT, np.inf)
+        q = self.plant.joint_positions()
+        if self._profile is None:
+            self._profile = q.copy()
+        step = np.clip(goals - self._profile, -speed * dt, speed * dt)
+        self._profile = np.where(torque, self._profile + step, q)
+        self.plant.advance(dt, self._profile, torque, obj_goal, obj.torque)
+        self._sim_time += dt
+        if self.person is not None:
+            q, a = self.person(self._sim_time, self.plant.joint_positions(), self.plant.object_angle())
+            free = ~torque
+            if free.any():
+                self.plant.set_joint_positions(np.where(free, q, self.plant.joint_positions()))
+            if not obj.torque:
+                self.plant.set_object_angle(a)
+        self._sync_state()
+
+    def _tick_clock(self) -> None:
+        now = time.monotonic()
+        dt, self._t_last = now - self._t_last, now
+        if self.lockstep_dt is None:
+            self._advance(min(dt, 0.5))
+
+    def _sync_state(self) -> None:
+        """Write the plant's state and the injected faults into the servos' present-value registers."""
+        q = self.plant.joint_positions()
+        qd = self.plant.joint_velocities()
+        eff = self.plant.joint_efforts()
+        f = self.faults
+        for i, sid in enumerate(self.ids):
+            s = self.servos[sid]
+            s.put(T.PRESENT_POSITION, self.calib.to_ticks(i, q[i] + f.position_bias.get(sid, 0.0)))
+            s.put(T.PRESENT_VELOCITY, int(round(qd[i] / P.RAD_S_PER_VELOCITY_UNIT * self.calib.sign(i))))
+            cur = eff[i] * STALL_CURRENT_UNITS if s.torque else 0.0
+            s.put(T.PRESENT_CURRENT, int(round(cur)))
+            s.put(T.MOVING, int(abs(qd[i]) > 0.02))
+        obj = self.servos[self.object_id]
+        obj.put(T.PRESENT_POSITION, self.calib.object_to_ticks(self.plant.object_angle()))
+        for sid, s in self.servos.items():
+            bits = s.hw_error
+            if sid in f.overload_ids:
+                bits |= P.HW_OVERLOAD
+                s.put(T.PRESENT_CURRENT, int(STALL_CURRENT_UNITS))
+            if sid in f.overheat_ids:
+                bits |= P.HW_OVERHEATING
+                s.put(T.PRESENT_TEMPERATURE, 85)
+            if bits != s.hw_error:
+                s.put(T.HARDWARE_ERROR_STATUS, bits)
+            if bits & s.get(T.SHUTDOWN):
+                s.put(T.TORQUE_ENABLE, 0)
+            if sid in f.reboot_ids and sid not in self._rebooted and s.torque and (
+                    self._goals_received.get(sid, 0) >= f.reboot_after_goals):
+                self._rebooted.add(sid)
+                self._reboot(s)
+
+    def _reboot(self, s: Servo) -> None:
+        """Power-cycle: RAM reset (torque off, errors cleared), goal = present; silent for a few ms."""
+        present = s.get(T.PRESENT_POSITION)
+        s.put(T.TORQUE_ENABLE, 0)
+        s.put(T.HARDWARE_ERROR_STATUS, 0)
+        s.put(T.GOAL_POSITION, present)
+        s.put(T.PRESENT_TEMPERATURE, 32)
+        s.registered = None
+        s.silent_until = time.monotonic() + 0.005
+
+    # ------------------------------------------------------------ serving
+
+    def _serve(self) -> None:
+        try:  # servos answer within microseconds whatever the host does: let this thread preempt busy processes
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), -10)
+        except (OSError, AttributeError):
+            pass  # not permitted (non-root): the emulator still works, with more reply jitter on a loaded host
+        reader = P.PacketReader()
+        while not self._stop.is_set():
+            try:
+                ready, _, _ = select.select([self._master], [], [], 0.02)
+            except (OSError, ValueError):
+                return
+            if not ready:
+                continue
+            try:
+                data = os.read(self._master, 4096)
+            except OSError:
+                return
+            for packet, raw in reader.feed(data):
+                with self._lock:
+                    self._tick_clock()
+                    replies = self._handle(packet, raw)
+                self._send(replies)
+
+    def _send(self, replies: list[bytes]) -> None:
+        if not replies:
+            return
+        f = self.faults
+        if f.late_rate and self.rng.random() < f.late_rate:
+            time.sleep(f.late_s)
+        out = bytearray()
+        for r in replies:
+            if f.crc_error_rate and self.rng.random() < f.crc_error_rate:
+                r = r[:-1] + bytes([r[-1] ^ 0x5A])
+            out += r
+        try:
+            os.write(self._master, bytes(out))
+        except OSError:
+            pass
+
+    def _present(self, sid: int) -> Servo | None:
+        s = self.servos.get(sid)
+        if s is None or sid in self.faults.missing_ids or time.monotonic() < s.silent_until:
+            return None
+        return s
+
+    def _status(self, s: Servo, error: int = 0, params: bytes = b"") -> bytes:
+        if s.hw_error:
+            error |= P.ERR_ALERT
+        return P.encode_status(s.id, error, params)
+
+    def _handle(self, pkt: P.Packet | None, raw: object) -> list[bytes]:
+        self.packets_received += 1
+        f = self.faults
+        if pkt is None:
+            return []  # a servo ignores a corrupt packet (the driver times out)
+        if f.drop_rate and self.rng.random() < f.drop_rate:
+            return []  # lost on the way to the servos
+        replies = self._dispatch(pkt)
+        return [] if f.dead else replies
+
+    def _dispatch(self, pkt: P.Packet) -> list[bytes]:
+        inst, prm = pkt.instruction, pkt.params
+        if inst == P.SYNC_WRITE:
+            self._sync_write(prm)
+            return []
+        if inst == P.SYNC_READ:
+            addr, size = P.from_bytes(prm[0:2]), P.from_bytes(prm[2:4])
+            if self.lockstep_dt is not None and addr <= T.PRESENT_POSITION.address < addr + size:
+                self._advance(self.lockstep_dt)  # one control tick per state read, whatever the wall clock did
+            return [self._read_reply(s, addr, size) for sid in prm[4:] if (s := self._present(sid))]
+        if inst == P.BULK_READ:
+            out = []
+            for k in range(0, len(prm) - 4, 5):
+                sid, addr, size = prm[k], P.from_bytes(prm[k + 1 : k + 3]), P.from_bytes(prm[k + 3 : k + 5])
+                if s := self._present(sid):
+                    out.append(self._read_reply(s, addr, size))
+            return out
+        if pkt.id == P.BROADCAST_ID:
+            targets = [s for sid in sorted(self.servos) if (s := self._present(sid))]
+            replies = [self._single(s, inst, prm) for s in targets]
+            return [r for r in replies if r] if inst == P.PING else []
+        s = self._present(pkt.id)
+        if s is None:
+            return []
+        reply = self._single(s, inst, prm)
+        return [reply] if reply else []
+
+    def _read_reply(self, s: Servo, addr: int, size: int) -> bytes:
+        if addr + size > T.SIZE:
+            return self._status(s, P.ERR_DATA_LENGTH)
+        return self._status(s, 0, bytes(s.table[addr : addr + size]))
+
+    def _single(self, s: Servo, inst: int, prm: bytes) -> bytes | None:
+        if inst == P.PING:
+            model = self.faults.wrong_model.get(s.id, s.get(T.MODEL_NUMBER))
+            return self._status(s, 0, P.u16(model) + bytes([s.get(T.FIRMWARE_VERSION)]))
+        if inst == P.READ:
+            return self._read_reply(s, P.from_bytes(prm[0:2]), P.from_bytes(prm[2:4]))
+        if inst in (P.WRITE, P.REG_WRITE):
+            addr, data = P.from_bytes(prm[0:2]), bytes(prm[2:])
+            if inst == P.REG_WRITE:
+                s.registered = (addr, data)
+                s.put(T.REGISTERED_INSTRUCTION, 1)
+                return self._status(s)
+            return self._status(s, self._write(s, addr, data))
+        if inst == P.ACTION:
+            if s.registered:
+                self._write(s, *s.registered)
+                s.registered = None
+                s.put(T.REGISTERED_INSTRUCTION, 0)
+            return None
+        if inst == P.REBOOT:
+            self._reboot(s)
+            return self._status(s)
+        return self._status(s, P.ERR_INSTRUCTION)
+
+    def _sync_write(self, prm: bytes) -> None:
+        addr, size = P.from_bytes(prm[0:2]), P.from_bytes(prm[2:4])
+        for k in range(4, len(prm) - size + 1, size + 1):
+            if s := self._present(prm[k]):
+                self._write(s, addr, bytes(prm[k + 1 : k + 1 + size]))
+
+    def _write(self, s: Servo, addr: int, data: bytes) -> int:
+        """Apply a write the way an X-series servo does; returns the status error number (0 = ok)."""
+        fields = {f.address: f for f in P.table_fields().values()}
+        f = fields.get(addr)
+        if f is None or not f.writable or len(data) != f.size:
+            return P.ERR_ACCESS if f is not None and not f.writable else P.ERR_DATA_LENGTH
+        if f.eeprom and s.torque:
+            return P.ERR_ACCESS
+        value = P.from_bytes(data, f.signed)
+        if f is T.GOAL_POSITION:
+            ok = s.get(T.OPERATING_MODE) == 4 or s.get(T.MIN_POSITION_LIMIT) <= value <= s.get(
+                T.MAX_POSITION_LIMIT)
+            rad = self.calib.to_radians(self.ids.index(s.id), value) if s.id in self.ids else (
+                self.calib.object_to_radians(value))
+            self.goal_log.append(GoalRecord(time.monotonic() - self._t0, s.id, value, rad, ok))
+            self._goals_received[s.id] = self._goals_received.get(s.id, 0) + 1
+            if not ok:
+                return P.ERR_DATA_LIMIT
+        if f is T.TORQUE_ENABLE and value and s.hw_error:
+            return P.ERR_RESULT_FAIL  # a servo in error refuses torque until rebooted
+        if f is T.TORQUE_ENABLE:
+            self.torque_log.append((time.monotonic(), s.id, bool(value)))
+        s.put(f, value)
+        return 0

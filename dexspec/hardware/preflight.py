@@ -1,0 +1,115 @@
+"""`dexspec validate --hardware`: check the robot before a run, without enabling torque, and estimate robot time.
+
+The preflight reads only: the port opens at the spec's baud, every finger id answers ping with the expected model
+number, every joint reads inside its limits, no servo reports a hardware error, the object servo answers. Each
+problem is one line that names the servo, the joint and what was expected, so it can be fixed without a debugger.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dexspec.hardware import protocol as P
+from dexspec.schema.catalog import ROBOTS
+
+RANGE_SLACK = 0.05  # rad: a joint resting this close outside its commanded range still passes (encoder noise)
+RESET_SETTLE_S = 0.5
+OBJECT_RESET_SPEED = 1.5  # rad/s the object servo turns the object back at
+
+
+def estimate_reset_s(spec: object) -> float:
+    """Seconds of one scripted reset: lift, object back over the goal distance, return, settle."""
+    from dexspec.hardware.reset import CLEAR_POSE
+    from dexspec.hardware.task import start_pose
+
+    start = start_pose(spec)
+    clear = np.tile(CLEAR_POSE, len(start) // 3)
+    travel = float(np.max(np.abs(clear - start)))
+    v = spec.hardware.safety.max_velocity if spec.hardware else 4.0
+    obj = abs(spec.goal.angle - 0.5 * (spec.object.initial_angle.low + spec.object.initial_angle.high))
+    return 2 * travel / v + obj / OBJECT_RESET_SPEED + 2 * RESET_SETTLE_S
+
+
+def estimate_robot_time_s(spec: object) -> float:
+    """Robot seconds of a run: (training + evaluation + random-baseline episodes) x (horizon x period + reset)."""
+    alg, ev = spec.algorithm, spec.evaluation
+    iterations = alg.iterations
+    episodes = iterations * alg.trajectories_per_iter
+    episodes += (iterations // ev.every) * ev.rollouts
+    episodes += min(alg.trajectories_per_iter, 50)  # the runtime's random-policy baseline
+    return episodes * (alg.horizon / spec.robot.control_rate + estimate_reset_s(spec))
+
+
+def run_preflight(spec: object, port: str | None = None) -> list[str]:
+    """Problems found (empty = ready). ``port`` overrides ``spec.hardware.port`` (tests pass an emulator's pty)."""
+    from dexspec.hardware.bus import BusError, DynamixelBus
+    from dexspec.hardware.calibration import calibration_of
+    from dexspec.hardware.safety import limits_of
+    from dexspec.hardware.task import EMULATOR_LATENCY_MS, check_supported, start_port
+
+    try:
+        check_supported(spec)
+        calibration_of(spec)
+        limits_of(spec)
+    except (BusError, ValueError) as exc:
+        return [str(exc)]
+    emulator = None
+    latency = None
+    try:
+        if port is None:
+            port, latency, emulator = start_port(spec)
+        bus = DynamixelBus(spec, port, latency if latency is not None else EMULATOR_LATENCY_MS if emulator else None)
+        try:
+            bus.open()
+        except BusError as exc:
+            return [f"{exc} (hardware.port)"]
+        try:
+            return _check(spec, bus, limits_of(spec))
+        finally:
+            bus.close()
+    finally:
+        if emulator is not None:
+            emulator.stop()
+
+
+def _check(spec: object, bus: object, limits: object) -> list[str]:
+    hw = spec.hardware
+    joints = ROBOTS[spec.robot.type].joint_names
+    expected = hw.model_number or P.DEFAULT_MODEL_NUMBER
+    names = {v: k for k, v in P.MODEL_NUMBERS.items()}
+    problems: list[str] = []
+    for k, dxl_id in enumerate(hw.motor_ids):
+        what = f"servo id {dxl_id} (joint {joints[k]})"
+        model = _retry(lambda i=dxl_id: bus.ping(i))
+        if model is None:
+            problems.append(f"{what} does not answer ping at {hw.baud} baud on {bus.port_name}")
+            continue
+        if model != expected:
+            problems.append(f"{what} reports model number {model} ({names.get(model, 'unknown')}), expected "
+                            f"{expected} ({names.get(expected, 'hardware.model_number')})")
+        ticks = _retry(lambda i=dxl_id: bus.read(i, P.XTable.PRESENT_POSITION))
+        if ticks is None:
+            problems.append(f"{what} does not answer a read of Present Position")
+        else:
+            q = bus.calib.to_radians(k, ticks)
+            lo, hi = limits.low[k], limits.high[k]
+            if not lo - RANGE_SLACK <= q <= hi + RANGE_SLACK:
+                problems.append(f"{what} reads {q:.3f} rad, outside its limits [{lo:.3f}, {hi:.3f}] rad; move it "
+                                "into range by hand (torque is off) or check hardware.calibration")
+        bits = _retry(lambda i=dxl_id: bus.read(i, P.XTable.HARDWARE_ERROR_STATUS))
+        if bits:
+            problems.append(f"{what} reports a hardware error: {P.describe_hardware_error(bits)} (reboot it)")
+    obj = hw.object_motor_id
+    if _retry(lambda: bus.ping(obj)) is None:
+        problems.append(f"object servo id {obj} (hardware.object_motor_id) does not answer ping")
+    elif _retry(lambda: bus.read(obj, P.XTable.PRESENT_POSITION)) is None:
+        problems.append(f"object servo id {obj} does not answer a read of Present Position")
+    return problems
+
+
+def _retry(fn, tries: int = 3):
+    for _ in range(tries):
+        value = fn()
+        if value is not None:
+            return value
+    return None

@@ -1,0 +1,207 @@
+"""Safety below the policy: every goal position that reaches a servo passes `SafetyLayer.command` first.
+
+The limits are not the spec's to loosen: joint ranges are the robot's physical range (``catalog.ROBOTS``)
+intersected with ``spec.robot.joint_limits`` (a spec can only narrow them), the per-step change of a goal is capped
+by ``hardware.safety.max_velocity x control period``, and current, temperature and Hardware Error Status are
+checked on every reading. A watchdog thread cuts torque (broadcast, no reply needed) when the bus has not answered
+for ``min(watchdog_timeout, control period)``, so a dead bus never leaves the fingers pushing for longer than one
+control step. Anything that trips raises `SafetyStop` in the control loop, after torque is already off.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from dexspec.core.task import TaskError
+from dexspec.hardware import protocol as P
+from dexspec.hardware.bus import DynamixelBus, Reading
+
+OVER_CURRENT_S = 1.0  # seconds of over-current (despite backing off) before a safe stop
+BACKOFF_RAD = 0.05  # how far past its measured angle an over-current joint may still be commanded
+READING_SLACK = 0.3  # rad beyond the physical range a reading may lie (compliance, encoder noise) before a stop
+
+
+class SafetyStop(TaskError):
+    """The robot was stopped (torque off) for a safety reason; the message says which servo and why."""
+
+
+@dataclass(frozen=True)
+class Limits:
+    low: np.ndarray  # (n,) rad
+    high: np.ndarray  # (n,) rad
+    max_step: float  # rad per control step
+    max_current_ma: float
+    max_temperature_c: float
+    watchdog_s: float
+    physical_low: np.ndarray  # (n,) the robot's range (catalogue), before the spec narrowed it
+    physical_high: np.ndarray
+
+    @property
+    def mid(self) -> np.ndarray:
+        return 0.5 * (self.low + self.high)
+
+
+def limits_of(spec: object) -> Limits:
+    """Physical range (catalogue) intersected with the spec's commanded range; hardware.safety for the rest."""
+    from dexspec.schema.catalog import ROBOTS
+
+    robot = ROBOTS[spec.robot.type]
+    low = np.array([j.low for j in robot.joints])
+    high = np.array([j.high for j in robot.joints])
+    physical = (low.copy(), high.copy())
+    for name, rng in spec.robot.joint_limits.items():
+        if name not in robot.joint_names:
+            raise ValueError(f"robot.joint_limits: unknown joint '{name}' (expected one of {robot.joint_names})")
+        i = robot.joint_names.index(name)
+        lo, hi = max(low[i], rng.low), min(high[i], rng.high)
+        if lo > hi:
+            raise ValueError(
+                f"robot.joint_limits.{name}: [{rng.low:.3f}, {rng.high:.3f}] rad lies outside the physical range "
+                f"[{low[i]:.3f}, {high[i]:.3f}] of the {spec.robot.type}"
+            )
+        low[i], high[i] = lo, hi
+    s = spec.hardware.safety
+    period = 1.0 / spec.robot.control_rate
+    return Limits(
+        low=low,
+        high=high,
+        max_step=float(s.max_velocity * period),
+        max_current_ma=float(s.max_current_ma),
+        max_temperature_c=float(s.max_temperature_c),
+        watchdog_s=float(min(s.watchdog_timeout, period)),
+        physical_low=physical[0],
+        physical_high=physical[1],
+    )
+
+
+def clamp_command(target: np.ndarray, previous: np.ndarray, limits: Limits) -> np.ndarray:
+    """Rate-limit around the previous command, then clip to the joint range.
+
+    ``previous`` is itself always inside the range (it was clamped), so the result satisfies both limits at once.
+    NaN targets (a broken policy output) hold the previous command.
+    """
+    target = np.where(np.isfinite(target), target, previous)
+    step = np.clip(target, previous - limits.max_step, previous + limits.max_step)
+    return np.clip(step, limits.low, limits.high)
+
+
+class Watchdog:
+    """Background thread: torque off when the bus has been failing for longer than ``timeout``."""
+
+    def __init__(self, bus: DynamixelBus, timeout: float, poll: float = 0.002, margin: float = 0.3):
+        self.bus = bus
+        # fire early enough that the broadcast has reached the servos by ``timeout``: poll period, the write, and
+        # the scheduling delay of a busy host all come out of the margin (a fraction of the timeout, >= 10 ms)
+        self.timeout = max(timeout - max(margin * timeout, 0.01), 0.5 * timeout)
+        self.poll = poll
+        self.tripped_at: float | None = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="dxl-watchdog", daemon=True)
+
+    def start(self) -> Watchdog:
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=1.0)
+
+    @property
+    def tripped(self) -> bool:
+        return self.tripped_at is not None
+
+    def reset(self) -> None:
+        self.tripped_at = None
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.poll):
+            since = self.bus.failing_since
+            if since is not None and self.tripped_at is None and time.monotonic() - since > self.timeout:
+                self.bus.torque_off_all()
+                self.tripped_at = time.monotonic()
+
+
+class SafetyLayer:
+    """Owns the last command; every goal goes through `command`, every reading through `check`."""
+
+    def __init__(self, spec: object, bus: DynamixelBus, over_current_s: float = OVER_CURRENT_S):
+        self.spec = spec
+        self.bus = bus
+        self.limits = limits_of(spec)
+        self.last_command: np.ndarray | None = None
+        # a finger pushing against the object draws stall current for a moment; only a sustained over-current,
+        # after the goal has been backed off towards the measured angle, is a fault
+        self.over_current_steps = max(3, int(round(over_current_s * spec.robot.control_rate)))
+        self._over = np.zeros(len(self.limits.low), dtype=int)
+        self._measured: np.ndarray | None = None
+        self.watchdog = Watchdog(bus, self.limits.watchdog_s)
+        self.events: list[str] = []
+
+    def start(self) -> None:
+        self.watchdog.start()
+
+    def stop(self) -> None:
+        self.watchdog.stop()
+
+    def sync_to(self, positions: np.ndarray) -> None:
+        """Take the measured pose as the rate limiter's reference (after a reset or torque-on)."""
+        self.last_command = np.clip(np.nan_to_num(positions, nan=0.0), self.limits.low, self.limits.high)
+
+    def command(self, target: np.ndarray) -> np.ndarray:
+        """Clamp ``target`` (rad) and send it; returns what was sent."""
+        if self.watchdog.tripped:
+            raise SafetyStop("watchdog: the bus stopped answering; torque is off")
+        if self.last_command is None:
+            raise SafetyStop("no reference pose: read the robot before commanding it")
+        cmd = clamp_command(np.asarray(target, dtype=float), self.last_command, self.limits)
+        if self._measured is not None and self._over.any():
+            # current limiting: an over-current joint may not be asked to push further than BACKOFF rad
+            near = np.clip(cmd, self._measured - BACKOFF_RAD, self._measured + BACKOFF_RAD)
+            near = np.clip(near, self.last_command - self.limits.max_step, self.last_command + self.limits.max_step)
+            cmd = np.clip(np.where(self._over > 0, near, cmd), self.limits.low, self.limits.high)
+        self.bus.write_goals(cmd)
+        self.last_command = cmd
+        return cmd
+
+    def check(self, reading: Reading, hw_errors: dict[int, int] | None = None) -> None:
+        """Raise `SafetyStop` (after torque off) on over-current, over-temperature or hardware error bits."""
+        problems = []
+        for dxl_id, bits in (hw_errors or {}).items():
+            if bits:
+                problems.append(f"servo {dxl_id}: hardware error ({P.describe_hardware_error(bits)})")
+        if reading.ok:
+            self._measured = reading.positions.copy()
+            # an angle the joint cannot physically have means a slipped horn, a bad encoder or a wrong calibration:
+            # the model of the robot is wrong, so nothing commanded from it can be trusted
+            outside = (reading.positions < self.limits.physical_low - READING_SLACK) | (
+                reading.positions > self.limits.physical_high + READING_SLACK)
+            problems += [
+                f"servo {self.bus.ids[i]}: reads {reading.positions[i]:.3f} rad, outside the joint's physical range "
+                f"[{self.limits.physical_low[i]:.3f}, {self.limits.physical_high[i]:.3f}] (check calibration/horn)"
+                for i in np.nonzero(outside)[0]
+            ]
+            hot = np.nonzero(reading.temperatures_c > self.limits.max_temperature_c)[0]
+            problems += [
+                f"servo {self.bus.ids[i]}: {reading.temperatures_c[i]:.0f} C > max_temperature_c "
+                f"{self.limits.max_temperature_c:.0f}"
+                for i in hot
+            ]
+            over = reading.currents_ma > self.limits.max_current_ma
+            self._over = np.where(over, self._over + 1, 0)
+            problems += [
+                f"servo {self.bus.ids[i]}: {reading.currents_ma[i]:.0f} mA > max_current_ma "
+                f"{self.limits.max_current_ma:.0f} for {self._over[i]} readings"
+                for i in np.nonzero(self._over >= self.over_current_steps)[0]
+            ]
+        if problems:
+            self.emergency_stop("; ".join(problems))
+
+    def emergency_stop(self, reason: str) -> None:
+        self.bus.torque_off_all()
+        self.events.append(reason)
+        raise SafetyStop(reason)

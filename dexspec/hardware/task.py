@@ -1,0 +1,254 @@
+"""The D'Claw on its Dynamixel bus as a `dexspec.core.task.VectorTask` (num_envs = 1), for the simulation's runtime.
+
+Observation, reward and success come from the simulation's term registries (`dexspec.core.terms`) applied to a
+`BatchState` built from bus readings, and actions go through the simulation's `ActionMapper`, so a policy cannot
+tell the backends apart. A control step is: map the action to goals -> safety layer (clamp, rate limit) -> sync
+write -> sleep until the next tick of a fixed-rate schedule -> sync read of the state and of torque/error flags ->
+safety checks -> terms. The loop records when every tick actually happened (``timing``) and logs its jitter.
+
+``hardware.port: emulator`` (or ``emulator://mujoco``, ``emulator://first_order``) starts the Protocol 2.0 emulator
+of `emulator.py` in this process and drives it exactly as it would a robot ("hardware in the loop").
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+
+from dexspec.core.actions import ActionMapper
+from dexspec.core.task import StepResult
+from dexspec.core.terms import BatchState, TermContext
+from dexspec.core.terms.wiring import SpecTerms
+from dexspec.hardware.bus import BusError, DynamixelBus, Reading
+from dexspec.hardware.reset import Resetter, errors_until_ok, read_until_ok
+from dexspec.hardware.safety import SafetyLayer, SafetyStop
+from dexspec.hardware.timing import LoopTimer
+from dexspec.schema.catalog import ROBOTS
+
+log = logging.getLogger("dexspec.hardware")
+
+HARDWARE_ACTION_MODES = ("position", "velocity", "acceleration")
+EMULATOR_LATENCY_MS = 5.0  # reply timeout ~12 ms: the emulator shares CPUs with the control loop
+
+
+def is_emulator_port(port: str) -> bool:
+    return port == "emulator" or port.startswith("emulator://")
+
+
+def start_port(spec: object) -> tuple[str, float | None, object | None]:
+    """(device path, adapter latency ms, emulator or None) for ``spec.hardware.port``."""
+    port = spec.hardware.port
+    if not is_emulator_port(port):
+        return port, None, None
+    from dexspec.hardware.emulator import Emulator
+    from dexspec.hardware.faults import parse_emulator_url
+
+    plant, faults, lockstep = parse_emulator_url(port)
+    emu = Emulator(spec, plant=plant, faults=faults, seed=spec.seed, q0=start_pose(spec),
+                   lockstep_dt=1.0 / spec.robot.control_rate if lockstep else None)
+    return emu.start(), EMULATOR_LATENCY_MS, emu
+
+
+def start_pose(spec: object) -> np.ndarray:
+    """The pose a reset puts the fingers in: the simulation's default pose (robot module), clamped to limits."""
+    from dexspec.compile.model import build
+
+    return np.asarray(build(spec).robot.default_qpos, dtype=float)
+
+
+def check_supported(spec: object) -> None:
+    robot = ROBOTS[spec.robot.type]
+    if not robot.hardware_available:
+        raise BusError(f"robot.type '{spec.robot.type}': the hardware backend is not available yet (D'Claw only)")
+    if spec.hardware is None:
+        raise BusError("backend: hardware needs a 'hardware' section (port, baud, motor_ids, ...)")
+    if spec.action.mode not in HARDWARE_ACTION_MODES:
+        raise BusError(f"action.mode '{spec.action.mode}' is not supported on hardware "
+                       f"(expected one of: {', '.join(HARDWARE_ACTION_MODES)})")
+    if len(spec.hardware.motor_ids) != len(robot.joints):
+        raise BusError(f"hardware.motor_ids: {len(robot.joints)} ids expected (one per joint, order "
+                       f"{', '.join(robot.joint_names)}), got {len(spec.hardware.motor_ids)}")
+
+
+class HardwareTask:
+    """One D'Claw (+ object station) driven in real time; see module docstring."""
+
+    num_envs = 1
+
+    def __init__(self, spec: object, port: str | None = None, emulator: object | None = None):
+        from dexspec.compile.model import build
+
+        check_supported(spec)
+        self.spec = spec
+        info = build(spec)  # robot/object parts: the same ranges and defaults as the simulation
+        parts = info.robot
+        self.emulator = emulator
+        latency = None
+        if port is None:
+            port, latency, self.emulator = start_port(spec)
+        elif emulator is not None:
+            latency = EMULATOR_LATENCY_MS
+        self.control_period = 1.0 / spec.robot.control_rate
+        self.bus = DynamixelBus(spec, port, latency)
+        self.bus.open()
+        self.safety = SafetyLayer(spec, self.bus)
+        self.safety.start()
+        lim = self.safety.limits
+        ctrl = np.stack([np.maximum(parts.ctrl_range[:, 0], lim.low), np.minimum(parts.ctrl_range[:, 1], lim.high)], 1)
+        self.mapper = ActionMapper(spec.action.mode, spec.action.scale, self.control_period, ctrl,
+                                   parts.max_velocity, np.zeros(len(ctrl)), 1)
+        self.ctx = TermContext(
+            joint_names=parts.joint_names,
+            joint_range=np.stack([lim.low, lim.high], axis=1),
+            max_velocity=parts.max_velocity,
+            object_angle_range=info.object.angle_range,
+            goal=float(spec.goal.angle),
+        )
+        self.terms = SpecTerms(spec, self.ctx)
+        self.obs_terms = self.terms.observation_terms
+        if self.terms.site_roles:
+            raise BusError(f"spec '{spec.name}': terms need positions ({', '.join(self.terms.site_roles)}) that the "
+                           "D'Claw bus cannot measure")
+        self.reward_term_names = self.terms.reward_names
+        self.observation_names = self.terms.observation_names
+        self.observation_size = self.terms.observation_size
+        self.action_size = len(parts.joint_names)
+        self.obs_noise, self.act_noise = spec.observation.noise, spec.action.noise
+        self._rng = np.random.default_rng(spec.seed)
+        self._last_action = np.zeros((1, self.action_size))
+        self._initial = np.zeros(1)
+        self.timer = LoopTimer(self.control_period)
+        self.resetter = Resetter(spec, self.bus, self.safety, parts.default_qpos, self.timer.wait)
+        self.reset_duration = 0.0
+        self.resets = 0
+        self.reboots: list[int] = []
+        self._reading: Reading | None = None
+
+    # ------------------------------------------------------------ VectorTask
+
+    def reset(self, seed: int, init_angle: float | None = None) -> np.ndarray:
+        self._rng = np.random.default_rng(seed)
+        lo, hi = self.spec.object.initial_angle.low, self.spec.object.initial_angle.high
+        angle = float(init_angle) if init_angle is not None else float(self._rng.uniform(lo, hi))
+        t0 = time.monotonic()
+        self.timer.restart()
+        reading, attempts = self.resetter(angle)
+        took = time.monotonic() - t0
+        self.resets += 1
+        # the runtime charges reset_duration per reset: keep the running mean of what resets really cost
+        self.reset_duration += (took - self.reset_duration) / self.resets
+        self._initial[:] = reading.object_angle
+        self._last_action[:] = 0.0
+        self.mapper.reset(self.safety.last_command[None])
+        self.timer.restart()
+        self._reading = reading
+        return self._observe(self._state(reading))
+
+    def step(self, action: np.ndarray) -> StepResult:
+        a = np.clip(np.asarray(action, dtype=float).reshape(1, self.action_size), -1.0, 1.0)
+        applied = a
+        if self.act_noise > 0:
+            applied = np.clip(a + self._rng.uniform(-2 * self.act_noise, 2 * self.act_noise, size=a.shape), -1, 1)
+        target = self.mapper(applied)[0]
+        self.safety.command(target)
+        self.timer.wait()
+        reading = read_until_ok(self.bus, self.safety)
+        errors = errors_until_ok(self.bus, self.safety)
+        self.safety.check(reading, errors)
+        self._recover_reboots(reading)
+        self._reading = reading
+        self._last_action[:] = a
+        state = self._state(reading)
+        terms = self.terms.rewards(state, a)
+        return StepResult(
+            observation=self._observe(state),
+            reward=terms.sum(axis=1),
+            reward_terms=terms,
+            success_signal=self.terms.signal(state),
+            info={"object_angle": state.object_angle.copy(), "object_opening": state.object_angle - self._initial},
+        )
+
+    def episode_success(self, success_signals: np.ndarray) -> np.ndarray:
+        return self.terms.episode_success(success_signals)
+
+    def set_noise(self, observation: float, action: float) -> None:
+        self.obs_noise, self.act_noise = self.terms.check_noise(observation, action)
+
+    def close(self) -> None:
+        """Torque off, stop the watchdog, close the port (and the in-process emulator); log the loop's timing."""
+        if self.bus._port is not None:
+            self.bus.torque_off_all()
+        self.safety.stop()
+        self.bus.close()
+        if self.emulator is not None:
+            self.emulator.stop()
+        stats = self.timer.stats()
+        if stats["ticks"]:
+            log.info("control loop: %s", ", ".join(f"{k}={v:.4g}" for k, v in stats.items()))
+
+    # ------------------------------------------------------------ helpers
+
+    def _recover_reboots(self, reading: Reading) -> None:
+        """A finger servo that rebooted (torque off, position kept) is re-armed at its present angle."""
+        off = [i for i in self.bus.ids if not self.bus.torque_flags.get(i, True)]
+        for dxl_id in off:
+            k = self.bus.ids.index(dxl_id)
+            self.safety.last_command[k] = np.clip(reading.positions[k], self.safety.limits.low[k],
+                                                  self.safety.limits.high[k])
+            self.bus.write_goals(self.safety.last_command)
+            if self.bus.set_torque([dxl_id], True):
+                self.safety.emergency_stop(f"servo {dxl_id} rebooted and refuses torque; torque is off")
+            self.reboots.append(dxl_id)
+            log.warning("servo %d rebooted during an episode; torque re-enabled at its present angle", dxl_id)
+
+    def _state(self, r: Reading) -> BatchState:
+        return BatchState(
+            qpos=r.positions[None].copy(),
+            qvel=r.velocities[None].copy(),
+            object_angle=np.array([r.object_angle]),
+            object_initial=self._initial.copy(),
+            goal=self.ctx.goal,
+            last_action=self._last_action.copy(),
+        )
+
+    def _observe(self, state: BatchState) -> np.ndarray:
+        return self.terms.observe(state, self.obs_noise, self._rng)
+
+
+_OPEN: dict[str, list] = {}  # hardware.port -> [task, users]: one robot is one task, however often it is asked for
+
+
+def build_hardware_task(spec: object) -> HardwareTask:
+    """The task factory's entry for ``backend: hardware``; raises `BusError`/`SafetyStop` with the reason.
+
+    The runtime asks for a training and an evaluation task; on hardware both must be the same robot (one port, one
+    emulator), so while a task for ``spec.hardware.port`` is open, asking again returns it, and it really closes
+    when every user has closed it.
+    """
+    port = spec.hardware.port if spec.hardware is not None else ""
+    if port in _OPEN:
+        entry = _OPEN[port]
+        if entry[0].spec.model_dump() != spec.model_dump():
+            raise BusError(f"hardware.port {port} is already in use by a task of another spec")
+        entry[1] += 1
+        return entry[0]
+    task = HardwareTask(spec)
+    _OPEN[port] = [task, 1]
+    original_close = task.close
+
+    def close() -> None:
+        entry = _OPEN.get(port)
+        if entry is not None and entry[0] is task:
+            entry[1] -= 1
+            if entry[1] > 0:
+                return
+            del _OPEN[port]
+        original_close()
+
+    task.close = close  # type: ignore[method-assign]
+    return task
+
+
+__all__ = ["HardwareTask", "build_hardware_task", "SafetyStop", "BusError"]

@@ -1,0 +1,25 @@
+"""The task factory: a validated spec -> its simulated (MuJoCo) or hardware `VectorTask`.
+
+The runtime never imports a backend; whoever starts a run (the Hydra app, ``dexspec eval``, a test) hands it this
+factory, or any other callable of the same shape (``dexspec.core.task.TaskFactory``).
+"""
+
+from __future__ import annotations
+
+from dexspec.core.task import VectorTask
+from dexspec.schema.models import Spec
+
+
+def make_task(spec: Spec, num_envs: int) -> VectorTask:
+    """The spec's task with ``num_envs`` episodes in lock-step.
+
+    On hardware there is one robot: the task always has ``num_envs == 1`` whatever is asked, and callers batch by
+    running ``ceil(n / task.num_envs)`` rounds (as the runtime's sampler does).
+    """
+    if spec.backend == "hardware":
+        from dexspec.hardware import build_hardware_task
+
+        return build_hardware_task(spec)
+    from dexspec.compile.sim_task import SimVectorTask
+
+    return SimVectorTask(spec, num_envs=num_envs)
