@@ -38,11 +38,23 @@ REAL_VARIANT = {"kp": 0.6, "kd": 1.4, "friction": 1.3}
 
 def run_sweep(study: str, args: argparse.Namespace, workdir: Path) -> Path:
     """The documented one-liner for this study, with the budget overrides; returns the sweep folder."""
-    command = [sys.executable, "-c", "from dexspec.cli import main; main()", "run", str(SPEC), "-m", *STUDIES[study],
-               f"seed={','.join(str(s) for s in args.seeds)}", "hydra/launcher=joblib",
-               f"hydra.launcher.n_jobs={args.jobs}", f"algorithm.iterations={args.iterations}",
-               f"algorithm.trajectories_per_iter={args.trajectories}", f"evaluation.rollouts={args.rollouts}",
-               *args.extra, "--quiet"]
+    command = [
+        sys.executable,
+        "-c",
+        "from dexspec.cli import main; main()",
+        "run",
+        str(SPEC),
+        "-m",
+        *STUDIES[study],
+        f"seed={','.join(str(s) for s in args.seeds)}",
+        "hydra/launcher=joblib",
+        f"hydra.launcher.n_jobs={args.jobs}",
+        f"algorithm.iterations={args.iterations}",
+        f"algorithm.trajectories_per_iter={args.trajectories}",
+        f"evaluation.rollouts={args.rollouts}",
+        *args.extra,
+        "--quiet",
+    ]
     print("$ dexspec", " ".join(command[3:]), flush=True)
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     start = time.perf_counter()
@@ -65,9 +77,17 @@ def vibration_study(out: Path, episodes: int, horizon: int) -> list[dict]:
         (spec,) = validate_jobs(SPEC, [[f"action={mode}"]])
         vib = high_frequency_magnitude(random_action_joint_angles(spec, episodes=episodes, horizon=horizon))
         coarse = high_frequency_magnitude(random_action_joint_angles(spec, episodes, horizon, physics_rate=False))
-        rows.append({"action_mode": mode, "vibration_rad": vib, "smoothness": smoothness(vib),
-                     "vibration_rad_control_rate": coarse, "smoothness_control_rate": smoothness(coarse),
-                     "episodes": episodes, "horizon": horizon})
+        rows.append(
+            {
+                "action_mode": mode,
+                "vibration_rad": vib,
+                "smoothness": smoothness(vib),
+                "vibration_rad_control_rate": coarse,
+                "smoothness_control_rate": smoothness(coarse),
+                "episodes": episodes,
+                "horizon": horizon,
+            }
+        )
     _write_csv(out / "vibration.csv", rows)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.5, 4))
@@ -105,37 +125,80 @@ def sim2real_eval(sweeps: list[Path], out: Path, rollouts: int) -> list[dict]:
             for variant, variant_spec in (("sim (nominal)", nominal), ("held-out real variant", real)):
                 task = make_task(variant_spec, num_envs=rollouts)
                 try:
-                    det = collect(task, policy, rollouts, spec.algorithm.horizon, seed=10_007 + run.seed,
-                                  deterministic=True, generator=torch.Generator().manual_seed(0))
-                    sto = collect(task, policy, rollouts, spec.algorithm.horizon, seed=20_011 + run.seed,
-                                  deterministic=False, generator=torch.Generator().manual_seed(1))
+                    det = collect(
+                        task,
+                        policy,
+                        rollouts,
+                        spec.algorithm.horizon,
+                        seed=10_007 + run.seed,
+                        deterministic=True,
+                        generator=torch.Generator().manual_seed(0),
+                    )
+                    sto = collect(
+                        task,
+                        policy,
+                        rollouts,
+                        spec.algorithm.horizon,
+                        seed=20_011 + run.seed,
+                        deterministic=False,
+                        generator=torch.Generator().manual_seed(1),
+                    )
                 finally:
                     task.close()
-                rows.append({"strategy": label, "seed": run.seed, "variant": variant, "rollouts": rollouts,
-                             "success_rate": float(det.success.mean()), "return_mean": float(det.returns.mean()),
-                             "stochastic_success_rate": float(sto.success.mean()),
-                             "stochastic_return_mean": float(sto.returns.mean()), "run": str(run.path)})
+                rows.append(
+                    {
+                        "strategy": label,
+                        "seed": run.seed,
+                        "variant": variant,
+                        "rollouts": rollouts,
+                        "success_rate": float(det.success.mean()),
+                        "return_mean": float(det.returns.mean()),
+                        "stochastic_success_rate": float(sto.success.mean()),
+                        "stochastic_return_mean": float(sto.returns.mean()),
+                        "run": str(run.path),
+                    }
+                )
     _write_csv(out / "sim2real_success.csv", rows)
     plt = _plt()
     labels = list(dict.fromkeys(r["strategy"] for r in rows))
     variants = ("sim (nominal)", "held-out real variant")
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
     width = 0.38
-    panels = ((axes[0], "success_rate", 100.0, "success (%), deterministic policy"),
-              (axes[1], "stochastic_success_rate", 100.0, "success (%), stochastic policy"),
-              (axes[2], "stochastic_return_mean", 1.0, "mean episode return, stochastic policy"))
+    panels = (
+        (axes[0], "success_rate", 100.0, "success (%), deterministic policy"),
+        (axes[1], "stochastic_success_rate", 100.0, "success (%), stochastic policy"),
+        (axes[2], "stochastic_return_mean", 1.0, "mean episode return, stochastic policy"),
+    )
     summary = []
     for ax, key, scale, ylabel in panels:
         for k, variant in enumerate(variants):
             chosen = [[scale * r[key] for r in rows if r["strategy"] == s and r["variant"] == variant] for s in labels]
             means = [sum(v) / max(1, len(v)) for v in chosen]
-            spread = [[m - min(v) for m, v in zip(means, chosen, strict=True)],
-                      [max(v) - m for m, v in zip(means, chosen, strict=True)]]
-            bars = ax.bar([i + (k - 0.5) * width for i in range(len(labels))], means, width, label=variant,
-                          yerr=spread if max(len(v) for v in chosen) > 1 else None, capsize=3)
+            spread = [
+                [m - min(v) for m, v in zip(means, chosen, strict=True)],
+                [max(v) - m for m, v in zip(means, chosen, strict=True)],
+            ]
+            bars = ax.bar(
+                [i + (k - 0.5) * width for i in range(len(labels))],
+                means,
+                width,
+                label=variant,
+                yerr=spread if max(len(v) for v in chosen) > 1 else None,
+                capsize=3,
+            )
             ax.bar_label(bars, fmt="%.0f", fontsize=7, padding=2)
-            summary += [{"metric": key, "strategy": s, "variant": variant, "mean": m, "min": min(v), "max": max(v),
-                         "seeds": len(v)} for s, m, v in zip(labels, means, chosen, strict=True)]
+            summary += [
+                {
+                    "metric": key,
+                    "strategy": s,
+                    "variant": variant,
+                    "mean": m,
+                    "min": min(v),
+                    "max": max(v),
+                    "seeds": len(v),
+                }
+                for s, m, v in zip(labels, means, chosen, strict=True)
+            ]
         ax.set_xticks(range(len(labels)), labels)
         ax.set_ylabel(ylabel)
         ax.set_xlabel("A: no randomization, B: PID + friction, C: B + prev. action", fontsize=8)
@@ -144,8 +207,11 @@ def sim2real_eval(sweeps: list[Path], out: Path, rollouts: int) -> list[dict]:
     axes[0].set_ylim(0, 105)
     axes[1].set_ylim(0, 105)
     seeds = len({r["seed"] for r in rows})
-    fig.suptitle(f"Transfer to a held-out simulator variant (kp x{REAL_VARIANT['kp']}, kd x{REAL_VARIANT['kd']}, "
-                 f"friction x{REAL_VARIANT['friction']}); mean over {seeds} seed(s), whiskers min-max", fontsize=10)
+    fig.suptitle(
+        f"Transfer to a held-out simulator variant (kp x{REAL_VARIANT['kp']}, kd x{REAL_VARIANT['kd']}, "
+        f"friction x{REAL_VARIANT['friction']}); mean over {seeds} seed(s), whiskers min-max",
+        fontsize=10,
+    )
     _write_csv(out / "sim2real_summary.csv", summary)
     fig.tight_layout()
     fig.savefig(out / "sim2real_success.png", dpi=120)
@@ -157,18 +223,33 @@ def _run_records(sweep: Path) -> list[dict]:
     """What each run actually did (budget and outcome), read back from its run folder."""
     from dexspec.analysis.runs import find_runs
 
-    keys = ("iterations", "env_steps", "wall_s", "robot_hours", "final_return", "final_eval_success", "trained",
-            "random_return")
-    return [{"run": str(r.path), "overrides": r.overrides,
-             "trajectories_per_iter": r.spec["algorithm"]["trajectories_per_iter"],
-             **{k: r.summary.get(k) for k in keys}} for r in find_runs(sweep)]
+    keys = (
+        "iterations",
+        "env_steps",
+        "wall_s",
+        "robot_hours",
+        "final_return",
+        "final_eval_success",
+        "trained",
+        "random_return",
+    )
+    return [
+        {
+            "run": str(r.path),
+            "overrides": r.overrides,
+            "trajectories_per_iter": r.spec["algorithm"]["trajectories_per_iter"],
+            **{k: r.summary.get(k) for k in keys},
+        }
+        for r in find_runs(sweep)
+    ]
 
 
 def _git_version() -> str:
     """The commit the runs' code came from (physics and runtime change while the team works), '+dirty' if edited."""
     head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True).stdout
-    dirty = subprocess.run(["git", "status", "--porcelain", "--", "dexspec"], cwd=REPO, capture_output=True,
-                           text=True).stdout
+    dirty = subprocess.run(
+        ["git", "status", "--porcelain", "--", "dexspec"], cwd=REPO, capture_output=True, text=True
+    ).stdout
     return head.strip() + ("+dirty" if dirty.strip() else "")
 
 
@@ -199,8 +280,13 @@ def main() -> None:
     parser.add_argument("--workdir", type=Path, default=Path("/tmp/dexspec-ablations"))
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "results")
     parser.add_argument("--extra", nargs="*", default=[], help="more overrides: evaluation.stop_when_trained=false")
-    parser.add_argument("--reuse", type=Path, nargs="+", default=None,
-                        help="existing sweep folder(s), e.g. more seeds of the same study: report/evaluate only")
+    parser.add_argument(
+        "--reuse",
+        type=Path,
+        nargs="+",
+        default=None,
+        help="existing sweep folder(s), e.g. more seeds of the same study: report/evaluate only",
+    )
     parser.add_argument("--eval-rollouts", type=int, default=30, help="sim2real evaluation rollouts per policy")
     args = parser.parse_args()
     from dexspec.analysis.report import build_report
@@ -211,8 +297,11 @@ def main() -> None:
         out = args.out / ("action" if study == "vibration" else study)
         out.mkdir(parents=True, exist_ok=True)
         code_key = "report_code" if args.reuse else "code"  # --reuse: the runs were trained by earlier code
-        record: dict = {"study": study, code_key: _git_version(), "budget": json.loads(json.dumps(
-            {k: v for k, v in vars(args).items() if k != "study"}, default=str))}
+        record: dict = {
+            "study": study,
+            code_key: _git_version(),
+            "budget": json.loads(json.dumps({k: v for k, v in vars(args).items() if k != "study"}, default=str)),
+        }
         if study == "vibration":
             record["vibration"] = vibration_study(out, episodes=16, horizon=200)
         else:

@@ -68,10 +68,12 @@ def main() -> None:
         base = bare_loop(rate, args.steps)
         hw = hardware_loop(rate, args.steps, args.plant)
         results[f"{rate:g}Hz"] = {"bare": base, "hardware": hw}
-        print(f"{rate:5g} Hz  bare: {base['achieved_hz']:.3f} Hz, p99 jitter {base['jitter_p99_ms']:.3f} ms | "
-              f"hardware ({args.plant}): {hw['achieved_hz']:.3f} Hz, p50 {hw['jitter_p50_ms']:.3f} ms, "
-              f"p99 {hw['jitter_p99_ms']:.3f} ms, max {hw['jitter_max_ms']:.3f} ms, overruns {hw['overruns']:.0f}, "
-              f"failed transactions {hw['failed_transactions']:.0f} in {hw['steps']:.0f} steps")
+        print(
+            f"{rate:5g} Hz  bare: {base['achieved_hz']:.3f} Hz, p99 jitter {base['jitter_p99_ms']:.3f} ms | "
+            f"hardware ({args.plant}): {hw['achieved_hz']:.3f} Hz, p50 {hw['jitter_p50_ms']:.3f} ms, "
+            f"p99 {hw['jitter_p99_ms']:.3f} ms, max {hw['jitter_max_ms']:.3f} ms, overruns {hw['overruns']:.0f}, "
+            f"failed transactions {hw['failed_transactions']:.0f} in {hw['steps']:.0f} steps"
+        )
     print(json.dumps(results, indent=1))
 
 

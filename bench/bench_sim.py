@@ -34,9 +34,11 @@ def main(argv: list[str] | None = None) -> int:
         spec = load_spec(path, require_demos=False)
         r = run(spec, args.envs, args.steps, args.threads, _mlp_factory())
         results.append(r)
-        print(f"{r['spec']:<20} rollout {r['rollout_steps_per_s']:8.0f}/s  random {r['random_steps_per_s']:8.0f}/s "
-              f"({r['random_ratio']:.2f})  mlp {r['policy_steps_per_s']:8.0f}/s ({r['policy_ratio']:.2f})  "
-              f"reset {r['reset_ms']:.2f} ms")
+        print(
+            f"{r['spec']:<20} rollout {r['rollout_steps_per_s']:8.0f}/s  random {r['random_steps_per_s']:8.0f}/s "
+            f"({r['random_ratio']:.2f})  mlp {r['policy_steps_per_s']:8.0f}/s ({r['policy_ratio']:.2f})  "
+            f"reset {r['reset_ms']:.2f} ms"
+        )
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
     return 0

@@ -49,19 +49,24 @@ def main() -> None:
         validate.append(wall(validate_cmd))
     med_v, med_b = statistics.median(w for w, _ in validate), statistics.median(w for w, _ in baseline)
     cpu_v, cpu_b = statistics.median(c for _, c in validate), statistics.median(c for _, c in baseline)
-    print(json.dumps({
-        "command": f"dexspec validate {args.spec}",
-        "repeats": args.repeats,
-        "load_average_1min": round(os.getloadavg()[0], 2),
-        "validate_median_s": round(med_v, 3),
-        "validate_runs_s": [round(w, 3) for w, _ in validate],
-        "validate_cpu_median_s": round(cpu_v, 3),
-        "python_pass_median_s": round(med_b, 3),
-        "python_pass_cpu_median_s": round(cpu_b, 3),
-        "ratio_vs_python_pass": round(med_v / med_b, 2),
-        "target_s": 1.5,
-        "meets_target": med_v < 1.5,
-    }, indent=2))
+    print(
+        json.dumps(
+            {
+                "command": f"dexspec validate {args.spec}",
+                "repeats": args.repeats,
+                "load_average_1min": round(os.getloadavg()[0], 2),
+                "validate_median_s": round(med_v, 3),
+                "validate_runs_s": [round(w, 3) for w, _ in validate],
+                "validate_cpu_median_s": round(cpu_v, 3),
+                "python_pass_median_s": round(med_b, 3),
+                "python_pass_cpu_median_s": round(cpu_b, 3),
+                "ratio_vs_python_pass": round(med_v / med_b, 2),
+                "target_s": 1.5,
+                "meets_target": med_v < 1.5,
+            },
+            indent=2,
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -35,8 +35,11 @@ def run_one(spec_name: str, seed: int, fresh: bool, overrides: list[str]) -> dic
     spec = load_spec(ROOT / "specs" / f"{spec_name}.yaml", [f"seed={seed}", *overrides])
     start = time.perf_counter()
     summary = train(spec, run_dir, quiet=True)
-    print(f"{spec_name} seed {seed}: trained={summary['trained']} iteration={summary['iteration_trained']} "
-          f"steps={summary['env_steps_to_trained']} wall={time.perf_counter() - start:.0f}s", flush=True)
+    print(
+        f"{spec_name} seed {seed}: trained={summary['trained']} iteration={summary['iteration_trained']} "
+        f"steps={summary['env_steps_to_trained']} wall={time.perf_counter() - start:.0f}s",
+        flush=True,
+    )
     return summary
 
 
@@ -73,8 +76,10 @@ def main() -> None:
                 f"| {median_spread([r['wall_s_to_trained'] for r in runs])} "
                 f"| {median_spread([r['robot_hours_to_trained'] for r in runs])} | {PAPER_HOURS[name]} |"
             )
-    note = (f"\nMedian [min-max] over seeds {args.seeds}; `python bench/training_times.py` on this machine "
-            "(2 cores). Robot-hours = env steps x control period (+ evaluation rollouts), simulated.\n")
+    note = (
+        f"\nMedian [min-max] over seeds {args.seeds}; `python bench/training_times.py` on this machine "
+        "(2 cores). Robot-hours = env steps x control period (+ evaluation rollouts), simulated.\n"
+    )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(lines) + "\n" + note)
     (args.out.with_suffix(".json")).write_text(json.dumps(results, indent=2) + "\n")

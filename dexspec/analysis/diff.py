@@ -48,8 +48,11 @@ class Change:
     new: object
 
     def to_dict(self) -> dict:
-        return {"path": self.path, "old": None if self.old is UNSET else self.old,
-                "new": None if self.new is UNSET else self.new}
+        return {
+            "path": self.path,
+            "old": None if self.old is UNSET else self.old,
+            "new": None if self.new is UNSET else self.new,
+        }
 
 
 # ---------------------------------------------------------------- resolving the arguments
@@ -113,12 +116,17 @@ def spec_at_revision(path: Path, rev: str) -> dict:
         try:
             (spec,) = validate_jobs(Path(tmp) / rel_spec, [[]], require_demos=False)
         except SpecError as exc:  # point at the committed files, not the temp copy
-            def at_rev(text: str | None) -> str | None:
-                return None if text is None else text.replace(str(Path(tmp)) + "/", "").replace(
-                    rel_spec, f"{rel_spec}@{rev}")
 
-            raise RunFolderError([replace(p, file=at_rev(p.file), message=at_rev(p.message) or "")
-                                  for p in exc.items]) from None
+            def at_rev(text: str | None) -> str | None:
+                return (
+                    None
+                    if text is None
+                    else text.replace(str(Path(tmp)) + "/", "").replace(rel_spec, f"{rel_spec}@{rev}")
+                )
+
+            raise RunFolderError(
+                [replace(p, file=at_rev(p.file), message=at_rev(p.message) or "") for p in exc.items]
+            ) from None
         demos = spec.algorithm.dapg.demos
         if demos and demos.startswith(str(Path(tmp).resolve())):  # the same file's path in the working tree
             spec.algorithm.dapg.demos = str(top / Path(demos).relative_to(Path(tmp).resolve()))
@@ -160,8 +168,9 @@ def consensus(specs: list[dict]) -> tuple[dict[str, object], dict[str, list]]:
     return common, varies
 
 
-def diff_flat(a: dict[str, object], b: dict[str, object], skip: set[str] = frozenset(),
-              include_meta: bool = False) -> list[Change]:
+def diff_flat(
+    a: dict[str, object], b: dict[str, object], skip: set[str] = frozenset(), include_meta: bool = False
+) -> list[Change]:
     changes = []
     for path in sorted(set(a) | set(b)):
         if path in skip or (not include_meta and path in META_FIELDS):
@@ -232,8 +241,18 @@ def compare_results(a: list[Run], b: list[Run]) -> list[dict]:
         eb = estimate([v.get(name) for v in values_b])
         diff = None if ea.mean is None or eb.mean is None else eb.mean - ea.mean
         unit = SUMMARY_METRICS[name][1] if name in SUMMARY_METRICS else "mean episode sum"
-        rows.append({"metric": name, "unit": unit, "a": ea.to_dict(), "b": eb.to_dict(), "difference": diff,
-                     "overlap": intervals_overlap(ea, eb), "trained_a": _trained(a), "trained_b": _trained(b)})
+        rows.append(
+            {
+                "metric": name,
+                "unit": unit,
+                "a": ea.to_dict(),
+                "b": eb.to_dict(),
+                "difference": diff,
+                "overlap": intervals_overlap(ea, eb),
+                "trained_a": _trained(a),
+                "trained_b": _trained(b),
+            }
+        )
     return rows
 
 
@@ -241,8 +260,9 @@ def _trained(runs: list[Run]) -> str:
     return f"{sum(bool(r.summary.get('trained')) for r in runs)}/{len(runs)}"
 
 
-def diff(arg_a: str, arg_b: str, include_meta: bool = False, where_a: tuple[str, ...] = (),
-         where_b: tuple[str, ...] = ()) -> dict:
+def diff(
+    arg_a: str, arg_b: str, include_meta: bool = False, where_a: tuple[str, ...] = (), where_b: tuple[str, ...] = ()
+) -> dict:
     """The whole comparison as plain data (what --format json prints)."""
     side_a, side_b = resolve(arg_a, tuple(where_a)), resolve(arg_b, tuple(where_b))
     common_a, varies_a = consensus(side_a.specs)
@@ -300,11 +320,15 @@ def format_text(result: dict) -> str:
     lines += [f"  note: {n}" for n in pooled_notes(result)]
     if result["results"]:
         lines.append("")
-        lines.append(f"results: mean [95% bootstrap CI] over seeds; A = {a} ({result['a']['runs']} runs), "
-                     f"B = {b} ({result['b']['runs']} runs)")
+        lines.append(
+            f"results: mean [95% bootstrap CI] over seeds; A = {a} ({result['a']['runs']} runs), "
+            f"B = {b} ({result['b']['runs']} runs)"
+        )
         rows = [("metric", "A", "B", "B - A", "CIs overlap")]
-        rows += [(r["metric"], _est(r["a"]), _est(r["b"]), _num(r["difference"]), _overlap(r["overlap"]))
-                 for r in result["results"]]
+        rows += [
+            (r["metric"], _est(r["a"]), _est(r["b"]), _num(r["difference"]), _overlap(r["overlap"]))
+            for r in result["results"]
+        ]
         widths = [max(len(row[i]) for row in rows) for i in range(5)]
         for row in rows:
             lines.append("  " + "  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=False)).rstrip())
@@ -319,8 +343,10 @@ def pooled_notes(result: dict) -> list[str]:
     for side in ("a", "b"):
         other = [p for p in result["varies_within"][side] if p != "seed"]
         if other and result[side]["runs"]:
-            notes.append(f"{side.upper()} holds runs that differ in {', '.join(other[:3])}"
-                         f"{' ...' if len(other) > 3 else ''}: its results pool them; compare single jobs instead")
+            notes.append(
+                f"{side.upper()} holds runs that differ in {', '.join(other[:3])}"
+                f"{' ...' if len(other) > 3 else ''}: its results pool them; compare single jobs instead"
+            )
     return notes
 
 
@@ -337,10 +363,18 @@ def format_markdown(result: dict) -> str:
             lines.append(f"\n- varies within {side.upper()}: `{path}` in {{{', '.join(_value(v) for v in values)}}}")
     lines += [f"\n- note: {n}" for n in pooled_notes(result)]
     if result["results"]:
-        lines += ["", "## Results (mean [95% bootstrap CI] over seeds)", "",
-                  "| metric | unit | A | B | B - A | CIs overlap |", "|---|---|---|---|---|---|"]
-        lines += [f"| {r['metric']} | {r['unit']} | {_est(r['a'])} | {_est(r['b'])} | {_num(r['difference'])} | "
-                  f"{_overlap(r['overlap'])} |" for r in result["results"]]
+        lines += [
+            "",
+            "## Results (mean [95% bootstrap CI] over seeds)",
+            "",
+            "| metric | unit | A | B | B - A | CIs overlap |",
+            "|---|---|---|---|---|---|",
+        ]
+        lines += [
+            f"| {r['metric']} | {r['unit']} | {_est(r['a'])} | {_est(r['b'])} | {_num(r['difference'])} | "
+            f"{_overlap(r['overlap'])} |"
+            for r in result["results"]
+        ]
     return "\n".join(lines) + "\n"
 
 

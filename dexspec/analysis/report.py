@@ -86,8 +86,17 @@ def _band_rows(label: str, stacked: np.ndarray, extra: list | None = None) -> li
     rows = []
     for i in range(stacked.shape[1]):
         column = stacked[:, i]
-        rows.append([label, i + 1, float(np.nanmean(column)), float(np.nanmin(column)), float(np.nanmax(column)),
-                     int(np.sum(~np.isnan(column)))] + (extra or []))
+        rows.append(
+            [
+                label,
+                i + 1,
+                float(np.nanmean(column)),
+                float(np.nanmin(column)),
+                float(np.nanmax(column)),
+                int(np.sum(~np.isnan(column))),
+            ]
+            + (extra or [])
+        )
     return rows
 
 
@@ -95,8 +104,18 @@ COLORS: dict[str, str] = {}  # group -> colour, so a group has the same colour i
 
 
 def _color(label: str) -> str:
-    palette = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:gray",
-               "tab:olive", "tab:cyan"]
+    palette = [
+        "tab:blue",
+        "tab:orange",
+        "tab:green",
+        "tab:red",
+        "tab:purple",
+        "tab:brown",
+        "tab:pink",
+        "tab:gray",
+        "tab:olive",
+        "tab:cyan",
+    ]
     return COLORS.setdefault(label, palette[len(COLORS) % len(palette)])
 
 
@@ -110,8 +129,14 @@ def _plot_bands(ax, groups: dict[str, np.ndarray]) -> None:
         short = label if len(label) <= 48 else label[:45] + "..."
         (line,) = ax.plot(x, mean, label=f"{short} (n={stacked.shape[0]})", linewidth=1.8, color=_color(label))
         if stacked.shape[0] > 1:
-            ax.fill_between(x, np.nanmin(stacked, axis=0), np.nanmax(stacked, axis=0), color=line.get_color(),
-                            alpha=0.2, linewidth=0)
+            ax.fill_between(
+                x,
+                np.nanmin(stacked, axis=0),
+                np.nanmax(stacked, axis=0),
+                color=line.get_color(),
+                alpha=0.2,
+                linewidth=0,
+            )
 
 
 def _figure():
@@ -132,8 +157,11 @@ def learning_curves(groups: dict[str, list[Run]], norms: dict, out: Path) -> Pat
         band = _band_rows(g, stacked)
         for row, ret in zip(band, np.nanmean(raw[g], axis=0), strict=False):
             rows.append(row + [float(ret)])
-    _write_csv(out / "learning_curves.csv",
-               ["group", "iteration", "score_mean", "score_min", "score_max", "n_runs", "return_mean"], rows)
+    _write_csv(
+        out / "learning_curves.csv",
+        ["group", "iteration", "score_mean", "score_min", "score_max", "n_runs", "return_mean"],
+        rows,
+    )
     fig, ax = plt.subplots(figsize=(7, 4.5))
     _plot_bands(ax, stacks)
     ax.axhline(0.0, color="grey", linestyle=":", linewidth=1)
@@ -159,8 +187,11 @@ def success_curves(groups: dict[str, list[Run]], out: Path) -> Path:
     rows = []
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), squeeze=False)
     for ax, (column, title) in zip(axes[0], SUCCESS_PANELS, strict=True):
-        stacks = {g: _stack([_series(r, column) * 100.0 for r in runs]) for g, runs in groups.items()
-                  if all(column in r.metrics for r in runs)}
+        stacks = {
+            g: _stack([_series(r, column) * 100.0 for r in runs])
+            for g, runs in groups.items()
+            if all(column in r.metrics for r in runs)
+        }
         rows += [row for g, st in stacks.items() for row in _band_rows(g, st, [column])]
         _plot_bands(ax, stacks)
         ax.set_xlabel("NPG iteration")
@@ -169,9 +200,11 @@ def success_curves(groups: dict[str, list[Run]], out: Path) -> Path:
         ax.set_title(f"{title} ({column})")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-    _write_csv(out / "success.csv",
-               ["group", "iteration", "success_pct_mean", "success_pct_min", "success_pct_max", "n_runs", "source"],
-               rows)
+    _write_csv(
+        out / "success.csv",
+        ["group", "iteration", "success_pct_mean", "success_pct_min", "success_pct_max", "n_runs", "source"],
+        rows,
+    )
     fig.suptitle("Success vs iterations (mean over seeds, band: min-max)")
     fig.tight_layout()
     fig.savefig(out / "success.png", dpi=120)
@@ -188,8 +221,11 @@ def reward_term_curves(groups: dict[str, list[Run]], out: Path) -> Path:
     rows = []
     fig, axes = plt.subplots(1, max(len(terms), 1), figsize=(4.2 * max(len(terms), 1), 4), squeeze=False)
     for ax, term in zip(axes[0], terms, strict=False):
-        stacks = {g: _stack([_series(r, f"reward.{term}") for r in runs]) for g, runs in groups.items()
-                  if all(f"reward.{term}" in r.metrics for r in runs)}
+        stacks = {
+            g: _stack([_series(r, f"reward.{term}") for r in runs])
+            for g, runs in groups.items()
+            if all(f"reward.{term}" in r.metrics for r in runs)
+        }
         for g, stacked in stacks.items():
             rows += [[term] + row for row in _band_rows(g, stacked)]
         _plot_bands(ax, stacks)
@@ -205,8 +241,11 @@ def reward_term_curves(groups: dict[str, list[Run]], out: Path) -> Path:
     return out / "reward_terms.png"
 
 
-TIME_METRICS = (("env_steps_to_trained", "env steps"), ("wall_s_to_trained", "wall s"),
-                ("robot_hours_to_trained", "robot hours"))
+TIME_METRICS = (
+    ("env_steps_to_trained", "env steps"),
+    ("wall_s_to_trained", "wall s"),
+    ("robot_hours_to_trained", "robot hours"),
+)
 
 
 def training_time(groups: dict[str, list[Run]], out: Path) -> list[list]:
@@ -232,8 +271,10 @@ def _fmt(v: float | None, digits: int = 4) -> str:
 
 
 def _time_table(rows: list[list]) -> list[str]:
-    lines = ["| group | trained | env steps to trained | wall s to trained | robot hours to trained | "
-             "final eval success |", "|---|---|---|---|---|---|"]
+    lines = [
+        "| group | trained | env steps to trained | wall s to trained | robot hours to trained | final eval success |",
+        "|---|---|---|---|---|---|",
+    ]
     for row in rows:
         cells = [f"{row[0]}", f"{row[2]}/{row[1]}"]
         for i in range(len(TIME_METRICS)):
@@ -263,21 +304,41 @@ def _build(runs: list[Run], out: Path) -> Path:
     success_curves(groups, out)
     reward_term_curves(groups, out)
     time_rows = training_time(groups, out)
-    lines = ["# dexspec report", "", f"{len(runs)} runs in {len(groups)} groups "
-             "(grouped by the overrides / spec fields that differ, seeds pooled).", ""]
+    lines = [
+        "# dexspec report",
+        "",
+        f"{len(runs)} runs in {len(groups)} groups (grouped by the overrides / spec fields that differ, seeds pooled).",
+        "",
+    ]
     for g, members in groups.items():
         lines.append(f"- **{g}**: " + ", ".join(f"`{r.path}` (seed {r.seed})" for r in members))
-    lines += ["", "## Learning progress", "", "![learning curves](learning_curves.png)", "",
-              "Normalized score: each run's random policy = 0 (summary `random_return`), best return among the "
-              "compared runs with the same reward = 1; mean over seeds, band min-max. Data: `learning_curves.csv`.", "",
-              "## Success rate", "", "![success](success.png)", "",
-              "Left: deterministic evaluation rollouts (the 'trained' criterion); right: the iteration's stochastic "
-              "training episodes. Data: `success.csv` (column `source`).", "",
-              "## Reward terms", "", "![reward terms](reward_terms.png)", "", "Data: `reward_terms.csv`.", "",
-              "## Training time (median (min - max) over seeds)", ""]
+    lines += [
+        "",
+        "## Learning progress",
+        "",
+        "![learning curves](learning_curves.png)",
+        "",
+        "Normalized score: each run's random policy = 0 (summary `random_return`), best return among the "
+        "compared runs with the same reward = 1; mean over seeds, band min-max. Data: `learning_curves.csv`.",
+        "",
+        "## Success rate",
+        "",
+        "![success](success.png)",
+        "",
+        "Left: deterministic evaluation rollouts (the 'trained' criterion); right: the iteration's stochastic "
+        "training episodes. Data: `success.csv` (column `source`).",
+        "",
+        "## Reward terms",
+        "",
+        "![reward terms](reward_terms.png)",
+        "",
+        "Data: `reward_terms.csv`.",
+        "",
+        "## Training time (median (min - max) over seeds)",
+        "",
+    ]
     lines += _time_table(time_rows)
-    lines += ["", "Data: `training_time.csv`. Robot hours = env steps x control period + resets (RUN_FOLDER.md).",
-              ""]
+    lines += ["", "Data: `training_time.csv`. Robot hours = env steps x control period + resets (RUN_FOLDER.md).", ""]
     report = out / "report.md"
     report.write_text("\n".join(lines))
     return report

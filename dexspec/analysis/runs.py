@@ -200,8 +200,7 @@ def group_label(run: Run, varying: list[str], shared: set[str] = frozenset()) ->
     """What distinguishes this run's group: its non-seed overrides not shared by every run, else the varying
     non-seed spec fields."""
     if run.overrides:
-        parts = [o for o in run.overrides
-                 if not _is_seed_override(o) and not _is_hydra_override(o) and o not in shared]
+        parts = [o for o in run.overrides if not _is_seed_override(o) and not _is_hydra_override(o) and o not in shared]
         return " ".join(parts) if parts else "defaults"
     flat = flatten(run.spec)
     parts = [f"{p}={flat.get(p)}" for p in varying if p != "seed"]

@@ -37,8 +37,9 @@ def smoothness(vibration: float) -> float:
     return float(-np.log10(max(vibration, 1e-12)))
 
 
-def random_action_joint_angles(spec, episodes: int = 16, horizon: int = 200, seed: int = 0,
-                               physics_rate: bool = True) -> np.ndarray:
+def random_action_joint_angles(
+    spec, episodes: int = 16, horizon: int = 200, seed: int = 0, physics_rate: bool = True
+) -> np.ndarray:
     """Joint angles of the sim task under uniform random actions (one per control period): (episodes,
     horizon * frame_skip, joints) from the physics-rate trace, or (episodes, horizon, joints) at the control rate."""
     from dexspec.compile.sim_task import SimVectorTask

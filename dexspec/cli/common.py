@@ -20,19 +20,22 @@ def fail(lines: list[str] | str, code: int = 1) -> NoReturn:
 
 def split_spec_args(args: list[str], command: str) -> tuple[str, list[str]]:
     """One spec file, then Hydra overrides (``KEY=VALUE``, ``+KEY=VALUE``, ``~KEY``)."""
+
     def is_path(arg: str) -> bool:  # an existing file is a spec even if its name has a '='
         return Path(arg).is_file() or ("=" not in arg and not arg.startswith("~"))
 
     paths = [a for a in args if is_path(a)]
     overrides = [a for a in args if not is_path(a)]
     if len(paths) != 1:
-        fail(f"error: expected one spec file, got {len(paths)}: {' '.join(paths) or 'none'} "
-             f"(dexspec {command} SPEC [KEY=VALUE...])", 2)
+        fail(
+            f"error: expected one spec file, got {len(paths)}: {' '.join(paths) or 'none'} "
+            f"(dexspec {command} SPEC [KEY=VALUE...])",
+            2,
+        )
     return paths[0], overrides
 
 
-def load_spec_or_exit(path: str | Path, overrides: list[str], require_demos: bool = False,
-                      need_sim: bool = False):
+def load_spec_or_exit(path: str | Path, overrides: list[str], require_demos: bool = False, need_sim: bool = False):
     """The validated Spec, or the process ends with its problems (no traceback)."""
     from dexspec.schema.loader import SpecError, load_spec
 

@@ -11,8 +11,13 @@ from pathlib import Path
 import typer
 
 
-def record_command(spec: Path, n: int = 20, out: Path = Path("demos.mcap"), overrides: list[str] | None = None,
-                   max_steps: int | None = None) -> int:
+def record_command(
+    spec: Path,
+    n: int = 20,
+    out: Path = Path("demos.mcap"),
+    overrides: list[str] | None = None,
+    max_steps: int | None = None,
+) -> int:
     """Record ``n`` kinesthetic demos of ``spec`` on its robot (or ``hardware.port: emulator``) into ``out``."""
     from dexspec.hardware.bus import BusError
     from dexspec.hardware.record import KeyboardOperator, record_demos
@@ -25,15 +30,14 @@ def record_command(spec: Path, n: int = 20, out: Path = Path("demos.mcap"), over
         typer.secho("\n".join(error.errors), err=True, fg=typer.colors.RED)
         raise typer.Exit(1) from None
     if loaded.hardware is None:
-        typer.secho(f"{spec}: demos record needs a 'hardware' section (port, motor_ids)", err=True,
-                    fg=typer.colors.RED)
+        typer.secho(f"{spec}: demos record needs a 'hardware' section (port, motor_ids)", err=True, fg=typer.colors.RED)
         raise typer.Exit(2)
     try:
-        episodes = record_demos(loaded, n, out, operator=KeyboardOperator(),
-                                max_steps=max_steps or 3 * loaded.algorithm.horizon)
+        episodes = record_demos(
+            loaded, n, out, operator=KeyboardOperator(), max_steps=max_steps or 3 * loaded.algorithm.horizon
+        )
     except (BusError, SafetyStop) as error:
-        typer.secho(f"recording stopped: {error} (demos recorded so far are in {out})", err=True,
-                    fg=typer.colors.RED)
+        typer.secho(f"recording stopped: {error} (demos recorded so far are in {out})", err=True, fg=typer.colors.RED)
         raise typer.Exit(1) from None
     typer.echo(f"wrote {len(episodes)} demos to {out}")
     return len(episodes)

@@ -80,8 +80,13 @@ def _fail_on_run_folder(exc: Exception) -> None:
     if isinstance(exc, RunFolderError):
         _fail([str(exc)])
     if isinstance(exc, TaskError):
-        _fail([f"stopped: {exc}", "every finished iteration is kept in the run folder; fix the cause, then resume"
-               " with: dexspec run --resume RUN_DIR"])
+        _fail(
+            [
+                f"stopped: {exc}",
+                "every finished iteration is kept in the run folder; fix the cause, then resume"
+                " with: dexspec run --resume RUN_DIR",
+            ]
+        )
 
 
 def register(app: typer.Typer) -> None:

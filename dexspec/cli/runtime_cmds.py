@@ -7,8 +7,9 @@ from pathlib import Path
 
 import typer
 
-demos_app = typer.Typer(help="Demonstrations for DAPG: generate from scripted controllers, record, inspect.",
-                        no_args_is_help=True)
+demos_app = typer.Typer(
+    help="Demonstrations for DAPG: generate from scripted controllers, record, inspect.", no_args_is_help=True
+)
 
 
 def _fail(message: str, code: int = 1) -> None:
@@ -48,8 +49,10 @@ def generate(
 
 
 @demos_app.command("show")
-def show(file: Path = typer.Argument(..., help="demo .mcap file"),
-         as_json: bool = typer.Option(False, "--json", help="machine-readable output")) -> None:
+def show(
+    file: Path = typer.Argument(..., help="demo .mcap file"),
+    as_json: bool = typer.Option(False, "--json", help="machine-readable output"),
+) -> None:
     """Summarize a demo file: header, episode count, lengths, returns, success.
 
     Example: dexspec demos show specs/demos/valve_20.mcap
@@ -63,9 +66,13 @@ def show(file: Path = typer.Argument(..., help="demo .mcap file"),
     except DemoFileError as error:
         _fail(str(error))
     returns = [float(e.rewards.sum()) for e in episodes if e.rewards is not None]
-    info = {**meta, "episodes": len(episodes), "steps": int(sum(len(e.actions) for e in episodes)),
-            "mean_return": float(np.mean(returns)) if returns else None,
-            "success": int(sum(e.success for e in episodes))}
+    info = {
+        **meta,
+        "episodes": len(episodes),
+        "steps": int(sum(len(e.actions) for e in episodes)),
+        "mean_return": float(np.mean(returns)) if returns else None,
+        "success": int(sum(e.success for e in episodes)),
+    }
     if as_json:
         typer.echo(json.dumps(info, indent=2))
         return
@@ -96,8 +103,7 @@ def record(
 def eval_command(
     run_dir: Path = typer.Argument(..., help="run folder (outputs/...)"),
     rollouts: int = typer.Option(None, "--rollouts", help="rollouts per condition (default: the spec's)"),
-    sweep: list[str] = typer.Option(None, "--sweep",
-                                    help="init_angle=-45deg:45deg:7 or noise=0:0.2:5 (repeatable)"),
+    sweep: list[str] = typer.Option(None, "--sweep", help="init_angle=-45deg:45deg:7 or noise=0:0.2:5 (repeatable)"),
     seed: int = typer.Option(0, help="evaluation seed"),
 ) -> None:
     """Evaluate a trained run; with --sweep, the paper's robustness study (initial angle, uniform noise).

@@ -63,14 +63,20 @@ def bench(
     if as_json:
         typer.echo(json.dumps(result, indent=2))
         return
-    typer.echo(f"{result['spec']}: {envs} envs x {steps} steps, {threads} threads, frame skip {result['frame_skip']}"
-               f" (timestep {result['timestep'] * 1e3:.2f} ms), best of {repeats}")
+    typer.echo(
+        f"{result['spec']}: {envs} envs x {steps} steps, {threads} threads, frame skip {result['frame_skip']}"
+        f" (timestep {result['timestep'] * 1e3:.2f} ms), best of {repeats}"
+    )
     typer.echo(f"  mujoco.rollout baseline   {result['rollout_steps_per_s']:10.0f} control steps/s")
-    typer.echo(f"  batched, random actions   {result['random_steps_per_s']:10.0f} control steps/s"
-               f"   ratio {result['random_ratio']:.2f}")
+    typer.echo(
+        f"  batched, random actions   {result['random_steps_per_s']:10.0f} control steps/s"
+        f"   ratio {result['random_ratio']:.2f}"
+    )
     if "policy_steps_per_s" in result:
-        typer.echo(f"  batched, 64x64 MLP policy {result['policy_steps_per_s']:10.0f} control steps/s"
-                   f"   ratio {result['policy_ratio']:.2f}")
+        typer.echo(
+            f"  batched, 64x64 MLP policy {result['policy_steps_per_s']:10.0f} control steps/s"
+            f"   ratio {result['policy_ratio']:.2f}"
+        )
     typer.echo(f"  reset of all envs         {result['reset_ms']:10.3f} ms")
 
 

@@ -41,8 +41,13 @@ def rollout_baseline(task, steps: int, threads: int = 2, seed: int = 0) -> float
     return n * steps / elapsed
 
 
-def task_throughput(task, steps: int, policy: Callable[[np.ndarray], np.ndarray] | None = None,
-                    seed: int = 0, policy_std: float = float(np.exp(-0.5))) -> float:
+def task_throughput(
+    task,
+    steps: int,
+    policy: Callable[[np.ndarray], np.ndarray] | None = None,
+    seed: int = 0,
+    policy_std: float = float(np.exp(-0.5)),
+) -> float:
     """Control steps/s of ``task.step`` (reset excluded).
 
     Without a policy the actions are uniform random; with one they are sampled as the NPG sampler does,
@@ -69,9 +74,14 @@ def reset_time(task, repeats: int = 20) -> float:
     return (time.perf_counter() - start) / repeats
 
 
-def run(spec, envs: int, steps: int, threads: int = 2,
-        policy_factory: Callable[[int, int], Callable[[np.ndarray], np.ndarray]] | None = None,
-        repeats: int = 3) -> dict:
+def run(
+    spec,
+    envs: int,
+    steps: int,
+    threads: int = 2,
+    policy_factory: Callable[[int, int], Callable[[np.ndarray], np.ndarray]] | None = None,
+    repeats: int = 3,
+) -> dict:
     """All figures for one spec; ``policy_factory(obs_size, act_size)`` builds the in-the-loop policy.
 
     The three paths are measured interleaved ``repeats`` times and each keeps its best run, so that load from

@@ -140,12 +140,18 @@ class SpecTask(composer.Task):
         timestep, self.frame_skip = timing(spec.robot.control_rate, limit)
         self.set_timesteps(control_timestep=timestep * self.frame_skip, physics_timestep=timestep)
         self.info = ModelInfo(
-            root=self._arena.mjcf_model, robot=robot, object=obj, timestep=timestep, frame_skip=self.frame_skip,
+            root=self._arena.mjcf_model,
+            robot=robot,
+            object=obj,
+            timestep=timestep,
+            frame_skip=self.frame_skip,
             joint_names=tuple("robot/" + j for j in robot.joint_names),
             actuator_names=tuple("robot/" + a for a in robot.actuator_names),
             object_joint="object/" + obj.joint,
-            sites={**{r: "robot/" + s for r, s in robot.sites.items()},
-                   **{r: "object/" + s for r, s in obj.sites.items()}},
+            sites={
+                **{r: "robot/" + s for r, s in robot.sites.items()},
+                **{r: "object/" + s for r, s in obj.sites.items()},
+            },
             fingertip_sites=tuple("robot/" + s for s in robot.fingertip_sites),
         )
         self.seed = spec.seed if seed is None else int(seed)
@@ -155,9 +161,12 @@ class SpecTask(composer.Task):
         catalog = {j.name: (j.low, j.high) for j in ROBOTS[spec.robot.type].joints}
         self.ctx = TermContext(
             joint_names=robot.joint_names,
-            joint_range=np.array([catalog.get(j, tuple(r)) for j, r in zip(robot.joint_names, robot.ctrl_range,
-                                                                           strict=True)]),
-            max_velocity=robot.max_velocity, object_angle_range=obj.angle_range, goal=float(spec.goal.angle),
+            joint_range=np.array(
+                [catalog.get(j, tuple(r)) for j, r in zip(robot.joint_names, robot.ctrl_range, strict=True)]
+            ),
+            max_velocity=robot.max_velocity,
+            object_angle_range=obj.angle_range,
+            goal=float(spec.goal.angle),
         )
         self.terms = SpecTerms(spec, self.ctx)
         self.obs_terms = self.terms.observation_terms
@@ -165,8 +174,15 @@ class SpecTask(composer.Task):
         self._roles = self.terms.require_sites(self.info.sites)
         self.action_size = len(robot.joint_names)
         self.obs_noise, self.act_noise = spec.observation.noise, spec.action.noise
-        self.mapper = ActionMapper(spec.action.mode, spec.action.scale, timestep * self.frame_skip,
-                                   robot.ctrl_range, robot.max_velocity, robot.max_torque, 1)
+        self.mapper = ActionMapper(
+            spec.action.mode,
+            spec.action.scale,
+            timestep * self.frame_skip,
+            robot.ctrl_range,
+            robot.max_velocity,
+            robot.max_torque,
+            1,
+        )
         self._rng = np.random.default_rng(self.seed)
         self._last_action = np.zeros((1, self.action_size))
         self._initial = np.zeros(1)
@@ -178,8 +194,9 @@ class SpecTask(composer.Task):
         for name in self.obs_terms:
             term = OBSERVATION_TERMS[name]
             # Evaluated once a control step (after after_step), never on the substeps in between.
-            obs = observable.Generic(lambda physics, fn=term.fn: fn(self.state(physics))[0],
-                                     update_interval=self.frame_skip)
+            obs = observable.Generic(
+                lambda physics, fn=term.fn: fn(self.state(physics))[0], update_interval=self.frame_skip
+            )
             span = np.asarray(term.span(self.ctx), dtype=float)
             obs.corruptor = lambda value, random_state, span=span: self._corrupt(value, span)
             obs.enabled = True
@@ -203,8 +220,9 @@ class SpecTask(composer.Task):
         self.dof_idx = np.array([m.jnt_dofadr[m.joint(j).id] for j in self.info.joint_names], dtype=int)
         self.obj_qpos = int(m.jnt_qposadr[m.joint(self.info.object_joint).id])
         self.site_ids = {r: m.site(self.info.sites[r]).id for r in self._roles}
-        configure_actuators(m, self.act_ids, self.spec.action.mode, parts.ctrl_range, parts.kp, parts.kd,
-                            parts.max_torque)
+        configure_actuators(
+            m, self.act_ids, self.spec.action.mode, parts.ctrl_range, parts.kp, parts.kd, parts.max_torque
+        )
         self.randomizer = Randomizer(self.spec, m, _OneModel(m), self.act_ids, self.spec.action.mode in PD_MODES)
         self._default_qpos = m.qpos0.copy()
         self._default_qpos[self.qpos_idx] = parts.default_qpos
@@ -322,8 +340,12 @@ def build_env(spec, seed: int | None = None, time_limit: float | None = None) ->
         # Half a step short of the horizon, so float time lands the last step exactly on the horizon.
         time_limit = (spec.algorithm.horizon - 0.5) * period
     env = composer.Environment(
-        task, time_limit=time_limit, random_state=np.random.RandomState(task.seed),
-        recompile_mjcf_every_episode=False, strip_singleton_obs_buffer_dim=True, legacy_step=False,
+        task,
+        time_limit=time_limit,
+        random_state=np.random.RandomState(task.seed),
+        recompile_mjcf_every_episode=False,
+        strip_singleton_obs_buffer_dim=True,
+        legacy_step=False,
     )
     return env
 

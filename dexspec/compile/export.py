@@ -38,7 +38,11 @@ def task_info(spec, task=None) -> dict:
         "timestep_s": float(task.info.timestep),
         "frame_skip": int(task.frame_skip),
         "horizon": int(spec.algorithm.horizon),
-        "nq": int(m.nq), "nv": int(m.nv), "nu": int(m.nu), "nbody": int(m.nbody), "ngeom": int(m.ngeom),
+        "nq": int(m.nq),
+        "nv": int(m.nv),
+        "nu": int(m.nu),
+        "nbody": int(m.nbody),
+        "ngeom": int(m.ngeom),
         "reward_terms": list(task.reward_term_names),
     }
 

@@ -96,13 +96,20 @@ def _arena(model_name: str) -> mjcf.RootElement:
     root.visual.__getattr__("global").offwidth = 1280
     root.visual.__getattr__("global").offheight = 720
     root.asset.add(
-        "texture", name="grid", type="2d", builtin="checker", rgb1=(0.2, 0.3, 0.4), rgb2=(0.1, 0.2, 0.3),
-        width=256, height=256,
+        "texture",
+        name="grid",
+        type="2d",
+        builtin="checker",
+        rgb1=(0.2, 0.3, 0.4),
+        rgb2=(0.1, 0.2, 0.3),
+        width=256,
+        height=256,
     )
     root.asset.add("material", name="grid", texture="grid", texrepeat=(8, 8), reflectance=0.1)
     root.worldbody.add("light", name="top", pos=(0, 0, 1.5), dir=(0, 0, -1), directional=False)
-    root.worldbody.add("geom", name="floor", type="plane", size=(1, 1, 0.05), material="grid", condim=3,
-                       friction=(1.0, 0.005, 0.0001))
+    root.worldbody.add(
+        "geom", name="floor", type="plane", size=(1, 1, 0.05), material="grid", condim=3, friction=(1.0, 0.005, 0.0001)
+    )
     root.worldbody.add("camera", name="front", pos=(0.0, -0.55, 0.45), xyaxes=(1, 0, 0, 0, 0.6, 0.8))
     return root
 

@@ -48,8 +48,14 @@ def _writer(out_path: Path, width: int, height: int, fps: float):
     except ImportError as err:  # pragma: no cover - depends on the installation
         raise RenderError("no video encoder: pip install imageio-ffmpeg (bundles ffmpeg)") from err
     writer = imageio_ffmpeg.write_frames(
-        str(out_path), (width, height), fps=fps, codec="libx264", pix_fmt_out="yuv420p", macro_block_size=16,
-        output_params=["-crf", "23"], ffmpeg_log_level="error",
+        str(out_path),
+        (width, height),
+        fps=fps,
+        codec="libx264",
+        pix_fmt_out="yuv420p",
+        macro_block_size=16,
+        output_params=["-crf", "23"],
+        ffmpeg_log_level="error",
     )
     writer.send(None)  # start the generator (spawns ffmpeg)
     return writer
@@ -75,8 +81,16 @@ def default_camera(model) -> str:
     return "object/overview" if "object/overview" in names else "front"
 
 
-def render_episode(spec, act_fn: ActFn, out_path: str | Path, steps: int | None = None, seed: int | None = None,
-                   width: int = 640, height: int = 480, camera: str | None = None) -> RenderResult:
+def render_episode(
+    spec,
+    act_fn: ActFn,
+    out_path: str | Path,
+    steps: int | None = None,
+    seed: int | None = None,
+    width: int = 640,
+    height: int = 480,
+    camera: str | None = None,
+) -> RenderResult:
     """Run ``act_fn`` for ``steps`` control steps (default: one horizon) and write the video to ``out_path``.
 
     ``camera``: a camera of the model; by default the object's ``overview`` camera if it has one, else ``front``.

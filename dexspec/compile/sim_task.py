@@ -52,8 +52,15 @@ class SimVectorTask:
         self.obj_qpos = int(joint_qpos_index(m, (self.info.object_joint,))[0])
         self.mode = spec.action.mode
         configure_actuators(m, self.act_ids, self.mode, parts.ctrl_range, parts.kp, parts.kd, parts.max_torque)
-        self.mapper = ActionMapper(self.mode, spec.action.scale, self.control_period, parts.ctrl_range,
-                                   parts.max_velocity, parts.max_torque, num_envs)
+        self.mapper = ActionMapper(
+            self.mode,
+            spec.action.scale,
+            self.control_period,
+            parts.ctrl_range,
+            parts.max_velocity,
+            parts.max_torque,
+            num_envs,
+        )
         self.batch = mujoco.batch.Batch(m, num_envs, num_threads)
         self._qpos, self._qvel, self._ctrl = self.batch.bind("qpos"), self.batch.bind("qvel"), self.batch.bind("ctrl")
         self._time = self.batch.bind("time")
@@ -133,8 +140,11 @@ class SimVectorTask:
             reward=terms.sum(axis=1),
             reward_terms=terms,
             success_signal=self.terms.signal(state),
-            info={"object_angle": state.object_angle.copy(), "object_opening": state.object_angle - self._initial,
-                  **info},
+            info={
+                "object_angle": state.object_angle.copy(),
+                "object_opening": state.object_angle - self._initial,
+                **info,
+            },
         )
 
     def episode_success(self, success_signals: np.ndarray) -> np.ndarray:

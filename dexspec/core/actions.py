@@ -21,8 +21,15 @@ TORQUE_RISE_TIME = 0.25  # s: a unit torque-rate action reaches the force limit 
 PD_MODES = ("position", "velocity", "acceleration")
 
 
-def configure_actuators(model, act_ids: np.ndarray, mode: str, ctrl_range: np.ndarray, kp: np.ndarray,
-                        kd: np.ndarray, max_torque: np.ndarray) -> None:
+def configure_actuators(
+    model,
+    act_ids: np.ndarray,
+    mode: str,
+    ctrl_range: np.ndarray,
+    kp: np.ndarray,
+    kd: np.ndarray,
+    max_torque: np.ndarray,
+) -> None:
     """Write the mode's actuator gains and control ranges into the compiled model."""
     model.actuator_gainprm[act_ids, :] = 0.0
     model.actuator_biasprm[act_ids, :] = 0.0
@@ -44,8 +51,16 @@ def configure_actuators(model, act_ids: np.ndarray, mode: str, ctrl_range: np.nd
 class ActionMapper:
     """Holds the integrator state of derivative modes; ``__call__`` maps (N, n) actions to (N, n) controls."""
 
-    def __init__(self, mode: str, scale: float, period: float, ctrl_range: np.ndarray, max_velocity: np.ndarray,
-                 max_torque: np.ndarray, num_envs: int):
+    def __init__(
+        self,
+        mode: str,
+        scale: float,
+        period: float,
+        ctrl_range: np.ndarray,
+        max_velocity: np.ndarray,
+        max_torque: np.ndarray,
+        num_envs: int,
+    ):
         self.mode, self.scale, self.dt = mode, scale, period
         self.low, self.high = ctrl_range[:, 0], ctrl_range[:, 1]
         self.max_velocity, self.max_torque = max_velocity, max_torque

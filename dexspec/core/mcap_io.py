@@ -65,8 +65,13 @@ class JsonMcapWriter:
 
     def write(self, topic: str, message: dict[str, Any], log_time_ns: int | None = None) -> None:
         now = time.time_ns() if log_time_ns is None else log_time_ns
-        self._writer.add_message(self._channels[topic], log_time=now, publish_time=now, sequence=self._sequence,
-                                 data=json.dumps(message, separators=(",", ":")).encode())
+        self._writer.add_message(
+            self._channels[topic],
+            log_time=now,
+            publish_time=now,
+            sequence=self._sequence,
+            data=json.dumps(message, separators=(",", ":")).encode(),
+        )
         self._sequence += 1
 
     def flush(self) -> None:

@@ -35,25 +35,54 @@ def write_demos(path: Path, spec: Spec, episodes: list[DemoEpisode], source: str
         raise DemoFileError("no demo episodes to write")
     obs_dim, act_dim = episodes[0].observations.shape[1], episodes[0].actions.shape[1]
     path.parent.mkdir(parents=True, exist_ok=True)
-    writer = JsonMcapWriter(path, {"/demo/meta": META_SCHEMA, "/demo/step": STEP_SCHEMA,
-                                   "/demo/summary": SUMMARY_SCHEMA})
-    writer.write("/demo/meta", {
-        "spec_name": spec.name, "robot": spec.robot.type, "object": spec.object.type,
-        "observation_size": int(obs_dim), "action_size": int(act_dim), "n_demos": len(episodes),
-        "control_rate": spec.robot.control_rate, "observation_terms": spec.observation.names, "source": source,
-    }, log_time_ns=0)
+    writer = JsonMcapWriter(
+        path, {"/demo/meta": META_SCHEMA, "/demo/step": STEP_SCHEMA, "/demo/summary": SUMMARY_SCHEMA}
+    )
+    writer.write(
+        "/demo/meta",
+        {
+            "spec_name": spec.name,
+            "robot": spec.robot.type,
+            "object": spec.object.type,
+            "observation_size": int(obs_dim),
+            "action_size": int(act_dim),
+            "n_demos": len(episodes),
+            "control_rate": spec.robot.control_rate,
+            "observation_terms": spec.observation.names,
+            "source": source,
+        },
+        log_time_ns=0,
+    )
     for e, ep in enumerate(episodes):
         base = (e + 1) * 10**9
         for t in range(len(ep.actions)):
-            writer.write("/demo/step", {
-                "episode": e, "kind": "demo", "iteration": 0, "t": t,
-                "observation": ep.observations[t].tolist(), "action": ep.actions[t].tolist(),
-                "reward": float(ep.rewards[t]) if ep.rewards is not None else 0.0, "reward_terms": {},
-            }, log_time_ns=base + t)
-        writer.write("/demo/summary", {
-            "episode": e, "kind": "demo", "iteration": 0, "length": len(ep.actions), "success": bool(ep.success),
-            "return": float(ep.rewards.sum()) if ep.rewards is not None else 0.0, **ep.info,
-        }, log_time_ns=base + len(ep.actions))
+            writer.write(
+                "/demo/step",
+                {
+                    "episode": e,
+                    "kind": "demo",
+                    "iteration": 0,
+                    "t": t,
+                    "observation": ep.observations[t].tolist(),
+                    "action": ep.actions[t].tolist(),
+                    "reward": float(ep.rewards[t]) if ep.rewards is not None else 0.0,
+                    "reward_terms": {},
+                },
+                log_time_ns=base + t,
+            )
+        writer.write(
+            "/demo/summary",
+            {
+                "episode": e,
+                "kind": "demo",
+                "iteration": 0,
+                "length": len(ep.actions),
+                "success": bool(ep.success),
+                "return": float(ep.rewards.sum()) if ep.rewards is not None else 0.0,
+                **ep.info,
+            },
+            log_time_ns=base + len(ep.actions),
+        )
     writer.close()
 
 
@@ -79,12 +108,17 @@ def read_demos(path: Path) -> tuple[dict[str, Any], list[DemoEpisode]]:
     for e in sorted(steps):
         rows = sorted(steps[e], key=lambda m: m["t"])
         summary = summaries.get(e, {})
-        episodes.append(DemoEpisode(
-            observations=np.array([r["observation"] for r in rows], dtype=np.float64),
-            actions=np.array([r["action"] for r in rows], dtype=np.float64),
-            rewards=np.array([r.get("reward", 0.0) for r in rows], dtype=np.float64),
-            success=bool(summary.get("success", True)),
-            info={k: v for k, v in summary.items() if k not in ("episode", "kind", "iteration", "length", "success",
-                                                                 "return")},
-        ))
+        episodes.append(
+            DemoEpisode(
+                observations=np.array([r["observation"] for r in rows], dtype=np.float64),
+                actions=np.array([r["action"] for r in rows], dtype=np.float64),
+                rewards=np.array([r.get("reward", 0.0) for r in rows], dtype=np.float64),
+                success=bool(summary.get("success", True)),
+                info={
+                    k: v
+                    for k, v in summary.items()
+                    if k not in ("episode", "kind", "iteration", "length", "success", "return")
+                },
+            )
+        )
     return meta, episodes

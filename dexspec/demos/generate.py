@@ -17,8 +17,9 @@ from dexspec.demos.scripted import make_scripted_controller
 from dexspec.schema import Spec
 
 
-def generate_demos(spec: Spec, n: int, seed: int = 0, execution_noise: float = 0.1,
-                   max_attempts_factor: int = 4) -> list[DemoEpisode]:
+def generate_demos(
+    spec: Spec, n: int, seed: int = 0, execution_noise: float = 0.1, max_attempts_factor: int = 4
+) -> list[DemoEpisode]:
     """Roll the task's scripted controller from the spec's initial states; keep the first ``n`` successes.
 
     The executed action is the controller's plus Gaussian noise (std ``execution_noise``), and the recorded label is
@@ -48,8 +49,11 @@ def generate_demos(spec: Spec, n: int, seed: int = 0, execution_noise: float = 0
                 obs, rew_buf[t], sig_buf[t] = step.observation, step.reward, step.success_signal
             success = task.episode_success(sig_buf)
             for i in np.flatnonzero(success):
-                kept.append(DemoEpisode(obs_buf[:, i].copy(), act_buf[:, i].copy(), rew_buf[:, i].copy(), True,
-                                        {"attempt": attempt}))
+                kept.append(
+                    DemoEpisode(
+                        obs_buf[:, i].copy(), act_buf[:, i].copy(), rew_buf[:, i].copy(), True, {"attempt": attempt}
+                    )
+                )
             if len(kept) >= n:
                 return kept[:n]
     finally:

@@ -20,8 +20,7 @@ import numpy as np
 from dexspec.compile.robots import dclaw
 from dexspec.compile.sim_task import observation_term_names
 
-_SIZES = {"object_angle": 1, "object_angle_sincos": 2, "goal_distance": 1, "arm_position": 3,
-          "handle_position": 3}
+_SIZES = {"object_angle": 1, "object_angle_sincos": 2, "goal_distance": 1, "arm_position": 3, "handle_position": 3}
 
 
 def observation_slices(spec, n_joints: int) -> dict[str, slice]:
@@ -217,8 +216,9 @@ class BoxPush(_PositionController):
         done = np.abs(error) < self.DONE
         ty, tz = np.where(done, y, ty), np.where(done, self.CLEAR_HEIGHT, tz)
         y0, z0, x0 = sign * ty, tz, np.full(n, self.X0)
-        az = np.stack([np.arctan2(y0, x0), np.full(n, dclaw.finger_azimuth(1)),
-                       np.full(n, dclaw.finger_azimuth(2))], axis=1)
+        az = np.stack(
+            [np.arctan2(y0, x0), np.full(n, dclaw.finger_azimuth(1)), np.full(n, dclaw.finger_azimuth(2))], axis=1
+        )
         radius = np.stack([np.hypot(x0, y0), np.full(n, 0.1), np.full(n, 0.1)], axis=1)
         height = np.stack([z0, np.full(n, 0.13), np.full(n, 0.13)], axis=1)
         return self.normalize(dclaw.inverse_kinematics(az, radius, height))

@@ -57,9 +57,7 @@ def calibration_of(spec: object) -> Calibration:
     offset = np.zeros(n) if cal.offset is None else np.asarray(cal.offset, dtype=float)
     for name, arr in (("scale", scale), ("offset", offset)):
         if arr.shape != (n,):
-            raise ValueError(
-                f"hardware.calibration.{name}: expected {n} values (one per motor id), got {arr.size}"
-            )
+            raise ValueError(f"hardware.calibration.{name}: expected {n} values (one per motor id), got {arr.size}")
     if np.any(scale == 0):
         raise ValueError("hardware.calibration.scale: a scale of 0 maps every tick to the same angle")
     return Calibration(scale, offset)

@@ -251,8 +251,12 @@ class Emulator:
                 s.put(T.HARDWARE_ERROR_STATUS, bits)
             if bits & s.get(T.SHUTDOWN):
                 s.put(T.TORQUE_ENABLE, 0)
-            if sid in f.reboot_ids and sid not in self._rebooted and s.torque and (
-                    self._goals_received.get(sid, 0) >= f.reboot_after_goals):
+            if (
+                sid in f.reboot_ids
+                and sid not in self._rebooted
+                and s.torque
+                and (self._goals_received.get(sid, 0) >= f.reboot_after_goals)
+            ):
                 self._rebooted.add(sid)
                 self._reboot(s)
 
@@ -400,10 +404,12 @@ class Emulator:
             return P.ERR_ACCESS
         value = P.from_bytes(data, f.signed)
         if f is T.GOAL_POSITION:
-            ok = s.get(T.OPERATING_MODE) == 4 or s.get(T.MIN_POSITION_LIMIT) <= value <= s.get(
-                T.MAX_POSITION_LIMIT)
-            rad = self.calib.to_radians(self.ids.index(s.id), value) if s.id in self.ids else (
-                self.calib.object_to_radians(value))
+            ok = s.get(T.OPERATING_MODE) == 4 or s.get(T.MIN_POSITION_LIMIT) <= value <= s.get(T.MAX_POSITION_LIMIT)
+            rad = (
+                self.calib.to_radians(self.ids.index(s.id), value)
+                if s.id in self.ids
+                else (self.calib.object_to_radians(value))
+            )
             self.goal_log.append(GoalRecord(time.monotonic() - self._t0, s.id, value, rad, ok))
             self._goals_received[s.id] = self._goals_received.get(s.id, 0) + 1
             if not ok:

@@ -28,7 +28,6 @@ class Faults:
     reboot_after_goals: int = 30  # ... once they have received this many goal positions (mid-episode, not in reset)
     position_bias: dict[int, float] = field(default_factory=dict)  # id -> rad added to what the encoder reads
 
-
     @classmethod
     def from_query(cls, query: str) -> Faults:
         """Faults from a port URL's query, e.g. ``emulator://first_order?missing=21&drop=0.1&bias=11:3.0``.

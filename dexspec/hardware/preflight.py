@@ -85,8 +85,10 @@ def _check(spec: object, bus: object, limits: object) -> list[str]:
             problems.append(f"{what} does not answer ping at {hw.baud} baud on {bus.port_name}")
             continue
         if model != expected:
-            problems.append(f"{what} reports model number {model} ({names.get(model, 'unknown')}), expected "
-                            f"{expected} ({names.get(expected, 'hardware.model_number')})")
+            problems.append(
+                f"{what} reports model number {model} ({names.get(model, 'unknown')}), expected "
+                f"{expected} ({names.get(expected, 'hardware.model_number')})"
+            )
         ticks = _retry(lambda i=dxl_id: bus.read(i, P.XTable.PRESENT_POSITION))
         if ticks is None:
             problems.append(f"{what} does not answer a read of Present Position")
@@ -94,8 +96,10 @@ def _check(spec: object, bus: object, limits: object) -> list[str]:
             q = bus.calib.to_radians(k, ticks)
             lo, hi = limits.low[k], limits.high[k]
             if not lo - RANGE_SLACK <= q <= hi + RANGE_SLACK:
-                problems.append(f"{what} reads {q:.3f} rad, outside its limits [{lo:.3f}, {hi:.3f}] rad; move it "
-                                "into range by hand (torque is off) or check hardware.calibration")
+                problems.append(
+                    f"{what} reads {q:.3f} rad, outside its limits [{lo:.3f}, {hi:.3f}] rad; move it "
+                    "into range by hand (torque is off) or check hardware.calibration"
+                )
         bits = _retry(lambda i=dxl_id: bus.read(i, P.XTable.HARDWARE_ERROR_STATUS))
         if bits:
             problems.append(f"{what} reports a hardware error: {P.describe_hardware_error(bits)} (reboot it)")

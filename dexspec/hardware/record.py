@@ -42,13 +42,17 @@ class KeyboardOperator:
         threading.Thread(target=lambda: [self._lines.put(line) for line in stream], daemon=True).start()
 
     def wait_start(self, index: int, total: int) -> bool:
-        print(f"demo {index + 1}/{total}: press Enter to reset the robot and record (q + Enter to quit).",
-              file=self._out, flush=True)
+        print(
+            f"demo {index + 1}/{total}: press Enter to reset the robot and record (q + Enter to quit).",
+            file=self._out,
+            flush=True,
+        )
         line = self._lines.get()
         if line.strip().lower().startswith("q"):
             return False
-        print("resetting; once the fingers go limp, move them. Press Enter to stop recording.", file=self._out,
-              flush=True)
+        print(
+            "resetting; once the fingers go limp, move them. Press Enter to stop recording.", file=self._out, flush=True
+        )
         return True
 
     def should_stop(self, index: int, step: int) -> bool:
@@ -114,20 +118,43 @@ def record_episode(task: object, index: int, operator: Operator, max_steps: int)
     prev = np.vstack([np.zeros((1, actions.shape[1])), actions[:-1]])
     obs, rewards, signals = [], np.zeros(T), np.zeros(T)
     for t in range(T):
-        state = BatchState(qpos=q[t][None], qvel=v[t][None], object_angle=ang[t : t + 1], object_initial=ang[:1],
-                           goal=task.ctx.goal, last_action=prev[t][None])
+        state = BatchState(
+            qpos=q[t][None],
+            qvel=v[t][None],
+            object_angle=ang[t : t + 1],
+            object_initial=ang[:1],
+            goal=task.ctx.goal,
+            last_action=prev[t][None],
+        )
         obs.append(task._observe(state)[0])
-        after = BatchState(qpos=q[t + 1][None], qvel=v[t + 1][None], object_angle=ang[t + 1 : t + 2],
-                           object_initial=ang[:1], goal=task.ctx.goal, last_action=actions[t][None])
+        after = BatchState(
+            qpos=q[t + 1][None],
+            qvel=v[t + 1][None],
+            object_angle=ang[t + 1 : t + 2],
+            object_initial=ang[:1],
+            goal=task.ctx.goal,
+            last_action=actions[t][None],
+        )
         rewards[t] = task.terms.rewards(after, actions[t][None]).sum()
         signals[t] = task.terms.signal(after)[0]
     success = bool(task.episode_success(signals[:, None])[0])
-    return DemoEpisode(np.array(obs), actions, rewards, success,
-                       info={"object_angle_start": float(ang[0]), "object_angle_end": float(ang[-1])})
+    return DemoEpisode(
+        np.array(obs),
+        actions,
+        rewards,
+        success,
+        info={"object_angle_start": float(ang[0]), "object_angle_end": float(ang[-1])},
+    )
 
 
-def record_demos(spec: object, n: int, out: str | Path, operator: Operator | None = None, task: object = None,
-                 max_steps: int | None = None) -> list:
+def record_demos(
+    spec: object,
+    n: int,
+    out: str | Path,
+    operator: Operator | None = None,
+    task: object = None,
+    max_steps: int | None = None,
+) -> list:
     """Record up to ``n`` demos into ``out`` (MCAP); returns the episodes. Torque is off when it returns."""
     from dexspec.demos.format import write_demos
     from dexspec.hardware.task import HardwareTask

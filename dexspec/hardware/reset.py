@@ -50,15 +50,17 @@ def errors_until_ok(bus: DynamixelBus, safety: SafetyLayer, max_tries: int = 100
         if len(errors) == len(bus.all_ids):
             return errors
         if safety.watchdog.tripped:
-            raise SafetyStop(f"watchdog: servos stopped answering for more than {safety.limits.watchdog_s:.3f} s;"
-                             " torque is off")
+            raise SafetyStop(
+                f"watchdog: servos stopped answering for more than {safety.limits.watchdog_s:.3f} s; torque is off"
+            )
         bus.drain()
     raise SafetyStop("servos do not answer a read of Hardware Error Status")
 
 
 class Resetter:
-    def __init__(self, spec: object, bus: DynamixelBus, safety: SafetyLayer, start_pose: np.ndarray,
-                 wait: Callable[[], None]):
+    def __init__(
+        self, spec: object, bus: DynamixelBus, safety: SafetyLayer, start_pose: np.ndarray, wait: Callable[[], None]
+    ):
         self.spec = spec
         self.bus = bus
         self.safety = safety

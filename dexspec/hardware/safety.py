@@ -179,7 +179,8 @@ class SafetyLayer:
             # an angle the joint cannot physically have means a slipped horn, a bad encoder or a wrong calibration:
             # the model of the robot is wrong, so nothing commanded from it can be trusted
             outside = (reading.positions < self.limits.physical_low - READING_SLACK) | (
-                reading.positions > self.limits.physical_high + READING_SLACK)
+                reading.positions > self.limits.physical_high + READING_SLACK
+            )
             problems += [
                 f"servo {self.bus.ids[i]}: reads {reading.positions[i]:.3f} rad, outside the joint's physical range "
                 f"[{self.limits.physical_low[i]:.3f}, {self.limits.physical_high[i]:.3f}] (check calibration/horn)"

@@ -46,8 +46,14 @@ def start_port(spec: object) -> tuple[str, float | None, object | None]:
     from dexspec.hardware.faults import parse_emulator_url
 
     plant, faults, lockstep = parse_emulator_url(port)
-    emu = Emulator(spec, plant=plant, faults=faults, seed=spec.seed, q0=start_pose(spec),
-                   lockstep_dt=1.0 / spec.robot.control_rate if lockstep else None)
+    emu = Emulator(
+        spec,
+        plant=plant,
+        faults=faults,
+        seed=spec.seed,
+        q0=start_pose(spec),
+        lockstep_dt=1.0 / spec.robot.control_rate if lockstep else None,
+    )
     return emu.start(), EMULATOR_LATENCY_MS, emu
 
 
@@ -65,11 +71,15 @@ def check_supported(spec: object) -> None:
     if spec.hardware is None:
         raise BusError("backend: hardware needs a 'hardware' section (port, baud, motor_ids, ...)")
     if spec.action.mode not in HARDWARE_ACTION_MODES:
-        raise BusError(f"action.mode '{spec.action.mode}' is not supported on hardware "
-                       f"(expected one of: {', '.join(HARDWARE_ACTION_MODES)})")
+        raise BusError(
+            f"action.mode '{spec.action.mode}' is not supported on hardware "
+            f"(expected one of: {', '.join(HARDWARE_ACTION_MODES)})"
+        )
     if len(spec.hardware.motor_ids) != len(robot.joints):
-        raise BusError(f"hardware.motor_ids: {len(robot.joints)} ids expected (one per joint, order "
-                       f"{', '.join(robot.joint_names)}), got {len(spec.hardware.motor_ids)}")
+        raise BusError(
+            f"hardware.motor_ids: {len(robot.joints)} ids expected (one per joint, order "
+            f"{', '.join(robot.joint_names)}), got {len(spec.hardware.motor_ids)}"
+        )
 
 
 class HardwareTask:
@@ -97,8 +107,9 @@ class HardwareTask:
         self.safety.start()
         lim = self.safety.limits
         ctrl = np.stack([np.maximum(parts.ctrl_range[:, 0], lim.low), np.minimum(parts.ctrl_range[:, 1], lim.high)], 1)
-        self.mapper = ActionMapper(spec.action.mode, spec.action.scale, self.control_period, ctrl,
-                                   parts.max_velocity, np.zeros(len(ctrl)), 1)
+        self.mapper = ActionMapper(
+            spec.action.mode, spec.action.scale, self.control_period, ctrl, parts.max_velocity, np.zeros(len(ctrl)), 1
+        )
         self.ctx = TermContext(
             joint_names=parts.joint_names,
             joint_range=np.stack([lim.low, lim.high], axis=1),
@@ -109,8 +120,10 @@ class HardwareTask:
         self.terms = SpecTerms(spec, self.ctx)
         self.obs_terms = self.terms.observation_terms
         if self.terms.site_roles:
-            raise BusError(f"spec '{spec.name}': terms need positions ({', '.join(self.terms.site_roles)}) that the "
-                           "D'Claw bus cannot measure")
+            raise BusError(
+                f"spec '{spec.name}': terms need positions ({', '.join(self.terms.site_roles)}) that the "
+                "D'Claw bus cannot measure"
+            )
         self.reward_term_names = self.terms.reward_names
         self.observation_names = self.terms.observation_names
         self.observation_size = self.terms.observation_size
@@ -195,8 +208,9 @@ class HardwareTask:
         off = [i for i in self.bus.ids if not self.bus.torque_flags.get(i, True)]
         for dxl_id in off:
             k = self.bus.ids.index(dxl_id)
-            self.safety.last_command[k] = np.clip(reading.positions[k], self.safety.limits.low[k],
-                                                  self.safety.limits.high[k])
+            self.safety.last_command[k] = np.clip(
+                reading.positions[k], self.safety.limits.low[k], self.safety.limits.high[k]
+            )
             self.bus.write_goals(self.safety.last_command)
             if self.bus.set_torque([dxl_id], True):
                 self.safety.emergency_stop(f"servo {dxl_id} rebooted and refuses torque; torque is off")

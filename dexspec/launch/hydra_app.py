@@ -39,8 +39,9 @@ def parse_overrides(overrides: Sequence[str]) -> list[Any]:
             parsed.extend(parser.parse_overrides([text]))
         except OverrideParseException as exc:
             detail = str(exc).strip().splitlines()[-1] if str(exc).strip() else "syntax error"
-            errors.append(Problem(f"cannot parse it ({detail}); expected KEY=VALUE, +KEY=VALUE or GROUP=OPTION",
-                                  override=text))
+            errors.append(
+                Problem(f"cannot parse it ({detail}); expected KEY=VALUE, +KEY=VALUE or GROUP=OPTION", override=text)
+            )
     if errors:
         raise SpecError(errors)
     return parsed
@@ -68,8 +69,12 @@ def expand_jobs(overrides: Sequence[str], multirun: bool) -> list[list[str]]:
         return [[o.input_line for o in spec_overrides]]
     bad = [o for o in sweeps if not o.is_discrete_sweep()]
     if bad:
-        raise SpecError([Problem("only comma-separated sweeps (a,b,c) are supported by the basic sweeper",
-                                 override=o.input_line) for o in bad])
+        raise SpecError(
+            [
+                Problem("only comma-separated sweeps (a,b,c) are supported by the basic sweeper", override=o.input_line)
+                for o in bad
+            ]
+        )
     (batch,) = BasicSweeper.split_arguments(spec_overrides, None)
     return [list(job) for job in batch]
 

@@ -62,14 +62,24 @@ class EpisodeLog:
         T = ro.reward.shape[0]
         for t in range(T):
             message = {
-                "episode": e, "kind": kind, "iteration": iteration, "t": t,
-                "observation": ro.obs[t, i].tolist(), "action": np.clip(ro.act[t, i], -1, 1).tolist(),
+                "episode": e,
+                "kind": kind,
+                "iteration": iteration,
+                "t": t,
+                "observation": ro.obs[t, i].tolist(),
+                "action": np.clip(ro.act[t, i], -1, 1).tolist(),
                 "reward": float(ro.reward[t, i]),
                 "reward_terms": {k: float(ro.reward_terms[t, i, j]) for j, k in enumerate(self.reward_keys)},
             }
             self._writer.write("/episode/step", message, log_time_ns=_log_time(message))
-        summary = {"episode": e, "kind": kind, "iteration": iteration, "return": float(ro.reward[:, i].sum()),
-                   "success": bool(ro.success[i]), "length": T}
+        summary = {
+            "episode": e,
+            "kind": kind,
+            "iteration": iteration,
+            "return": float(ro.reward[:, i].sum()),
+            "success": bool(ro.success[i]),
+            "length": T,
+        }
         self._writer.write("/episode/summary", summary, log_time_ns=_log_time(summary) + T)
 
     def flush(self) -> None:

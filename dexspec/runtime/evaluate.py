@@ -61,14 +61,16 @@ def load_run(run_dir: Path) -> tuple[Spec, GaussianMLPPolicy]:
     obs_dim = weights["mean_net.0.weight"].shape[1]
     act_dim = weights["log_std"].shape[0]
     alg = spec.algorithm
-    policy = GaussianMLPPolicy(obs_dim, act_dim, alg.policy.hidden_sizes, alg.policy.init_log_std,
-                               alg.policy.min_log_std).to(torch.float64)
+    policy = GaussianMLPPolicy(
+        obs_dim, act_dim, alg.policy.hidden_sizes, alg.policy.init_log_std, alg.policy.min_log_std
+    ).to(torch.float64)
     policy.load_state_dict(weights)
     return spec, policy
 
 
-def evaluate_run(run_dir: Path, make_task: TaskFactory, rollouts: int | None, sweeps: list[Sweep],
-                 seed: int = 0) -> list[dict]:
+def evaluate_run(
+    run_dir: Path, make_task: TaskFactory, rollouts: int | None, sweeps: list[Sweep], seed: int = 0
+) -> list[dict]:
     """Rows of (sweep, value, success_rate, return_mean); written to RUN_DIR/eval/ as CSV and JSON."""
     spec, policy = load_run(run_dir)
     n = rollouts or spec.evaluation.rollouts
@@ -81,24 +83,45 @@ def evaluate_run(run_dir: Path, make_task: TaskFactory, rollouts: int | None, sw
             for value in values:
                 init_angle = value if name == "init_angle" else None
                 noise = value if name == "noise" else 0.0
-                task.set_noise(observation=noise if name == "noise" else spec.observation.noise,
-                               action=noise if name == "noise" else spec.action.noise)
-                ro = collect(task, policy, n, spec.algorithm.horizon, seed=seed * 1_000_003 + len(rows),
-                             deterministic=True, generator=torch.Generator().manual_seed(seed),
-                             init_angle=init_angle)
-                rows.append({"sweep": name, "value": value, "rollouts": n,
-                             "success_rate": float(ro.success.mean()), "return_mean": float(ro.returns.mean())})
+                task.set_noise(
+                    observation=noise if name == "noise" else spec.observation.noise,
+                    action=noise if name == "noise" else spec.action.noise,
+                )
+                ro = collect(
+                    task,
+                    policy,
+                    n,
+                    spec.algorithm.horizon,
+                    seed=seed * 1_000_003 + len(rows),
+                    deterministic=True,
+                    generator=torch.Generator().manual_seed(seed),
+                    init_angle=init_angle,
+                )
+                rows.append(
+                    {
+                        "sweep": name,
+                        "value": value,
+                        "rollouts": n,
+                        "success_rate": float(ro.success.mean()),
+                        "return_mean": float(ro.returns.mean()),
+                    }
+                )
     finally:
         task.close()
     out = run_dir / "eval"
     out.mkdir(exist_ok=True)
     lines = ["sweep,value,rollouts,success_rate,return_mean"]
-    lines += [f"{r['sweep']},{r['value']:.6g},{r['rollouts']},{r['success_rate']:.4f},{r['return_mean']:.6g}"
-              for r in rows]
+    lines += [
+        f"{r['sweep']},{r['value']:.6g},{r['rollouts']},{r['success_rate']:.4f},{r['return_mean']:.6g}" for r in rows
+    ]
     atomic_write_text(out / "robustness.csv", "\n".join(lines) + "\n")
-    summary = {name: {"values": [r["value"] for r in rows if r["sweep"] == name],
-                      "success_rate": [r["success_rate"] for r in rows if r["sweep"] == name]}
-               for name in dict.fromkeys(r["sweep"] for r in rows)}
+    summary = {
+        name: {
+            "values": [r["value"] for r in rows if r["sweep"] == name],
+            "success_rate": [r["success_rate"] for r in rows if r["sweep"] == name],
+        }
+        for name in dict.fromkeys(r["sweep"] for r in rows)
+    }
     atomic_write_text(out / "robustness.json", json.dumps(summary, indent=2) + "\n")
     return rows
 

@@ -78,8 +78,9 @@ def flat_grad(scalar: torch.Tensor, params: list[torch.nn.Parameter], **kwargs) 
     return torch.cat([g.reshape(-1) for g in grads])
 
 
-def fisher_vector_product(policy: GaussianMLPPolicy, obs: torch.Tensor, damping: float
-                          ) -> Callable[[torch.Tensor], torch.Tensor]:
+def fisher_vector_product(
+    policy: GaussianMLPPolicy, obs: torch.Tensor, damping: float
+) -> Callable[[torch.Tensor], torch.Tensor]:
     """v -> (F + damping I) v, with F the Hessian of the mean KL at the current parameters (eq. 2)."""
     params = list(policy.parameters())
     with torch.no_grad():
@@ -93,8 +94,9 @@ def fisher_vector_product(policy: GaussianMLPPolicy, obs: torch.Tensor, damping:
     return fvp
 
 
-def conjugate_gradient(matvec: Callable[[torch.Tensor], torch.Tensor], b: torch.Tensor, iters: int,
-                       tol: float = 1e-10) -> torch.Tensor:
+def conjugate_gradient(
+    matvec: Callable[[torch.Tensor], torch.Tensor], b: torch.Tensor, iters: int, tol: float = 1e-10
+) -> torch.Tensor:
     """Approximately solve A x = b for symmetric positive definite A, using only products A v."""
     x = torch.zeros_like(b)
     r = b.clone()
@@ -122,8 +124,15 @@ def dapg_weight(iteration: int, max_advantage: float, lambda0: float, lambda1: f
 # ---------------------------------------------------------------- one update
 
 
-def npg_update(policy: GaussianMLPPolicy, batch: Batch, step_size: float, cg_iters: int, cg_damping: float,
-               demos: Demos | None = None, demo_weight: float = 0.0) -> UpdateStats:
+def npg_update(
+    policy: GaussianMLPPolicy,
+    batch: Batch,
+    step_size: float,
+    cg_iters: int,
+    cg_damping: float,
+    demos: Demos | None = None,
+    demo_weight: float = 0.0,
+) -> UpdateStats:
     """One TNPG (or DAPG, when demos are given) step on the policy's parameters, in place."""
     params = list(policy.parameters())
     with torch.no_grad():
@@ -158,15 +167,23 @@ def npg_update(policy: GaussianMLPPolicy, batch: Batch, step_size: float, cg_ite
         vector_to_parameters(theta + alpha * direction, params)
         after = float(surrogate())
         kl = float(policy.kl_from(batch.obs, old_mean, old_log_std))
-    return UpdateStats(step_size=alpha, kl=kl, surrogate_gain=after - before,
-                       demo_weight=demo_weight if demos is not None else None)
+    return UpdateStats(
+        step_size=alpha, kl=kl, surrogate_gain=after - before, demo_weight=demo_weight if demos is not None else None
+    )
 
 
 # ---------------------------------------------------------------- behaviour cloning
 
 
-def behaviour_clone(policy: GaussianMLPPolicy, demos: Demos, epochs: int, lr: float, batch_size: int,
-                    generator: torch.Generator, log_std_from: str = "residual") -> float:
+def behaviour_clone(
+    policy: GaussianMLPPolicy,
+    demos: Demos,
+    epochs: int,
+    lr: float,
+    batch_size: int,
+    generator: torch.Generator,
+    log_std_from: str = "residual",
+) -> float:
     """Fit the policy mean to the demo actions (MSE), then set the log std from the residual spread.
 
     Maximum likelihood with a learned std would collapse the std onto near-deterministic scripted demos and kill
@@ -180,7 +197,7 @@ def behaviour_clone(policy: GaussianMLPPolicy, demos: Demos, epochs: int, lr: fl
     for _ in range(epochs):
         order = torch.randperm(n, generator=generator)
         for start in range(0, n, batch_size):
-            idx = order[start:start + batch_size]
+            idx = order[start : start + batch_size]
             loss = ((policy.mean_net(demos.obs[idx]) - demos.act[idx]) ** 2).mean()
             optimizer.zero_grad()
             loss.backward()

@@ -28,8 +28,9 @@ def mlp(sizes: list[int], activation: type[nn.Module] = nn.Tanh) -> nn.Sequentia
 class GaussianMLPPolicy(nn.Module):
     """pi(a|s) = N(mu_theta(s), diag(exp(log_std))^2)."""
 
-    def __init__(self, obs_dim: int, act_dim: int, hidden_sizes: list[int], init_log_std: float,
-                 min_log_std: float = -3.0):
+    def __init__(
+        self, obs_dim: int, act_dim: int, hidden_sizes: list[int], init_log_std: float, min_log_std: float = -3.0
+    ):
         super().__init__()
         self.mean_net = mlp([obs_dim, *hidden_sizes, act_dim])
         # Small last layer: the initial policy acts around the middle of the joint ranges.
@@ -84,8 +85,15 @@ class ValueBaseline(nn.Module):
     def forward(self, obs: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
         return self.net(self.features(obs, t)).squeeze(-1)
 
-    def fit(self, obs: torch.Tensor, t: torch.Tensor, returns: torch.Tensor, epochs: int, batch_size: int,
-            generator: torch.Generator) -> float:
+    def fit(
+        self,
+        obs: torch.Tensor,
+        t: torch.Tensor,
+        returns: torch.Tensor,
+        epochs: int,
+        batch_size: int,
+        generator: torch.Generator,
+    ) -> float:
         """A few epochs of minibatch Adam on squared error; returns the final mean squared error."""
         n = obs.shape[0]
         feats = self.features(obs, t)
@@ -96,7 +104,7 @@ class ValueBaseline(nn.Module):
         for _ in range(epochs):
             order = torch.randperm(n, generator=generator)
             for start in range(0, n, batch_size):
-                idx = order[start:start + batch_size]
+                idx = order[start : start + batch_size]
                 loss = ((self.net(feats[idx]).squeeze(-1) - target[idx]) ** 2).mean()
                 self.optimizer.zero_grad()
                 loss.backward()

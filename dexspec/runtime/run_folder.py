@@ -20,8 +20,22 @@ import yaml
 from dexspec.schema import Spec
 
 METRIC_COLUMNS = [
-    "iteration", "env_steps", "wall_s", "robot_s", "return_mean", "return_std", "return_min", "return_max",
-    "success_rate", "eval_success", "eval_return", "policy_std", "kl", "step_size", "value_loss", "demo_weight",
+    "iteration",
+    "env_steps",
+    "wall_s",
+    "robot_s",
+    "return_mean",
+    "return_std",
+    "return_min",
+    "return_max",
+    "success_rate",
+    "eval_success",
+    "eval_return",
+    "policy_std",
+    "kl",
+    "step_size",
+    "value_loss",
+    "demo_weight",
 ]
 
 

@@ -33,9 +33,17 @@ class Rollouts:
         return self.reward.sum(axis=0)
 
 
-def collect(task: VectorTask, policy: GaussianMLPPolicy | None, n_traj: int, horizon: int, seed: int,
-            deterministic: bool, generator: torch.Generator | None, init_angle: float | None = None,
-            rng: np.random.Generator | None = None) -> Rollouts:
+def collect(
+    task: VectorTask,
+    policy: GaussianMLPPolicy | None,
+    n_traj: int,
+    horizon: int,
+    seed: int,
+    deterministic: bool,
+    generator: torch.Generator | None,
+    init_angle: float | None = None,
+    rng: np.random.Generator | None = None,
+) -> Rollouts:
     """Run ``n_traj`` episodes of ``horizon`` steps. ``policy=None`` samples uniform random actions from ``rng``."""
     rounds = -(-n_traj // task.num_envs)
     parts: list[Rollouts] = []
@@ -58,15 +66,21 @@ def collect(task: VectorTask, policy: GaussianMLPPolicy | None, n_traj: int, hor
             step = task.step(np.clip(action, -1.0, 1.0))
             obs = step.observation
             rew_buf[t], terms_buf[t], sig_buf[t] = step.reward, step.reward_terms, step.success_signal
-        parts.append(Rollouts(obs_buf, act_buf, rew_buf, terms_buf, sig_buf, task.episode_success(sig_buf),
-                              horizon * N, 1))
+        parts.append(
+            Rollouts(obs_buf, act_buf, rew_buf, terms_buf, sig_buf, task.episode_success(sig_buf), horizon * N, 1)
+        )
     keep = n_traj
 
     def cat(name: str, axis: int) -> np.ndarray:
         return np.concatenate([getattr(p, name) for p in parts], axis=axis).take(range(keep), axis=axis)
 
     return Rollouts(
-        obs=cat("obs", 1), act=cat("act", 1), reward=cat("reward", 1), reward_terms=cat("reward_terms", 1),
-        success_signal=cat("success_signal", 1), success=cat("success", 0),
-        env_steps=horizon * keep, resets=keep,
+        obs=cat("obs", 1),
+        act=cat("act", 1),
+        reward=cat("reward", 1),
+        reward_terms=cat("reward_terms", 1),
+        success_signal=cat("success_signal", 1),
+        success=cat("success", 0),
+        env_steps=horizon * keep,
+        resets=keep,
     )

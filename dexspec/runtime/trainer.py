@@ -60,8 +60,15 @@ def train(spec: Spec, run_dir: Path, make_task: TaskFactory, resume: bool = Fals
             made.close()
 
 
-def _run(spec: Spec, folder: RunFolder, state: dict[str, Any] | None, spec_sha: str, train_task: VectorTask,
-         eval_task: VectorTask, quiet: bool) -> dict:
+def _run(
+    spec: Spec,
+    folder: RunFolder,
+    state: dict[str, Any] | None,
+    spec_sha: str,
+    train_task: VectorTask,
+    eval_task: VectorTask,
+    quiet: bool,
+) -> dict:
     """The training loop proper, on tasks the caller owns (and closes, whatever happens here)."""
     run_dir = folder.root
     alg = spec.algorithm
@@ -69,8 +76,9 @@ def _run(spec: Spec, folder: RunFolder, state: dict[str, Any] | None, spec_sha: 
     obs_dim, act_dim = train_task.observation_size, train_task.action_size
     torch.manual_seed(spec.seed)  # network initialization
     generator = torch.Generator().manual_seed(spec.seed)  # everything sampled during training
-    policy = GaussianMLPPolicy(obs_dim, act_dim, alg.policy.hidden_sizes, alg.policy.init_log_std,
-                               alg.policy.min_log_std).to(DTYPE)
+    policy = GaussianMLPPolicy(
+        obs_dim, act_dim, alg.policy.hidden_sizes, alg.policy.init_log_std, alg.policy.min_log_std
+    ).to(DTYPE)
     baseline = ValueBaseline(obs_dim, alg.value.hidden_sizes, alg.horizon, alg.value.lr).to(DTYPE)
     demos = _load_demos(spec, obs_dim, act_dim) if alg.name in ("dapg", "bc") else None
 
@@ -78,14 +86,35 @@ def _run(spec: Spec, folder: RunFolder, state: dict[str, Any] | None, spec_sha: 
     rows: list[dict[str, Any]] = []
     if state is None:
         setup_start = time.perf_counter()  # the random baseline and behaviour cloning count towards wall time
-        counters = {"iteration": 0, "env_steps": 0, "wall_s": 0.0, "robot_s": 0.0, "trained_at": None,
-                    "best_return": -math.inf}
-        random_ro = collect(train_task, None, min(n_traj, 50), alg.horizon, seed=spec.seed * 100_003 + 999_999,
-                            deterministic=False, generator=None, rng=np.random.default_rng(spec.seed))
+        counters = {
+            "iteration": 0,
+            "env_steps": 0,
+            "wall_s": 0.0,
+            "robot_s": 0.0,
+            "trained_at": None,
+            "best_return": -math.inf,
+        }
+        random_ro = collect(
+            train_task,
+            None,
+            min(n_traj, 50),
+            alg.horizon,
+            seed=spec.seed * 100_003 + 999_999,
+            deterministic=False,
+            generator=None,
+            rng=np.random.default_rng(spec.seed),
+        )
         counters["random_return"] = float(random_ro.returns.mean())
         if demos is not None and alg.dapg.bc_epochs > 0:
-            bc_mse = npg.behaviour_clone(policy, demos, alg.dapg.bc_epochs, alg.dapg.bc_lr,
-                                         alg.dapg.bc_batch_size, generator, alg.dapg.bc_log_std)
+            bc_mse = npg.behaviour_clone(
+                policy,
+                demos,
+                alg.dapg.bc_epochs,
+                alg.dapg.bc_lr,
+                alg.dapg.bc_batch_size,
+                generator,
+                alg.dapg.bc_log_std,
+            )
             folder.log_line(f"behaviour cloning: {alg.dapg.bc_epochs} epochs, action mse {bc_mse:.4g}")
         episodes.start_fresh()
         counters["wall_s"] = time.perf_counter() - setup_start
@@ -112,34 +141,62 @@ def _run(spec: Spec, folder: RunFolder, state: dict[str, Any] | None, spec_sha: 
                     row = {"iteration": k}
                     counters["iteration"] = k
                 else:
-                    ro = collect(train_task, policy, n_traj, alg.horizon, seed=spec.seed * 100_003 + k,
-                                 deterministic=False, generator=generator)
+                    ro = collect(
+                        train_task,
+                        policy,
+                        n_traj,
+                        alg.horizon,
+                        seed=spec.seed * 100_003 + k,
+                        deterministic=False,
+                        generator=generator,
+                    )
                     row = _npg_iteration(spec, policy, baseline, ro, demos, k, generator)
                     counters["env_steps"] += ro.env_steps
-                    counters["robot_s"] += ro.env_steps * train_task.control_period + \
-                        ro.resets * train_task.reset_duration
+                    counters["robot_s"] += (
+                        ro.env_steps * train_task.control_period + ro.resets * train_task.reset_duration
+                    )
                     episodes.write_training(k, ro, spec.logging.train_episodes_per_iter)
                     counters["iteration"] = k
                 if k % spec.evaluation.every == 0 or alg.name == "bc":
-                    ev = collect(eval_task, policy, spec.evaluation.rollouts, alg.horizon,
-                                 seed=spec.seed * 100_003 + 500_000 + k,
-                                 deterministic=spec.evaluation.deterministic, generator=generator)
-                    counters["robot_s"] += ev.env_steps * eval_task.control_period + \
-                        ev.resets * eval_task.reset_duration
+                    ev = collect(
+                        eval_task,
+                        policy,
+                        spec.evaluation.rollouts,
+                        alg.horizon,
+                        seed=spec.seed * 100_003 + 500_000 + k,
+                        deterministic=spec.evaluation.deterministic,
+                        generator=generator,
+                    )
+                    counters["robot_s"] += (
+                        ev.env_steps * eval_task.control_period + ev.resets * eval_task.reset_duration
+                    )
                     row["eval_success"] = float(ev.success.mean())
                     row["eval_return"] = float(ev.returns.mean())
                     episodes.write_eval(k, ev)
                     if ev.success.all() and counters["trained_at"] is None:
-                        counters["trained_at"] = {"iteration": k, "env_steps": counters["env_steps"],
-                                                  "wall_s": counters["wall_s"] + time.perf_counter() - start,
-                                                  "robot_s": counters["robot_s"]}
+                        counters["trained_at"] = {
+                            "iteration": k,
+                            "env_steps": counters["env_steps"],
+                            "wall_s": counters["wall_s"] + time.perf_counter() - start,
+                            "robot_s": counters["robot_s"],
+                        }
                 counters["wall_s"] += time.perf_counter() - start
                 row.update(env_steps=counters["env_steps"], wall_s=counters["wall_s"], robot_s=counters["robot_s"])
                 if row.get("return_mean") is not None:
                     counters["best_return"] = max(counters["best_return"], row["return_mean"])
                 rows.append(row)
-                _persist(folder, episodes, spec, policy, baseline, generator, counters, rows, spec_sha,
-                         k % spec.logging.checkpoint_every == 0)
+                _persist(
+                    folder,
+                    episodes,
+                    spec,
+                    policy,
+                    baseline,
+                    generator,
+                    counters,
+                    rows,
+                    spec_sha,
+                    k % spec.logging.checkpoint_every == 0,
+                )
                 progress.update(row)
                 folder.log_line(_log_line(row))
                 if stop_requested():
@@ -155,8 +212,15 @@ def _run(spec: Spec, folder: RunFolder, state: dict[str, Any] | None, spec_sha: 
         episodes.close()
 
 
-def _npg_iteration(spec: Spec, policy: GaussianMLPPolicy, baseline: ValueBaseline, ro: Rollouts,
-                   demos: npg.Demos | None, k: int, generator: torch.Generator) -> dict[str, Any]:
+def _npg_iteration(
+    spec: Spec,
+    policy: GaussianMLPPolicy,
+    baseline: ValueBaseline,
+    ro: Rollouts,
+    demos: npg.Demos | None,
+    k: int,
+    generator: torch.Generator,
+) -> dict[str, Any]:
     alg = spec.algorithm
     T, M = ro.reward.shape
     obs = torch.from_numpy(ro.obs.reshape(T * M, -1))
@@ -169,15 +233,23 @@ def _npg_iteration(spec: Spec, policy: GaussianMLPPolicy, baseline: ValueBaselin
     weight = 0.0
     if alg.name == "dapg" and demos is not None:
         weight = npg.dapg_weight(k - 1, float(adv.max()), alg.dapg.lambda0, alg.dapg.lambda1, alg.dapg.weight)
-    stats = npg.npg_update(policy, batch, alg.step_size, alg.cg_iters, alg.cg_damping,
-                           demos if alg.name == "dapg" else None, weight)
+    stats = npg.npg_update(
+        policy, batch, alg.step_size, alg.cg_iters, alg.cg_damping, demos if alg.name == "dapg" else None, weight
+    )
     value_loss = baseline.fit(obs, t_index, returns.reshape(-1), alg.value.epochs, alg.value.batch_size, generator)
     episode_returns = ro.returns
     row: dict[str, Any] = {
-        "iteration": k, "return_mean": float(episode_returns.mean()), "return_std": float(episode_returns.std()),
-        "return_min": float(episode_returns.min()), "return_max": float(episode_returns.max()),
-        "success_rate": float(ro.success.mean()), "policy_std": float(policy.clamped_log_std().detach().exp().mean()),
-        "kl": stats.kl, "step_size": stats.step_size, "value_loss": value_loss, "demo_weight": stats.demo_weight,
+        "iteration": k,
+        "return_mean": float(episode_returns.mean()),
+        "return_std": float(episode_returns.std()),
+        "return_min": float(episode_returns.min()),
+        "return_max": float(episode_returns.max()),
+        "success_rate": float(ro.success.mean()),
+        "policy_std": float(policy.clamped_log_std().detach().exp().mean()),
+        "kl": stats.kl,
+        "step_size": stats.step_size,
+        "value_loss": value_loss,
+        "demo_weight": stats.demo_weight,
     }
     for j, key in enumerate(spec.reward):
         row[f"reward.{key}"] = float(ro.reward_terms[:, :, j].sum(axis=0).mean())
@@ -192,31 +264,50 @@ def _load_demos(spec: Spec, obs_dim: int, act_dim: int) -> npg.Demos:
         raise RunFolderError(f"{spec.name}: algorithm {spec.algorithm.name} needs algorithm.dapg.demos")
     meta, eps = read_demos(Path(path))
     if meta["observation_size"] != obs_dim or meta["action_size"] != act_dim:
-        raise RunFolderError(f"{path}: demos have observation/action sizes {meta['observation_size']}/"
-                             f"{meta['action_size']}, the spec needs {obs_dim}/{act_dim}")
+        raise RunFolderError(
+            f"{path}: demos have observation/action sizes {meta['observation_size']}/"
+            f"{meta['action_size']}, the spec needs {obs_dim}/{act_dim}"
+        )
     obs = np.concatenate([e.observations for e in eps])
     act = np.concatenate([e.actions for e in eps])
     return npg.Demos(torch.from_numpy(obs).to(DTYPE), torch.from_numpy(act).to(DTYPE))
 
 
-def _persist(folder: RunFolder, episodes: EpisodeLog, spec: Spec, policy: GaussianMLPPolicy,
-             baseline: ValueBaseline, generator: torch.Generator, counters: dict[str, Any],
-             rows: list[dict[str, Any]], spec_sha: str, checkpoint: bool) -> None:
+def _persist(
+    folder: RunFolder,
+    episodes: EpisodeLog,
+    spec: Spec,
+    policy: GaussianMLPPolicy,
+    baseline: ValueBaseline,
+    generator: torch.Generator,
+    counters: dict[str, Any],
+    rows: list[dict[str, Any]],
+    spec_sha: str,
+    checkpoint: bool,
+) -> None:
     """Order matters for crash safety: episodes and metrics first, then the checkpoint that commits them."""
     episodes.flush()
     folder.write_metrics(rows)
     if checkpoint:
-        folder.save_checkpoint({
-            "iteration": counters["iteration"], "counters": counters, "rows": rows, "spec_sha256": spec_sha,
-            "policy": policy.state_dict(), "baseline": baseline.state_dict(),
-            "baseline_optimizer": baseline.optimizer.state_dict(), "generator": generator.get_state(),
-            "dexspec_version": __version__,
-        })
+        folder.save_checkpoint(
+            {
+                "iteration": counters["iteration"],
+                "counters": counters,
+                "rows": rows,
+                "spec_sha256": spec_sha,
+                "policy": policy.state_dict(),
+                "baseline": baseline.state_dict(),
+                "baseline_optimizer": baseline.optimizer.state_dict(),
+                "generator": generator.get_state(),
+                "dexspec_version": __version__,
+            }
+        )
     folder.write_summary(_summary(spec, counters, rows, spec_sha, finished=False))
 
 
-def _summary(spec: Spec, counters: dict[str, Any], rows: list[dict[str, Any]], spec_sha: str,
-             finished: bool) -> dict[str, Any]:
+def _summary(
+    spec: Spec, counters: dict[str, Any], rows: list[dict[str, Any]], spec_sha: str, finished: bool
+) -> dict[str, Any]:
     trained = counters.get("trained_at")
     evals = [r["eval_success"] for r in rows if r.get("eval_success") is not None]
     returns = [r["return_mean"] for r in rows if r.get("return_mean") is not None]
@@ -230,9 +321,16 @@ def _summary(spec: Spec, counters: dict[str, Any], rows: list[dict[str, Any]], s
         "final_return": returns[-1] if returns else None,
         "best_return": max(returns) if returns else None,
         "random_return": counters.get("random_return"),
-        "iterations": counters["iteration"], "env_steps": counters["env_steps"], "wall_s": counters["wall_s"],
-        "robot_hours": counters["robot_s"] / 3600, "spec_name": spec.name, "algorithm": spec.algorithm.name,
-        "seed": spec.seed, "spec_sha256": spec_sha, "dexspec_version": __version__, "finished": finished,
+        "iterations": counters["iteration"],
+        "env_steps": counters["env_steps"],
+        "wall_s": counters["wall_s"],
+        "robot_hours": counters["robot_s"] / 3600,
+        "spec_name": spec.name,
+        "algorithm": spec.algorithm.name,
+        "seed": spec.seed,
+        "spec_sha256": spec_sha,
+        "dexspec_version": __version__,
+        "finished": finished,
         "reward_terms": list(spec.reward),
     }
 

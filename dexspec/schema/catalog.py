@@ -137,6 +137,7 @@ def term_size(term: str, robot: str) -> int:
         return action_size(robot)
     return int(size)
 
+
 # ---------------------------------------------------------------- hardware bus
 
 DYNAMIXEL_BAUDS = (9600, 57600, 115200, 1_000_000, 2_000_000, 3_000_000, 4_000_000, 4_500_000)

@@ -137,8 +137,9 @@ def _compose_problems(exc: Exception, path: Path, parsed: list[Any]) -> list[Pro
         r"Could not (?:find|load) '([^']+)'", text
     )
     if missing:
-        parent, target = (missing.group(1), missing.group(2)) if missing.lastindex == 2 else (path.stem,
-                                                                                             missing.group(1))
+        parent, target = (
+            (missing.group(1), missing.group(2)) if missing.lastindex == 2 else (path.stem, missing.group(1))
+        )
         group, _, option = target.rpartition("/")
         options = _group_options(config_dir, group) if group else sorted(p.stem for p in config_dir.glob("*.yaml"))
         what = f"no option '{option}' in config group '{group}'" if group else f"no spec named '{option}'"
@@ -158,8 +159,10 @@ def _compose_problems(exc: Exception, path: Path, parsed: list[Any]) -> list[Pro
                 msg = f"'{key}' is already set; drop the '+' to change it"
             elif (config_dir / key).is_dir():
                 options = ", ".join(_group_options(config_dir, key))
-                msg = (f"config group '{key}' is not in this spec's defaults list; add it with +{key}={value} "
-                       f"(options: {options})")
+                msg = (
+                    f"config group '{key}' is not in this spec's defaults list; add it with +{key}={value} "
+                    f"(options: {options})"
+                )
             elif _known_path(tuple(key_parts(key))):
                 msg = f"this spec does not set '{key}' yet; add it with a leading '+': +{key}={value}"
             else:
@@ -169,9 +172,15 @@ def _compose_problems(exc: Exception, path: Path, parsed: list[Any]) -> list[Pro
     in_file = re.search(r"In '([^']+)'", text)
     file = config_dir / f"{in_file.group(1)}.yaml" if in_file else path
     if "defaults" in text.lower() or isinstance(exc, ValueError | TypeError):
-        return [_defaults_problem(file if file.is_file() else path, "", "\0",
-                                  f"cannot compose the spec: {first}; expected a list of spec names, "
-                                  "{group: option} entries and _self_")]
+        return [
+            _defaults_problem(
+                file if file.is_file() else path,
+                "",
+                "\0",
+                f"cannot compose the spec: {first}; expected a list of spec names, "
+                "{group: option} entries and _self_",
+            )
+        ]
     return [Problem(f"cannot compose the spec: {first}", file=display_name(path), line=1, col=1)]
 
 
@@ -190,8 +199,9 @@ def _defaults_problem(file: Path, group: str, option: str, message: str) -> Prob
                 if _entry_matches(item, group, option):
                     m = item.start_mark
                     return Problem(message, path=f"defaults[{i}]", file=name, line=m.line + 1, col=m.column + 1)
-            return Problem(message, path="defaults", file=name, line=key.start_mark.line + 1,
-                           col=key.start_mark.column + 1)
+            return Problem(
+                message, path="defaults", file=name, line=key.start_mark.line + 1, col=key.start_mark.column + 1
+            )
     return Problem(message, path="defaults", file=name, line=1, col=1)
 
 

@@ -45,9 +45,7 @@ def _unit_hints(node: Any) -> None:
             _unit_hints(value)
 
 
-_UNIT_HINTS = {
-    s["anyOf"][1]["pattern"]: s["description"] for s in (_ANGLE_SCHEMA, _DURATION_SCHEMA, _FREQUENCY_SCHEMA)
-}
+_UNIT_HINTS = {s["anyOf"][1]["pattern"]: s["description"] for s in (_ANGLE_SCHEMA, _DURATION_SCHEMA, _FREQUENCY_SCHEMA)}
 
 
 def spec_json_schema(editor: bool = False, section: str | None = None) -> dict[str, Any]:

@@ -65,20 +65,32 @@ def check_spec(path: str | Path, overrides: Sequence[str] = (), *, require_demos
     path = Path(path)
     name = display_name(path)
     if path.is_dir():
-        return CheckResult(None, [Problem("is a folder; expected a spec file (.yaml)", file=name, line=0, col=0,
-                                          severity="usage")])
+        return CheckResult(
+            None, [Problem("is a folder; expected a spec file (.yaml)", file=name, line=0, col=0, severity="usage")]
+        )
     if not path.is_file():
         return CheckResult(None, [Problem("no such spec file", file=name, line=0, col=0, severity="usage")])
     if path.suffix != ".yaml":
-        return CheckResult(None, [Problem("spec files must end in .yaml (Hydra config names)", file=name,
-                                          line=1, col=1, severity="usage")])
+        return CheckResult(
+            None,
+            [Problem("spec files must end in .yaml (Hydra config names)", file=name, line=1, col=1, severity="usage")],
+        )
     path = path.resolve()
     group_of = _group_file_of(path)
     if group_of:
-        return CheckResult(None, [Problem(
-            f"this is an option of the config group '{path.parent.name}', not a spec; check it through a spec that "
-            f"uses the group: dexspec validate {display_name(group_of)} {path.parent.name}={path.stem}",
-            file=name, line=0, col=0)])
+        return CheckResult(
+            None,
+            [
+                Problem(
+                    f"this is an option of the config group '{path.parent.name}', not a spec; check it through a "
+                    f"spec that uses the group: "
+                    f"dexspec validate {display_name(group_of)} {path.parent.name}={path.stem}",
+                    file=name,
+                    line=0,
+                    col=0,
+                )
+            ],
+        )
     problems = _syntax_problems(path, overrides)
     if problems:
         return CheckResult(None, problems)
@@ -207,7 +219,6 @@ def _validation_problems(exc: ValidationError, data: dict, sources: SourceMap) -
         seen.add((problem.path, problem.where))
         out.append(problem)
     return out
-
 
 
 def _in_file_order(problems: list[Problem]) -> list[Problem]:

@@ -84,8 +84,12 @@ def _parse_file(path: Path) -> tuple[yaml.Node | None, list[Problem]]:
         _duplicates(node, (), name, problems)
         if not isinstance(node, yaml.MappingNode):
             problems.append(
-                Problem("the file must be a mapping of fields (key: value)", file=name,
-                        line=node.start_mark.line + 1, col=node.start_mark.column + 1)
+                Problem(
+                    "the file must be a mapping of fields (key: value)",
+                    file=name,
+                    line=node.start_mark.line + 1,
+                    col=node.start_mark.column + 1,
+                )
             )
     return node, problems
 
@@ -99,8 +103,13 @@ def _duplicates(node: yaml.Node, at: Path_, name: str, problems: list[Problem]) 
             k = str(key.value)
             if k in seen:
                 problems.append(
-                    Problem(f"duplicate key '{k}' (first set on line {seen[k]})", path=dotted(at + (k,)),
-                            file=name, line=key.start_mark.line + 1, col=key.start_mark.column + 1)
+                    Problem(
+                        f"duplicate key '{k}' (first set on line {seen[k]})",
+                        path=dotted(at + (k,)),
+                        file=name,
+                        line=key.start_mark.line + 1,
+                        col=key.start_mark.column + 1,
+                    )
                 )
             seen.setdefault(k, key.start_mark.line + 1)
             _duplicates(value, at + (k,), name, problems)
@@ -123,7 +132,10 @@ def node_sources(node: yaml.Node, file: str, prefix: Path_ = ()) -> list[tuple[P
 
     def walk(n: yaml.Node, at: Path_, key: yaml.Node | None) -> None:
         src = Source(
-            _kind(n), file, n.start_mark.line + 1, n.start_mark.column + 1,
+            _kind(n),
+            file,
+            n.start_mark.line + 1,
+            n.start_mark.column + 1,
             key.start_mark.line + 1 if key is not None else None,
             key.start_mark.column + 1 if key is not None else None,
         )
@@ -180,8 +192,9 @@ class SourceMap:
         shown = cur if (src is not None and src.kind == "scalar") else cur + tuple(loc[matched:])
         return src, shown, complete
 
-    def problem(self, loc: Sequence[str | int], message: str, *, at_key: bool = False,
-                severity: str = "error") -> Problem:
+    def problem(
+        self, loc: Sequence[str | int], message: str, *, at_key: bool = False, severity: str = "error"
+    ) -> Problem:
         """A `Problem` for ``loc`` placed at the value (or, with ``at_key`` or a missing value, at its key)."""
         from dexspec.schema.errors import dotted
 

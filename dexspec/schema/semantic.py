@@ -50,15 +50,19 @@ def _observations(spec: Spec) -> Iterator[Issue]:
         seen.add(name)
         info = catalog.OBSERVATION_TERMS[name]
         if obj not in info.objects:
-            yield Issue(("observation", "terms", i),
-                        f"observation term '{name}' exists only for object {_names(info.objects)}, not '{obj}'")
+            yield Issue(
+                ("observation", "terms", i),
+                f"observation term '{name}' exists only for object {_names(info.objects)}, not '{obj}'",
+            )
 
 
 def _needs(what: str, name: str, info: catalog.TermInfo, spec: Spec) -> str | None:
     observed = observed_terms(spec)
     if info.needs_any and not any(n in observed for n in info.needs_any):
-        return (f"{what} '{name}' needs the observation {' or '.join(info.needs_any)}, which the spec does not "
-                f"observe (observation.terms: {_names(observed)}); add one to observation.terms")
+        return (
+            f"{what} '{name}' needs the observation {' or '.join(info.needs_any)}, which the spec does not "
+            f"observe (observation.terms: {_names(observed)}); add one to observation.terms"
+        )
     if spec.object.type not in info.objects:
         return f"{what} '{name}' applies to object {_names(info.objects)} only, not to '{spec.object.type}'"
     return None
@@ -77,33 +81,56 @@ def _success(spec: Spec) -> Iterator[Issue]:
     if problem:
         yield Issue(("success", "signal"), problem)
     if s.threshold <= 0:
-        yield Issue(("success", "threshold"), f"must be > 0, got {s.threshold:g} rad: "
-                    + ("|d_theta| is never below it" if s.criterion == "fraction_below" else
-                       "every episode would count as a success"))
+        yield Issue(
+            ("success", "threshold"),
+            f"must be > 0, got {s.threshold:g} rad: "
+            + (
+                "|d_theta| is never below it"
+                if s.criterion == "fraction_below"
+                else "every episode would count as a success"
+            ),
+        )
     if s.criterion == "fraction_below":
         if s.signal == "object_angle_error" and s.threshold >= 3.141592653589793:
-            yield Issue(("success", "threshold"), f"{s.threshold:g} rad is at least 180deg: |d_theta| is always "
-                        "below it, so every episode would count as a success; expected e.g. 20deg")
+            yield Issue(
+                ("success", "threshold"),
+                f"{s.threshold:g} rad is at least 180deg: |d_theta| is always "
+                "below it, so every episode would count as a success; expected e.g. 20deg",
+            )
         if s.min_fraction <= 0:
-            yield Issue(("success", "min_fraction"), "must be > 0 for criterion fraction_below (0 makes every "
-                        "episode a success); the paper uses 0.2")
-    pairs = {("any_above", "object_angle_error"): "far from the goal",
-             ("fraction_below", "object_opening"): "the object has barely moved"}
+            yield Issue(
+                ("success", "min_fraction"),
+                "must be > 0 for criterion fraction_below (0 makes every episode a success); the paper uses 0.2",
+            )
+    pairs = {
+        ("any_above", "object_angle_error"): "far from the goal",
+        ("fraction_below", "object_opening"): "the object has barely moved",
+    }
     if (s.criterion, s.signal) in pairs:
-        yield Issue(("success", "criterion"), f"{s.criterion} on {s.signal} counts an episode as a success when "
-                    f"{pairs[s.criterion, s.signal]}; expected fraction_below with object_angle_error (valve, box) "
-                    "or any_above with object_opening (door)", severity="warning")
+        yield Issue(
+            ("success", "criterion"),
+            f"{s.criterion} on {s.signal} counts an episode as a success when "
+            f"{pairs[s.criterion, s.signal]}; expected fraction_below with object_angle_error (valve, box) "
+            "or any_above with object_opening (door)",
+            severity="warning",
+        )
     if s.criterion == "any_above" and "min_fraction" in s.model_fields_set:
-        yield Issue(("success", "min_fraction"), "is only used by criterion fraction_below; remove it or set "
-                    "success.criterion: fraction_below", severity="warning")
+        yield Issue(
+            ("success", "min_fraction"),
+            "is only used by criterion fraction_below; remove it or set success.criterion: fraction_below",
+            severity="warning",
+        )
 
 
 def _algorithm(spec: Spec) -> Iterator[Issue]:
     algo = spec.algorithm
     if algo.name in ("dapg", "bc") and not algo.dapg.demos:
-        yield Issue(("algorithm", "name"), f"algorithm '{algo.name}' learns from demonstrations but "
-                    "algorithm.dapg.demos is not set; expected the path of an MCAP demo file "
-                    "(e.g. demos/valve_20.mcap, made with `dexspec demos generate`)")
+        yield Issue(
+            ("algorithm", "name"),
+            f"algorithm '{algo.name}' learns from demonstrations but "
+            "algorithm.dapg.demos is not set; expected the path of an MCAP demo file "
+            "(e.g. demos/valve_20.mcap, made with `dexspec demos generate`)",
+        )
     if spec.evaluation.rollouts < 1:  # also a Field constraint; kept for specs built in code with model_construct
         yield Issue(("evaluation", "rollouts"), "must be >= 1: success is measured on evaluation rollouts")
 
@@ -114,14 +141,20 @@ def _joint_limits(spec: Spec) -> Iterator[Issue]:
     for name, rng in spec.robot.joint_limits.items():
         loc = ("robot", "joint_limits", name)
         if name not in joints:
-            yield Issue(loc, f"unknown joint '{name}' of robot {robot.name}{suggest(name, joints)} "
-                        f"(joints: {_names(joints)})", at_key=True)
+            yield Issue(
+                loc,
+                f"unknown joint '{name}' of robot {robot.name}{suggest(name, joints)} (joints: {_names(joints)})",
+                at_key=True,
+            )
             continue
         j = joints[name]
         if rng.low < j.low - 1e-9 or rng.high > j.high + 1e-9:
-            yield Issue(loc, f"[{rng.low:.4g}, {rng.high:.4g}] rad ({_deg(rng.low)}..{_deg(rng.high)}) is outside "
-                        f"the physical range of {robot.name} joint {name}, [{j.low:.4g}, {j.high:.4g}] rad "
-                        f"({_deg(j.low)}..{_deg(j.high)})")
+            yield Issue(
+                loc,
+                f"[{rng.low:.4g}, {rng.high:.4g}] rad ({_deg(rng.low)}..{_deg(rng.high)}) is outside "
+                f"the physical range of {robot.name} joint {name}, [{j.low:.4g}, {j.high:.4g}] rad "
+                f"({_deg(j.low)}..{_deg(j.high)})",
+            )
 
 
 def _deg(radians: float) -> str:
@@ -134,19 +167,24 @@ def _hardware(spec: Spec) -> Iterator[Issue]:
     robot = catalog.ROBOTS[spec.robot.type]
     available = [r for r, info in catalog.ROBOTS.items() if info.hardware_available]
     if not robot.hardware_available:
-        yield Issue(("robot", "type"), f"the hardware backend for {robot.name} is not available yet "
-                    f"(only {_names(available)})")
+        yield Issue(
+            ("robot", "type"), f"the hardware backend for {robot.name} is not available yet (only {_names(available)})"
+        )
     hw = spec.hardware
     if hw is None:
         yield Issue(("backend",), "backend 'hardware' needs a 'hardware' section (port, baud, motor_ids, ...)")
         return
     if hw.baud not in catalog.DYNAMIXEL_BAUDS:
-        yield Issue(("hardware", "baud"), f"{hw.baud} is not a Dynamixel baud rate; expected one of: "
-                    f"{_names(catalog.DYNAMIXEL_BAUDS)}")
+        yield Issue(
+            ("hardware", "baud"),
+            f"{hw.baud} is not a Dynamixel baud rate; expected one of: {_names(catalog.DYNAMIXEL_BAUDS)}",
+        )
     n = len(robot.joints)
     if len(hw.motor_ids) != n:
-        yield Issue(("hardware", "motor_ids"), f"{len(hw.motor_ids)} motor ids for the {n} joints of "
-                    f"{robot.name}; expected one id per joint")
+        yield Issue(
+            ("hardware", "motor_ids"),
+            f"{len(hw.motor_ids)} motor ids for the {n} joints of {robot.name}; expected one id per joint",
+        )
     dupes = sorted({i for i in hw.motor_ids if hw.motor_ids.count(i) > 1})
     if dupes:
         yield Issue(("hardware", "motor_ids"), f"motor ids must be unique, repeated: {_names(dupes)}")
@@ -155,14 +193,19 @@ def _hardware(spec: Spec) -> Iterator[Issue]:
     for part in ("scale", "offset"):
         values = getattr(hw.calibration, part)
         if values is not None and len(values) != n:
-            yield Issue(("hardware", "calibration", part), f"{len(values)} values for the {n} joints of "
-                        f"{robot.name}; expected one per joint")
+            yield Issue(
+                ("hardware", "calibration", part),
+                f"{len(values)} values for the {n} joints of {robot.name}; expected one per joint",
+            )
     if hw.baud in catalog.DYNAMIXEL_BAUDS:
         limit = catalog.max_bus_rate_hz(hw.baud, len(hw.motor_ids) + 1)
         if spec.robot.control_rate > limit:
-            yield Issue(("robot", "control_rate"), f"{spec.robot.control_rate:g} Hz is faster than the Dynamixel "
-                        f"bus can serve at {hw.baud} baud with {len(hw.motor_ids) + 1} motors (at most "
-                        f"{limit:.0f} Hz); lower robot.control_rate or raise hardware.baud")
+            yield Issue(
+                ("robot", "control_rate"),
+                f"{spec.robot.control_rate:g} Hz is faster than the Dynamixel "
+                f"bus can serve at {hw.baud} baud with {len(hw.motor_ids) + 1} motors (at most "
+                f"{limit:.0f} Hz); lower robot.control_rate or raise hardware.baud",
+            )
 
 
 def _demos(spec: Spec, spec_dir: Path, require: bool) -> Iterator[Issue]:
@@ -172,8 +215,12 @@ def _demos(spec: Spec, spec_dir: Path, require: bool) -> Iterator[Issue]:
     loc = ("algorithm", "dapg", "demos")
     file = Path(demos) if Path(demos).is_absolute() else spec_dir / demos
     if not file.is_file():
-        yield Issue(loc, f"demo file {display_name(file)} does not exist; record or generate it first "
-                    "(`dexspec demos generate SPEC`)", severity="error" if require else "warning")
+        yield Issue(
+            loc,
+            f"demo file {display_name(file)} does not exist; record or generate it first "
+            "(`dexspec demos generate SPEC`)",
+            severity="error" if require else "warning",
+        )
         return
     from dexspec.schema.demo_meta import DemoMetaError, read_demo_meta
 
@@ -184,9 +231,15 @@ def _demos(spec: Spec, spec_dir: Path, require: bool) -> Iterator[Issue]:
         return
     want_obs, want_act = observation_size(spec), action_size(spec)
     if meta["observation_size"] != want_obs:
-        yield Issue(loc, f"the demos have observations of size {meta['observation_size']} but this spec observes "
-                    f"{want_obs} values ({_names(observed_terms(spec))} on {spec.robot.type}); record the demos "
-                    "with this spec's observation terms")
+        yield Issue(
+            loc,
+            f"the demos have observations of size {meta['observation_size']} but this spec observes "
+            f"{want_obs} values ({_names(observed_terms(spec))} on {spec.robot.type}); record the demos "
+            "with this spec's observation terms",
+        )
     if meta["action_size"] != want_act:
-        yield Issue(loc, f"the demos have actions of size {meta['action_size']} but {spec.robot.type} takes "
-                    f"{want_act}; record the demos with this robot")
+        yield Issue(
+            loc,
+            f"the demos have actions of size {meta['action_size']} but {spec.robot.type} takes "
+            f"{want_act}; record the demos with this robot",
+        )

@@ -24,8 +24,14 @@ def valve_dump() -> dict:
     return load_spec(REPO / "specs" / "valve_npg.yaml").model_dump(mode="json")
 
 
-def make_sweep(root: Path, base: dict, groups: dict[str, dict], seeds: list[int], finals: dict[str, list[float]],
-               iterations: int = 6) -> Path:
+def make_sweep(
+    root: Path,
+    base: dict,
+    groups: dict[str, dict],
+    seeds: list[int],
+    finals: dict[str, list[float]],
+    iterations: int = 6,
+) -> Path:
     """A Hydra-like multirun folder: one numbered job per (group, seed), with .hydra/overrides.yaml.
 
     ``finals[group][i]`` is the final eval success (and, x100, the final return) of seed i; curves ramp linearly
@@ -38,8 +44,15 @@ def make_sweep(root: Path, base: dict, groups: dict[str, dict], seeds: list[int]
             final = finals[label][i]
             returns = [-20.0 + (100.0 * final + 20.0) * k / iterations for k in range(1, iterations + 1)]
             success = [final * k / iterations for k in range(1, iterations + 1)]
-            run = write_run(root / str(job), spec, returns, success, seed, random_return=-20.0,
-                            trained_at=iterations - 1 if final >= 0.5 else None)
+            run = write_run(
+                root / str(job),
+                spec,
+                returns,
+                success,
+                seed,
+                random_return=-20.0,
+                trained_at=iterations - 1 if final >= 0.5 else None,
+            )
             (run / ".hydra").mkdir()
             (run / ".hydra" / "overrides.yaml").write_text(f"- {label}\n- seed={seed}\n")
             job += 1

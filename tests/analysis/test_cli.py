@@ -25,8 +25,9 @@ def test_diff_cli_formats_and_errors(tmp_path: Path, valve_dump: dict) -> None:
 
 
 def test_report_cli_on_a_sweep(tmp_path: Path, valve_dump: dict) -> None:
-    sweep = make_sweep(tmp_path / "sweep", valve_dump, {"reward=valve": {}}, [0, 1, 2],
-                       {"reward=valve": [0.5, 0.6, 0.7]})
+    sweep = make_sweep(
+        tmp_path / "sweep", valve_dump, {"reward=valve": {}}, [0, 1, 2], {"reward=valve": [0.5, 0.6, 0.7]}
+    )
     result = CliRunner().invoke(app, ["report", str(sweep), "--out", str(tmp_path / "out")])
     assert result.exit_code == 0, result.output
     assert (tmp_path / "out" / "report.md").is_file()

@@ -38,11 +38,13 @@ def test_estimate_edge_cases() -> None:
 
 def test_diff_of_two_sweeps_over_seeds(tmp_path: Path, valve_dump: dict) -> None:
     finals_a, finals_b = [0.2, 0.3, 0.4], [0.8, 0.9, 1.0]
-    a = make_sweep(tmp_path / "a", valve_dump, {"algorithm.step_size=0.1": {}}, [0, 1, 2],
-                   {"algorithm.step_size=0.1": finals_a})
+    a = make_sweep(
+        tmp_path / "a", valve_dump, {"algorithm.step_size=0.1": {}}, [0, 1, 2], {"algorithm.step_size=0.1": finals_a}
+    )
     b_spec = {**valve_dump, "algorithm": {**valve_dump["algorithm"], "step_size": 0.2}}
-    b = make_sweep(tmp_path / "b", b_spec, {"algorithm.step_size=0.2": {}}, [0, 1, 2],
-                   {"algorithm.step_size=0.2": finals_b})
+    b = make_sweep(
+        tmp_path / "b", b_spec, {"algorithm.step_size=0.2": {}}, [0, 1, 2], {"algorithm.step_size=0.2": finals_b}
+    )
     result = diff(str(a), str(b))
     assert [(c["path"], c["old"], c["new"]) for c in result["spec_changes"]] == [("algorithm.step_size", 0.1, 0.2)]
     assert result["varies_within"]["a"] == {"seed": [0, 1, 2]}
@@ -72,8 +74,13 @@ def test_diff_of_single_run_folders(tmp_path: Path, valve_dump: dict) -> None:
 
 def test_where_selects_groups_of_one_sweep(tmp_path: Path, valve_dump: dict) -> None:
     r1 = {"reward": {"angle_error": {"term": "object_angle_error", "weight": -1.0, "params": {}}}}
-    sweep = make_sweep(tmp_path / "s", valve_dump, {"reward=valve": {}, "reward=r1": r1}, [0, 1, 2],
-                       {"reward=valve": [0.6, 0.7, 0.8], "reward=r1": [0.1, 0.2, 0.3]})
+    sweep = make_sweep(
+        tmp_path / "s",
+        valve_dump,
+        {"reward=valve": {}, "reward=r1": r1},
+        [0, 1, 2],
+        {"reward=valve": [0.6, 0.7, 0.8], "reward=r1": [0.1, 0.2, 0.3]},
+    )
     result = diff(str(sweep), str(sweep), where_a=("reward=r1",), where_b=("reward=valve",))
     assert result["a"]["runs"] == 3 and result["b"]["runs"] == 3
     assert {c["path"] for c in result["spec_changes"]} == {"reward.near_bonus", "reward.close_bonus"}

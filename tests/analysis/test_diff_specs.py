@@ -26,14 +26,22 @@ def test_identical_spec_has_no_changes(valve_dump: dict) -> None:
 
 def test_nested_and_list_changes_are_dotted_paths() -> None:
     a = _dump(REPO / "specs" / "valve_npg.yaml")
-    b = _dump(REPO / "specs" / "valve_npg.yaml", ["algorithm.policy.hidden_sizes=[128,128]", "algorithm.gamma=0.99",
-                                                  "observation.terms=[joint_angles,object_angle]"])
+    b = _dump(
+        REPO / "specs" / "valve_npg.yaml",
+        [
+            "algorithm.policy.hidden_sizes=[128,128]",
+            "algorithm.gamma=0.99",
+            "observation.terms=[joint_angles,object_angle]",
+        ],
+    )
     changes = {c.path: (c.old, c.new) for c in diff_specs(a, b)}
     assert changes == {
         "algorithm.policy.hidden_sizes": ([64, 64], [128, 128]),
         "algorithm.gamma": (0.995, 0.99),
-        "observation.terms": (["joint_angles", "object_angle", "goal_distance", "last_action"],
-                              ["joint_angles", "object_angle"]),
+        "observation.terms": (
+            ["joint_angles", "object_angle", "goal_distance", "last_action"],
+            ["joint_angles", "object_angle"],
+        ),
     }
 
 
@@ -56,8 +64,9 @@ def test_defaults_resolved_reordered_keys_units_and_comments_are_not_changes(spe
     body = text.replace("goal:\n  angle: 180deg\n", "").replace("control_rate: 10Hz", "control_rate: 10")
     body = "\n".join(line.split(" #")[0].rstrip() for line in body.splitlines() if not line.startswith("#"))
     body = body.replace("name: valve_npg", "name: valve_variant\ngoal: {angle: 3.14159rad}")
-    body += ("\nevaluation:\n  patience: 0\n  deterministic: true\n  every: 1\n  rollouts: 10\n"
-             "  stop_when_trained: true\n")
+    body += (
+        "\nevaluation:\n  patience: 0\n  deterministic: true\n  every: 1\n  rollouts: 10\n  stop_when_trained: true\n"
+    )
     body = body.replace("evaluation:\n  rollouts: 10\n  every: 1\n  deterministic: true\n  patience: 0\n", "", 1)
     variant.write_text(body)
     assert _dump(variant)["name"] == "valve_variant"
@@ -67,9 +76,11 @@ def test_defaults_resolved_reordered_keys_units_and_comments_are_not_changes(spe
 
 def test_real_change_in_group_file_is_found(spec_dir: Path) -> None:
     (spec_dir / "reward" / "valve.yaml").write_text(
-        (spec_dir / "reward" / "valve.yaml").read_text().replace("weight: 50.0", "weight: 25.0"))
+        (spec_dir / "reward" / "valve.yaml").read_text().replace("weight: 50.0", "weight: 25.0")
+    )
     assert _changes(REPO / "specs" / "valve_npg.yaml", spec_dir / "valve_npg.yaml") == {
-        "reward.close_bonus.weight": (50.0, 25.0)}
+        "reward.close_bonus.weight": (50.0, 25.0)
+    }
 
 
 def _git(repo: Path, *args: str) -> None:
@@ -87,7 +98,9 @@ def test_spec_at_git_revision_reads_the_committed_folder(spec_dir: Path) -> None
     spec.write_text(spec.read_text().replace("step_size: 0.1", "step_size: 0.2"))
     result = diff(f"{spec}@HEAD", str(spec))
     assert {c["path"]: (c["old"], c["new"]) for c in result["spec_changes"]} == {
-        "algorithm.step_size": (0.1, 0.2), "reward.near_bonus.weight": (10.0, 5.0)}
+        "algorithm.step_size": (0.1, 0.2),
+        "reward.near_bonus.weight": (10.0, 5.0),
+    }
     assert "algorithm.step_size: 0.1 -> 0.2" in render(result, "text")
     with pytest.raises(SpecError) as exc:
         diff(f"{spec}@nosuchrev", str(spec))

@@ -20,8 +20,14 @@ def _rows(path: Path) -> list[dict]:
 def sweep(tmp_path: Path, valve_dump: dict) -> Path:
     r1 = {"reward": {"angle_error": {"term": "object_angle_error", "weight": -1.0, "params": {}}}}
     groups = {"reward=valve": {}, "reward=r1": r1}
-    return make_sweep(tmp_path / "multirun", valve_dump, groups, [0, 1],
-                      {"reward=valve": [0.6, 1.0], "reward=r1": [0.2, 0.4]}, iterations=6)
+    return make_sweep(
+        tmp_path / "multirun",
+        valve_dump,
+        groups,
+        [0, 1],
+        {"reward=valve": [0.6, 1.0], "reward=r1": [0.2, 0.4]},
+        iterations=6,
+    )
 
 
 def test_report_writes_plots_csvs_and_markdown(sweep: Path, tmp_path: Path) -> None:

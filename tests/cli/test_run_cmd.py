@@ -30,15 +30,30 @@ def fake(monkeypatch: pytest.MonkeyPatch, tmp_path: Path):
 
 
 def _complete(run_dir: Path) -> None:
-    for name in ("spec.yaml", "metrics.csv", "summary.json", ".hydra/config.yaml", ".hydra/overrides.yaml",
-                 ".hydra/hydra.yaml"):
+    for name in (
+        "spec.yaml",
+        "metrics.csv",
+        "summary.json",
+        ".hydra/config.yaml",
+        ".hydra/overrides.yaml",
+        ".hydra/hydra.yaml",
+    ):
         assert (run_dir / name).is_file(), name
     assert json.loads((run_dir / "summary.json").read_text())["finished"] is True
 
 
 def test_single_run_goes_to_hydra_outputs_layout(fake: list, tmp_path: Path) -> None:
-    result = CliRunner().invoke(app, ["run", VALVE, "algorithm.iterations=3", "algorithm.step_size=0.05",
-                                      "+randomization.friction=[0.8,1.2]", "--quiet"])
+    result = CliRunner().invoke(
+        app,
+        [
+            "run",
+            VALVE,
+            "algorithm.iterations=3",
+            "algorithm.step_size=0.05",
+            "+randomization.friction=[0.8,1.2]",
+            "--quiet",
+        ],
+    )
     assert result.exit_code == 0, result.output
     (call,) = fake
     run_dir = call["run_dir"]
@@ -66,8 +81,10 @@ def test_multirun_two_values_two_complete_folders(fake: list, tmp_path: Path) ->
 
 def test_joblib_launcher_runs_the_sweep(fake: list) -> None:
     # n_jobs=1 keeps joblib in this process so the stand-in trainer is used; the real sweep runs in bench/.
-    result = CliRunner().invoke(app, ["run", VALVE, "-m", "seed=0,1", "algorithm.iterations=2",
-                                      "hydra/launcher=joblib", "hydra.launcher.n_jobs=1"])
+    result = CliRunner().invoke(
+        app,
+        ["run", VALVE, "-m", "seed=0,1", "algorithm.iterations=2", "hydra/launcher=joblib", "hydra.launcher.n_jobs=1"],
+    )
     assert result.exit_code == 0, result.output
     assert sorted(c["spec"].seed for c in fake) == [0, 1]
     hydra_cfg = yaml.safe_load((fake[0]["run_dir"] / ".hydra" / "hydra.yaml").read_text())
@@ -110,7 +127,7 @@ def test_run_folder_refused_by_the_runtime_is_a_clean_error(monkeypatch: pytest.
     from dexspec.runtime import trainer
     from dexspec.runtime.run_folder import RunFolderError
 
-    def refuse(spec, run_dir, resume=False, quiet=False):
+    def refuse(spec, run_dir, make_task=None, resume=False, quiet=False):
         raise RunFolderError(f"{run_dir} already holds a run; resume it with `dexspec run --resume {run_dir}`")
 
     monkeypatch.setattr(trainer, "train", refuse)
@@ -120,19 +137,38 @@ def test_run_folder_refused_by_the_runtime_is_a_clean_error(monkeypatch: pytest.
     assert result.exception is None or isinstance(result.exception, SystemExit)
 
 
-def test_real_short_run_then_a_robot_stop_is_one_clear_message(monkeypatch: pytest.MonkeyPatch,
-                                                               tmp_path: Path) -> None:
+def test_real_short_run_then_a_robot_stop_is_one_clear_message(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     """The real trainer through the CLI: a 2-iteration sim run completes; a hardware stop ends without traceback."""
     monkeypatch.chdir(tmp_path)
-    ok = CliRunner().invoke(app, ["run", VALVE, "--quiet", "algorithm.iterations=2",
-                                  "algorithm.trajectories_per_iter=6", "algorithm.horizon=8", "evaluation.rollouts=2"])
+    ok = CliRunner().invoke(
+        app,
+        [
+            "run",
+            VALVE,
+            "--quiet",
+            "algorithm.iterations=2",
+            "algorithm.trajectories_per_iter=6",
+            "algorithm.horizon=8",
+            "evaluation.rollouts=2",
+        ],
+    )
     assert ok.exit_code == 0, ok.output
     (run_dir,) = [Path(line.split(": ", 1)[1]) for line in ok.stdout.splitlines() if line.startswith("run folder")]
     _complete(run_dir)
     hw = str(REPO / "specs" / "valve_hw.yaml")
-    stopped = CliRunner().invoke(app, ["run", hw, "--quiet", "hardware.port='emulator://first_order?missing=21'",
-                                       "algorithm.iterations=1", "algorithm.trajectories_per_iter=1",
-                                       "algorithm.horizon=3", "evaluation.rollouts=1"])
+    stopped = CliRunner().invoke(
+        app,
+        [
+            "run",
+            hw,
+            "--quiet",
+            "hardware.port='emulator://first_order?missing=21'",
+            "algorithm.iterations=1",
+            "algorithm.trajectories_per_iter=1",
+            "algorithm.horizon=3",
+            "evaluation.rollouts=1",
+        ],
+    )
     assert stopped.exit_code == 1
     assert "stopped:" in stopped.stderr and "--resume" in stopped.stderr
     assert "Traceback" not in stopped.output

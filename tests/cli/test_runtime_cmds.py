@@ -26,8 +26,9 @@ def test_shipped_demo_files_match_their_specs():
 
 def test_generate_writes_successful_demos_from_the_spec_initial_states(tmp_path):
     out = tmp_path / "wide.mcap"
-    result = CliRunner().invoke(app, ["demos", "generate", str(SPECS / "valve_dapg_wide.yaml"), "--n", "4",
-                                      "--out", str(out)])
+    result = CliRunner().invoke(
+        app, ["demos", "generate", str(SPECS / "valve_dapg_wide.yaml"), "--n", "4", "--out", str(out)]
+    )
     assert result.exit_code == 0, result.output
     meta, episodes = read_demos(out)
     assert meta["observation_size"] == 20 and len(episodes) == 4
@@ -37,17 +38,25 @@ def test_generate_writes_successful_demos_from_the_spec_initial_states(tmp_path)
 
 
 def test_eval_sweeps_noise_and_rejects_a_bad_sweep(tmp_path):
-    spec = load_spec(SPECS / "valve_npg.yaml", ["algorithm.iterations=1", "algorithm.trajectories_per_iter=4",
-                                               "algorithm.horizon=6", "evaluation.rollouts=2"])
+    spec = load_spec(
+        SPECS / "valve_npg.yaml",
+        ["algorithm.iterations=1", "algorithm.trajectories_per_iter=4", "algorithm.horizon=6", "evaluation.rollouts=2"],
+    )
     run = tmp_path / "run"
     train(spec, run, make_task, quiet=True)
-    result = CliRunner().invoke(app, ["eval", str(run), "--rollouts", "3", "--sweep", "noise=0:0.2:3",
-                                      "--sweep", "init_angle=-10deg,10deg"])
+    result = CliRunner().invoke(
+        app, ["eval", str(run), "--rollouts", "3", "--sweep", "noise=0:0.2:3", "--sweep", "init_angle=-10deg,10deg"]
+    )
     assert result.exit_code == 0, result.output
     with open(run / "eval" / "robustness.csv") as f:
         rows = list(csv.DictReader(f))
     assert [(r["sweep"], float(r["value"])) for r in rows] == [
-        ("noise", 0.0), ("noise", 0.1), ("noise", 0.2), ("init_angle", -0.174533), ("init_angle", 0.174533)]
+        ("noise", 0.0),
+        ("noise", 0.1),
+        ("noise", 0.2),
+        ("init_angle", -0.174533),
+        ("init_angle", 0.174533),
+    ]
     assert all(r["rollouts"] == "3" and 0.0 <= float(r["success_rate"]) <= 1.0 for r in rows)
     bad = CliRunner().invoke(app, ["eval", str(run), "--sweep", "friction=0:1:2"])
     assert bad.exit_code == 2 and "unknown sweep 'friction'" in bad.stderr

@@ -36,8 +36,9 @@ def scratch(tmp_path: Path) -> Path:
 @pytest.fixture
 def bad_spec(scratch: Path) -> Path:
     path = scratch / "bad.yaml"  # next to valve_npg so the defaults list resolves
-    path.write_text("defaults:\n  - valve_npg\n  - _self_\nname: bad\nalgorithm:\n  stepsize: 0.1\n"
-                    "goal:\n  angle: 180dg\n")
+    path.write_text(
+        "defaults:\n  - valve_npg\n  - _self_\nname: bad\nalgorithm:\n  stepsize: 0.1\ngoal:\n  angle: 180dg\n"
+    )
     return path
 
 
@@ -53,7 +54,9 @@ def test_validate_invalid_spec_exit_1_with_positions(bad_spec: Path) -> None:
     assert result.exit_code == 1
     lines = [line for line in result.stderr.splitlines() if line]
     assert [":".join(line.split(":")[1:3]) + " " + line.split(": ")[1] for line in lines] == [
-        "6:3 algorithm.stepsize", "8:10 goal.angle"]
+        "6:3 algorithm.stepsize",
+        "8:10 goal.angle",
+    ]
     assert "did you mean 'step_size'?" in lines[0]
     assert "Traceback" not in result.output
 
@@ -65,8 +68,10 @@ def test_validate_json(bad_spec: Path) -> None:
     assert data["valid"] is False
     bad, good = data["specs"]
     assert (bad["valid"], good["valid"]) == (False, True)
-    assert [(p["line"], p["col"], p["path"]) for p in bad["problems"]] == [(6, 3, "algorithm.stepsize"),
-                                                                          (8, 10, "goal.angle")]
+    assert [(p["line"], p["col"], p["path"]) for p in bad["problems"]] == [
+        (6, 3, "algorithm.stepsize"),
+        (8, 10, "goal.angle"),
+    ]
 
 
 def test_validate_overrides_and_bad_override() -> None:
@@ -108,7 +113,10 @@ def test_show_resolves_overrides_with_units() -> None:
     assert data["reward"]["velocity_cost"] == {"term": "joint_velocity_norm", "weight": -1.0}
     assert set(data["reward"]) == {"angle_error", "near_bonus", "close_bonus", "velocity_cost"}
     assert (data["goal"]["angle"], data["success"]["threshold"], data["robot"]["control_rate"]) == (
-        "180deg", "20deg", "10Hz")
+        "180deg",
+        "20deg",
+        "10Hz",
+    )
     assert data["evaluation"]["rollouts"] == 10  # defaults are filled in
 
 
@@ -156,15 +164,21 @@ def test_console_script_exit_codes_and_no_traceback(tmp_path: Path) -> None:
     bad = tmp_path / "broken.yaml"
     bad.write_text("name: x\nobservation: {terms: [joint_angles\n")
     main = "import sys; from dexspec.cli import main; sys.argv[0] = 'dexspec'; main()"
-    out = subprocess.run([sys.executable, "-c", main, "validate", str(bad)], capture_output=True, text=True,
-                         cwd=REPO, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-c", main, "validate", str(bad)], capture_output=True, text=True, cwd=REPO, timeout=120
+    )
     assert out.returncode == 1, out.stderr
     assert "Traceback" not in out.stderr and "broken.yaml:3:1: invalid YAML" in out.stderr
 
 
 def test_validate_hardware_against_the_emulator_prints_the_robot_time_estimate() -> None:
-    result = run("validate", "--hardware", str(SPECS / "valve_hw.yaml"), "hardware.port=emulator://first_order",
-                 "algorithm.iterations=10")
+    result = run(
+        "validate",
+        "--hardware",
+        str(SPECS / "valve_hw.yaml"),
+        "hardware.port=emulator://first_order",
+        "algorithm.iterations=10",
+    )
     assert result.exit_code == 0, result.output
     line = next(line for line in result.stdout.splitlines() if "robot time" in line)
     hours = float(line.rsplit(":", 1)[1].split()[0])

@@ -17,7 +17,7 @@ def test_bench_json_reports_every_path_and_ratio():
         app, ["bench", str(SPECS / "valve_npg.yaml"), "--envs", "4", "--steps", "3", "--repeats", "1", "--json"]
     )
     assert result.exit_code == 0, result.output
-    data = json.loads(result.output[result.output.index("{"):])
+    data = json.loads(result.output[result.output.index("{") :])
     assert data["envs"] == 4 and data["frame_skip"] * data["timestep"] == 0.1
     for key in ("rollout_steps_per_s", "random_steps_per_s", "policy_steps_per_s", "reset_ms"):
         assert data[key] > 0

@@ -17,8 +17,11 @@ from dexspec.compile.sim_task import SimVectorTask
 runner = CliRunner()
 
 
-@pytest.mark.parametrize("case", [("door_npg.yaml",), ("allegro_valve_npg.yaml",), ("valve_npg.yaml", "action=torque"),
-                                  ("foam_valve_npg.yaml",)], ids=lambda c: " ".join(c))
+@pytest.mark.parametrize(
+    "case",
+    [("door_npg.yaml",), ("allegro_valve_npg.yaml",), ("valve_npg.yaml", "action=torque"), ("foam_valve_npg.yaml",)],
+    ids=lambda c: " ".join(c),
+)
 def test_writes_one_loadable_file_that_is_the_tasks_model(tmp_path: Path, case):
     out = tmp_path / "sub" / "model.xml"
     result = runner.invoke(app, ["compile", str(SPECS / case[0]), *case[1:], "--mjcf", str(out)])

@@ -182,8 +182,12 @@ def test_wrist_servo_moves_smoothly_without_chatter(door_spec, kp_scale, kd_scal
 
 
 def test_scripted_pull_is_robust_to_randomized_gains_and_friction():
-    spec = load("door_npg.yaml", "+randomization.kp=[0.7,1.3]", "+randomization.kd=[0.7,1.3]",
-                "+randomization.friction=[0.7,1.3]")
+    spec = load(
+        "door_npg.yaml",
+        "+randomization.kp=[0.7,1.3]",
+        "+randomization.kd=[0.7,1.3]",
+        "+randomization.friction=[0.7,1.3]",
+    )
     controller = make_scripted_controller(spec)
     controller.reset(3)
     task, signals, angles, _ = _episode(spec, controller.act, n=8, seed=3)

@@ -46,8 +46,9 @@ def _dexspec(*args: str) -> subprocess.CompletedProcess:
 
 def test_render_cli_writes_a_video_of_the_right_frame_count(tmp_path: Path):
     out = tmp_path / "door.mp4"
-    result = _dexspec("render", str(SPECS / "door_npg.yaml"), "--out", str(out), "--steps", "30",
-                      "--width", "160", "--height", "128")
+    result = _dexspec(
+        "render", str(SPECS / "door_npg.yaml"), "--out", str(out), "--steps", "30", "--width", "160", "--height", "128"
+    )
     assert result.returncode == 0, result.stderr
     assert "30 frames" in result.stdout
     n, size, spread, change = _frames(out)
@@ -58,8 +59,21 @@ def test_render_cli_writes_a_video_of_the_right_frame_count(tmp_path: Path):
 
 def test_random_policy_over_two_episodes(tmp_path: Path):
     out = tmp_path / "valve.mp4"
-    result = _dexspec("render", str(SPECS / "valve_npg.yaml"), "algorithm.horizon=6", "--out", str(out),
-                      "--policy", "random", "--steps", "10", "--width", "96", "--height", "96")
+    result = _dexspec(
+        "render",
+        str(SPECS / "valve_npg.yaml"),
+        "algorithm.horizon=6",
+        "--out",
+        str(out),
+        "--policy",
+        "random",
+        "--steps",
+        "10",
+        "--width",
+        "96",
+        "--height",
+        "96",
+    )
     assert result.returncode == 0, result.stderr
     assert "2 episode(s)" in result.stdout
     assert _frames(out)[0] == 10
@@ -113,13 +127,16 @@ def test_render_cli_plays_a_trained_run(tmp_path):
     from dexspec.runtime.trainer import train
     from dexspec.schema.loader import load_spec
 
-    spec = load_spec(SPECS / "valve_npg.yaml", ["algorithm.iterations=1", "algorithm.trajectories_per_iter=4",
-                                                "algorithm.horizon=5", "evaluation.rollouts=1"])
+    spec = load_spec(
+        SPECS / "valve_npg.yaml",
+        ["algorithm.iterations=1", "algorithm.trajectories_per_iter=4", "algorithm.horizon=5", "evaluation.rollouts=1"],
+    )
     run = tmp_path / "run"
     train(spec, run, make_task, quiet=True)
     out = tmp_path / "trained.mp4"
-    result = _dexspec("render", str(run / "spec.yaml"), "--policy", str(run), "--out", str(out),
-                      "--width", "160", "--height", "128")
+    result = _dexspec(
+        "render", str(run / "spec.yaml"), "--policy", str(run), "--out", str(out), "--width", "160", "--height", "128"
+    )
     assert result.returncode == 0, result.stderr
     assert "5 frames" in result.stdout
     n, size, _, _ = _frames(out)

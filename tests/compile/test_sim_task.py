@@ -144,7 +144,7 @@ def test_previous_action_in_state_appends_last_action():
     task.reset(0)
     a = np.random.default_rng(0).uniform(-1, 1, (2, task.action_size))
     obs = task.step(a).observation
-    np.testing.assert_allclose(obs[:, -task.action_size:], a)
+    np.testing.assert_allclose(obs[:, -task.action_size :], a)
 
 
 def test_action_noise_perturbs_the_commanded_targets_within_bounds():

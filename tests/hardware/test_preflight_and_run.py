@@ -58,8 +58,13 @@ def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_si
     from dexspec.runtime.trainer import train
 
     # 4 Hz: a 250 ms watchdog window, so a loaded CI host cannot trip it; this test is about the run folder.
-    tiny = ["algorithm.iterations=2", "algorithm.trajectories_per_iter=2", "algorithm.horizon=5",
-            "evaluation.rollouts=1", "robot.control_rate=4Hz"]
+    tiny = [
+        "algorithm.iterations=2",
+        "algorithm.trajectories_per_iter=2",
+        "algorithm.horizon=5",
+        "evaluation.rollouts=1",
+        "robot.control_rate=4Hz",
+    ]
     from dexspec.hardware import task as hw_task
 
     hw = hw_spec(*tiny, port="emulator://mujoco")
@@ -101,8 +106,14 @@ def test_a_fault_mid_run_keeps_finished_iterations_and_the_run_resumes(tmp_path)
     from dexspec.launch.tasks import make_task
     from dexspec.runtime.trainer import train
 
-    spec = hw_spec("algorithm.iterations=2", "algorithm.trajectories_per_iter=1", "algorithm.horizon=4",
-                   "evaluation.rollouts=1", "robot.control_rate=4Hz", port="emulator://first_order")
+    spec = hw_spec(
+        "algorithm.iterations=2",
+        "algorithm.trajectories_per_iter=1",
+        "algorithm.horizon=4",
+        "evaluation.rollouts=1",
+        "robot.control_rate=4Hz",
+        port="emulator://first_order",
+    )
     task = make_task(spec, 1)
     steps = {"n": 0}
     step = task.step

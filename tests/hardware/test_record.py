@@ -94,10 +94,21 @@ def test_demos_record_cli_with_keyboard_input(tmp_path):
     out = tmp_path / "kinesthetic.mcap"
     from conftest import SPECS
 
-    result = CliRunner().invoke(app, [
-        "demos", "record", str(SPECS / "valve_npg.yaml"), "backend=hardware", "+hardware.port=emulator://first_order",
-        "--n", "2", "--out", str(out),
-    ], input="\n\nq\n")  # start demo 1, stop it, quit before demo 2
+    result = CliRunner().invoke(
+        app,
+        [
+            "demos",
+            "record",
+            str(SPECS / "valve_npg.yaml"),
+            "backend=hardware",
+            "+hardware.port=emulator://first_order",
+            "--n",
+            "2",
+            "--out",
+            str(out),
+        ],
+        input="\n\nq\n",
+    )  # start demo 1, stop it, quit before demo 2
     assert result.exit_code == 0, result.output
     assert "wrote 1 demos" in result.output
     meta, demos = read_demos(out)

@@ -18,8 +18,15 @@ from dexspec.runtime.trainer import train
 from dexspec.schema.loader import load_spec
 
 SPEC = SPECS / "valve_npg.yaml"
-OVERRIDES = ["algorithm.iterations=8", "algorithm.trajectories_per_iter=12", "algorithm.horizon=12",
-             "evaluation.rollouts=2", "evaluation.every=2", "++evaluation.stop_when_trained=false", "seed=5"]
+OVERRIDES = [
+    "algorithm.iterations=8",
+    "algorithm.trajectories_per_iter=12",
+    "algorithm.horizon=12",
+    "evaluation.rollouts=2",
+    "evaluation.every=2",
+    "++evaluation.stop_when_trained=false",
+    "seed=5",
+]
 
 CHILD = """
 import sys
@@ -47,8 +54,11 @@ def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path):
     train(spec, reference, make_task, quiet=True)
 
     killed = tmp_path / "killed"
-    child = subprocess.Popen([sys.executable, "-c", CHILD, str(SPEC), str(killed), *OVERRIDES],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    child = subprocess.Popen(
+        [sys.executable, "-c", CHILD, str(SPEC), str(killed), *OVERRIDES],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.time() + 120
     while time.time() < deadline:  # wait until a few iterations are committed, then kill without warning
         metrics = killed / "metrics.csv"
@@ -71,8 +81,12 @@ def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path):
 
 def test_ctrl_c_finishes_the_iteration_and_exits_cleanly(tmp_path):
     run = tmp_path / "interrupted"
-    child = subprocess.Popen([sys.executable, "-c", CHILD, str(SPEC), str(run), *OVERRIDES],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    child = subprocess.Popen(
+        [sys.executable, "-c", CHILD, str(SPEC), str(run), *OVERRIDES],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.time() + 120
     while time.time() < deadline and not (run / "metrics.csv").exists():
         time.sleep(0.05)

@@ -10,7 +10,6 @@ from dexspec.runtime.policy import GaussianMLPPolicy
 F64 = torch.float64
 
 
-
 def tiny_policy(seed: int = 0) -> GaussianMLPPolicy:
     torch.manual_seed(seed)
     policy = GaussianMLPPolicy(3, 2, [4], init_log_std=-0.3)
@@ -29,8 +28,14 @@ def explicit_fisher(policy: GaussianMLPPolicy, obs: torch.Tensor) -> torch.Tenso
         for j in range(policy.log_std.numel()):
             mean = policy.mean_net(s)[j]
             grads = torch.autograd.grad(mean, params, allow_unused=True)
-            rows.append(torch.cat([(g if g is not None else torch.zeros_like(p)).reshape(-1)
-                                   for g, p in zip(grads, params, strict=False)]))
+            rows.append(
+                torch.cat(
+                    [
+                        (g if g is not None else torch.zeros_like(p)).reshape(-1)
+                        for g, p in zip(grads, params, strict=False)
+                    ]
+                )
+            )
         J = torch.stack(rows)
         fisher += J.T @ torch.diag(inv_var) @ J
     fisher /= obs.shape[0]
@@ -40,7 +45,7 @@ def explicit_fisher(policy: GaussianMLPPolicy, obs: torch.Tensor) -> torch.Tenso
             break
         start += p.numel()
     k = policy.log_std.numel()
-    fisher[start:start + k, start:start + k] += 2 * torch.eye(k, dtype=F64)
+    fisher[start : start + k, start : start + k] += 2 * torch.eye(k, dtype=F64)
     return fisher
 
 
@@ -96,8 +101,9 @@ def test_behaviour_cloning_drives_the_policy_onto_demo_actions():
     demo_act = torch.tanh(obs @ torch.tensor([[0.5, -0.2], [0.1, 0.9], [-0.7, 0.3]], dtype=F64))
     policy = tiny_policy(4)
     before = ((policy.mean_net(obs) - demo_act) ** 2).mean().item()
-    mse = npg.behaviour_clone(policy, npg.Demos(obs, demo_act), epochs=200, lr=1e-2, batch_size=64,
-                              generator=torch.Generator().manual_seed(0))
+    mse = npg.behaviour_clone(
+        policy, npg.Demos(obs, demo_act), epochs=200, lr=1e-2, batch_size=64, generator=torch.Generator().manual_seed(0)
+    )
     assert mse < 0.05 * before
     # log std set from the residual spread, never above its initial value
     assert (policy.log_std <= -0.3 + 1e-9).all() and (policy.log_std < -1.0).all()

@@ -39,8 +39,17 @@ def test_run_folder_has_every_promised_file(tmp_path, toy_spec):
     for name in ("spec.yaml", "metrics.csv", "summary.json", "episodes.mcap", "checkpoints/latest.pt", "train.log"):
         assert (run / name).exists(), name
     summary = json.loads((run / "summary.json").read_text())
-    for key in ("trained", "env_steps_to_trained", "wall_s_to_trained", "robot_hours_to_trained",
-                "final_eval_success", "iterations", "spec_sha256", "dexspec_version", "random_return"):
+    for key in (
+        "trained",
+        "env_steps_to_trained",
+        "wall_s_to_trained",
+        "robot_hours_to_trained",
+        "final_eval_success",
+        "iterations",
+        "spec_sha256",
+        "dexspec_version",
+        "random_return",
+    ):
         assert key in summary
     header = metrics(run)[0].keys()
     assert "reward.distance" in header and "eval_success" in header and "kl" in header
@@ -61,8 +70,12 @@ def test_resume_continues_to_identical_metrics(tmp_path, toy_spec):
     full = tmp_path / "full"
     train(toy_spec, full, (lambda s, n, t=PointReachTask(64): t), quiet=True)
     part = tmp_path / "part"
-    train(toy_spec.model_copy(update={"algorithm": toy_spec.algorithm.model_copy(update={"iterations": 3})}),
-          part, (lambda s, n, t=PointReachTask(64): t), quiet=True)
+    train(
+        toy_spec.model_copy(update={"algorithm": toy_spec.algorithm.model_copy(update={"iterations": 3})}),
+        part,
+        (lambda s, n, t=PointReachTask(64): t),
+        quiet=True,
+    )
     # resume under the full budget: the spec on disk must match, so rewrite it as the full one would be
     import shutil
 

@@ -15,85 +15,306 @@ HEAD = "defaults:\n  - valve_npg\n  - _self_\nname: bad\n"  # 4 lines: the defec
 
 # (id, body after HEAD, overrides, expected location prefix, field path, message fragment, number of errors)
 CASES = [
-    ("unknown-key", "algorithm:\n  stepsize: 0.1\n", (), "bad.yaml:6:3", "algorithm.stepsize",
-     "unknown field 'stepsize'; did you mean 'step_size'?", 1),
+    (
+        "unknown-key",
+        "algorithm:\n  stepsize: 0.1\n",
+        (),
+        "bad.yaml:6:3",
+        "algorithm.stepsize",
+        "unknown field 'stepsize'; did you mean 'step_size'?",
+        1,
+    ),
     ("unknown-section", "rewards: {}\n", (), "bad.yaml:5:1", "rewards", "did you mean 'reward'?", 1),
-    ("reward-term-typo", "reward:\n  angle_error: {term: object_angle_eror, weight: -1.0}\n", (), "bad.yaml:6:23",
-     "reward.angle_error.term", "did you mean 'object_angle_error'?", 1),
-    ("observation-typo", "observation:\n  terms: [joint_angles, objct_angle, goal_distance]\n", (),
-     "bad.yaml:6:25", "observation.terms[1]", "did you mean 'object_angle'?", 1),
+    (
+        "reward-term-typo",
+        "reward:\n  angle_error: {term: object_angle_eror, weight: -1.0}\n",
+        (),
+        "bad.yaml:6:23",
+        "reward.angle_error.term",
+        "did you mean 'object_angle_error'?",
+        1,
+    ),
+    (
+        "observation-typo",
+        "observation:\n  terms: [joint_angles, objct_angle, goal_distance]\n",
+        (),
+        "bad.yaml:6:25",
+        "observation.terms[1]",
+        "did you mean 'object_angle'?",
+        1,
+    ),
     ("bad-unit", "goal:\n  angle: 180dg\n", (), "bad.yaml:6:10", "goal.angle", "unknown unit 'dg'", 1),
-    ("bad-unit-in-range", "object:\n  initial_angle: [0deg, 45dgr]\n", (), "bad.yaml:6:25",
-     "object.initial_angle[1]", "unknown unit 'dgr'", 1),
-    ("bad-frequency-unit", "robot:\n  control_rate: 10hertz\n", (), "bad.yaml:6:17", "robot.control_rate",
-     "unknown unit 'hertz'", 1),
-    ("negative-rollouts", "evaluation:\n  rollouts: -3\n", (), "bad.yaml:6:13", "evaluation.rollouts",
-     "must be >= 1, got -3", 1),
-    ("dapg-without-demos", "algorithm:\n  name: dapg\n", (), "bad.yaml:6:9", "algorithm.name",
-     "algorithm.dapg.demos is not set", 1),
-    ("demo-file-missing", "algorithm:\n  name: dapg\n  dapg:\n    demos: demos/none.mcap\n", (), "bad.yaml:8:12",
-     "algorithm.dapg.demos", "does not exist", 1),
-    ("wrong-type-int", "algorithm:\n  horizon: forty\n", (), "bad.yaml:6:12", "algorithm.horizon",
-     "expected an integer, got 'forty'", 1),
+    (
+        "bad-unit-in-range",
+        "object:\n  initial_angle: [0deg, 45dgr]\n",
+        (),
+        "bad.yaml:6:25",
+        "object.initial_angle[1]",
+        "unknown unit 'dgr'",
+        1,
+    ),
+    (
+        "bad-frequency-unit",
+        "robot:\n  control_rate: 10hertz\n",
+        (),
+        "bad.yaml:6:17",
+        "robot.control_rate",
+        "unknown unit 'hertz'",
+        1,
+    ),
+    (
+        "negative-rollouts",
+        "evaluation:\n  rollouts: -3\n",
+        (),
+        "bad.yaml:6:13",
+        "evaluation.rollouts",
+        "must be >= 1, got -3",
+        1,
+    ),
+    (
+        "dapg-without-demos",
+        "algorithm:\n  name: dapg\n",
+        (),
+        "bad.yaml:6:9",
+        "algorithm.name",
+        "algorithm.dapg.demos is not set",
+        1,
+    ),
+    (
+        "demo-file-missing",
+        "algorithm:\n  name: dapg\n  dapg:\n    demos: demos/none.mcap\n",
+        (),
+        "bad.yaml:8:12",
+        "algorithm.dapg.demos",
+        "does not exist",
+        1,
+    ),
+    (
+        "wrong-type-int",
+        "algorithm:\n  horizon: forty\n",
+        (),
+        "bad.yaml:6:12",
+        "algorithm.horizon",
+        "expected an integer, got 'forty'",
+        1,
+    ),
     ("wrong-type-section", "robot: dclaw\n", (), "bad.yaml:5:8", "robot", "expected a mapping", 1),
-    ("wrong-type-bool", "evaluation:\n  deterministic: maybe\n", (), "bad.yaml:6:18", "evaluation.deterministic",
-     "expected true or false", 1),
+    (
+        "wrong-type-bool",
+        "evaluation:\n  deterministic: maybe\n",
+        (),
+        "bad.yaml:6:18",
+        "evaluation.deterministic",
+        "expected true or false",
+        1,
+    ),
     ("literal-typo", "algorithm:\n  name: dapgg\n", (), "bad.yaml:6:9", "algorithm.name", "did you mean 'dapg'?", 1),
-    ("yaml-unclosed-flow", "algorithm: {horizon: 40\nseed: 1\n", (), "bad.yaml:6:5", "",
-     "invalid YAML", 1),
-    ("yaml-indentation", "robot:\n  type: dclaw\n   control_rate: 10Hz\n", (), "bad.yaml:7:16", "",
-     "invalid YAML: mapping values are not allowed here", 1),
-    ("duplicate-key", "seed: 1\nseed: 2\n", (), "bad.yaml:6:1", "seed", "duplicate key 'seed' (first set on line 5)",
-     1),
-    ("joint-limit-out-of-range", "robot:\n  joint_limits:\n    f0_base: [-1.0, 1.0]\n", (), "bad.yaml:7:14",
-     "robot.joint_limits.f0_base", "outside the physical range of dclaw joint f0_base, [-0.45, 1.35]", 1),
-    ("joint-unknown", "robot:\n  joint_limits:\n    f0_bse: [0, 1]\n", (), "bad.yaml:7:5",
-     "robot.joint_limits.f0_bse", "did you mean 'f0_base'?", 1),
-    ("range-reversed", "object:\n  initial_angle: [45deg, -45deg]\n", (), "bad.yaml:6:18", "object.initial_angle",
-     "must not exceed high", 1),
-    ("hardware-without-section", "backend: hardware\n", (), "bad.yaml:5:10", "backend",
-     "needs a 'hardware' section", 1),
-    ("allegro-on-hardware", "backend: hardware\nrobot:\n  type: allegro\nhardware:\n  motor_ids: "
-     + str(list(range(1, 17))) + "\n", (), "bad.yaml:7:9", "robot.type",
-     "the hardware backend for allegro is not available yet (only dclaw)", 1),
-    ("control-rate-too-fast", "backend: hardware\nrobot:\n  control_rate: 500Hz\nhardware:\n  baud: 57600\n", (),
-     "bad.yaml:7:17", "robot.control_rate", "faster than the Dynamixel bus can serve at 57600 baud", 1),
-    ("not-a-dynamixel-baud", "backend: hardware\nhardware:\n  baud: 1234\n", (), "bad.yaml:7:9", "hardware.baud",
-     "not a Dynamixel baud rate", 1),
-    ("motor-ids-count", "backend: hardware\nhardware:\n  motor_ids: [10, 11, 12]\n", (), "bad.yaml:7:14",
-     "hardware.motor_ids", "3 motor ids for the 9 joints of dclaw", 1),
-    ("observation-missing-for-reward", "observation:\n  terms: [object_angle, goal_distance]\n", ("reward=r3",),
-     "reward/r3.yaml:5:23", "reward.velocity_cost.term",
-     "needs the observation joint_angles or joint_velocities", 1),
-    ("observation-wrong-object", "observation:\n  terms: [joint_angles, object_angle, handle_position]\n", (),
-     "bad.yaml:6:39", "observation.terms[2]", "exists only for object door, not 'valve'", 1),
-    ("success-threshold-zero", "success:\n  threshold: 0deg\n", (), "bad.yaml:6:14", "success.threshold",
-     "must be > 0", 1),
-    ("success-min-fraction-zero", "success:\n  min_fraction: 0\n", (), "bad.yaml:6:17", "success.min_fraction",
-     "must be > 0 for criterion fraction_below", 1),
-    ("success-min-fraction-above-one", "success:\n  min_fraction: 1.5\n", (), "bad.yaml:6:17",
-     "success.min_fraction", "must be <= 1", 1),
-    ("reward-param-unknown", "reward:\n  near_bonus: {params: {thresh: 0.1}}\n", (), "bad.yaml:6:24",
-     "reward.near_bonus.params",
-     "unknown param 'thresh' for reward term 'object_angle_within'; expected: threshold", 1),
-    ("observation-empty", "observation:\n  terms: []\n", (), "bad.yaml:6:10", "observation.terms",
-     "needs at least 1 item", 1),
-    ("override-bad-group-option", "", ("reward=r9",), "override 'reward=r9'", "reward",
-     "no option 'r9' in config group 'reward'; did you mean 'r3'?", 1),
-    ("override-wrong-type", "", ("algorithm.step_size=abc",), "override 'algorithm.step_size=abc'",
-     "algorithm.step_size", "expected a number, got 'abc'", 1),
-    ("override-unknown-key", "", ("algorithm.stepsize=0.1",), "override 'algorithm.stepsize=0.1'",
-     "algorithm.stepsize", "did you mean 'step_size'?", 1),
+    ("yaml-unclosed-flow", "algorithm: {horizon: 40\nseed: 1\n", (), "bad.yaml:6:5", "", "invalid YAML", 1),
+    (
+        "yaml-indentation",
+        "robot:\n  type: dclaw\n   control_rate: 10Hz\n",
+        (),
+        "bad.yaml:7:16",
+        "",
+        "invalid YAML: mapping values are not allowed here",
+        1,
+    ),
+    (
+        "duplicate-key",
+        "seed: 1\nseed: 2\n",
+        (),
+        "bad.yaml:6:1",
+        "seed",
+        "duplicate key 'seed' (first set on line 5)",
+        1,
+    ),
+    (
+        "joint-limit-out-of-range",
+        "robot:\n  joint_limits:\n    f0_base: [-1.0, 1.0]\n",
+        (),
+        "bad.yaml:7:14",
+        "robot.joint_limits.f0_base",
+        "outside the physical range of dclaw joint f0_base, [-0.45, 1.35]",
+        1,
+    ),
+    (
+        "joint-unknown",
+        "robot:\n  joint_limits:\n    f0_bse: [0, 1]\n",
+        (),
+        "bad.yaml:7:5",
+        "robot.joint_limits.f0_bse",
+        "did you mean 'f0_base'?",
+        1,
+    ),
+    (
+        "range-reversed",
+        "object:\n  initial_angle: [45deg, -45deg]\n",
+        (),
+        "bad.yaml:6:18",
+        "object.initial_angle",
+        "must not exceed high",
+        1,
+    ),
+    (
+        "hardware-without-section",
+        "backend: hardware\n",
+        (),
+        "bad.yaml:5:10",
+        "backend",
+        "needs a 'hardware' section",
+        1,
+    ),
+    (
+        "allegro-on-hardware",
+        "backend: hardware\nrobot:\n  type: allegro\nhardware:\n  motor_ids: " + str(list(range(1, 17))) + "\n",
+        (),
+        "bad.yaml:7:9",
+        "robot.type",
+        "the hardware backend for allegro is not available yet (only dclaw)",
+        1,
+    ),
+    (
+        "control-rate-too-fast",
+        "backend: hardware\nrobot:\n  control_rate: 500Hz\nhardware:\n  baud: 57600\n",
+        (),
+        "bad.yaml:7:17",
+        "robot.control_rate",
+        "faster than the Dynamixel bus can serve at 57600 baud",
+        1,
+    ),
+    (
+        "not-a-dynamixel-baud",
+        "backend: hardware\nhardware:\n  baud: 1234\n",
+        (),
+        "bad.yaml:7:9",
+        "hardware.baud",
+        "not a Dynamixel baud rate",
+        1,
+    ),
+    (
+        "motor-ids-count",
+        "backend: hardware\nhardware:\n  motor_ids: [10, 11, 12]\n",
+        (),
+        "bad.yaml:7:14",
+        "hardware.motor_ids",
+        "3 motor ids for the 9 joints of dclaw",
+        1,
+    ),
+    (
+        "observation-missing-for-reward",
+        "observation:\n  terms: [object_angle, goal_distance]\n",
+        ("reward=r3",),
+        "reward/r3.yaml:5:23",
+        "reward.velocity_cost.term",
+        "needs the observation joint_angles or joint_velocities",
+        1,
+    ),
+    (
+        "observation-wrong-object",
+        "observation:\n  terms: [joint_angles, object_angle, handle_position]\n",
+        (),
+        "bad.yaml:6:39",
+        "observation.terms[2]",
+        "exists only for object door, not 'valve'",
+        1,
+    ),
+    (
+        "success-threshold-zero",
+        "success:\n  threshold: 0deg\n",
+        (),
+        "bad.yaml:6:14",
+        "success.threshold",
+        "must be > 0",
+        1,
+    ),
+    (
+        "success-min-fraction-zero",
+        "success:\n  min_fraction: 0\n",
+        (),
+        "bad.yaml:6:17",
+        "success.min_fraction",
+        "must be > 0 for criterion fraction_below",
+        1,
+    ),
+    (
+        "success-min-fraction-above-one",
+        "success:\n  min_fraction: 1.5\n",
+        (),
+        "bad.yaml:6:17",
+        "success.min_fraction",
+        "must be <= 1",
+        1,
+    ),
+    (
+        "reward-param-unknown",
+        "reward:\n  near_bonus: {params: {thresh: 0.1}}\n",
+        (),
+        "bad.yaml:6:24",
+        "reward.near_bonus.params",
+        "unknown param 'thresh' for reward term 'object_angle_within'; expected: threshold",
+        1,
+    ),
+    (
+        "observation-empty",
+        "observation:\n  terms: []\n",
+        (),
+        "bad.yaml:6:10",
+        "observation.terms",
+        "needs at least 1 item",
+        1,
+    ),
+    (
+        "override-bad-group-option",
+        "",
+        ("reward=r9",),
+        "override 'reward=r9'",
+        "reward",
+        "no option 'r9' in config group 'reward'; did you mean 'r3'?",
+        1,
+    ),
+    (
+        "override-wrong-type",
+        "",
+        ("algorithm.step_size=abc",),
+        "override 'algorithm.step_size=abc'",
+        "algorithm.step_size",
+        "expected a number, got 'abc'",
+        1,
+    ),
+    (
+        "override-unknown-key",
+        "",
+        ("algorithm.stepsize=0.1",),
+        "override 'algorithm.stepsize=0.1'",
+        "algorithm.stepsize",
+        "did you mean 'step_size'?",
+        1,
+    ),
     ("override-not-key-value", "", ("reward",), "override 'reward'", "", "not a KEY=VALUE override", 1),
-    ("unresolvable-interpolation", "description: ${nope}\n", (), "bad.yaml:5:14", "description",
-     "cannot resolve the interpolation: Interpolation key 'nope' not found", 1),
-    ("override-zero-rollouts", "", ("evaluation.rollouts=0",), "override 'evaluation.rollouts=0'",
-     "evaluation.rollouts", "must be >= 1", 1),
+    (
+        "unresolvable-interpolation",
+        "description: ${nope}\n",
+        (),
+        "bad.yaml:5:14",
+        "description",
+        "cannot resolve the interpolation: Interpolation key 'nope' not found",
+        1,
+    ),
+    (
+        "override-zero-rollouts",
+        "",
+        ("evaluation.rollouts=0",),
+        "override 'evaluation.rollouts=0'",
+        "evaluation.rollouts",
+        "must be >= 1",
+        1,
+    ),
 ]
 
 
-@pytest.mark.parametrize(("body", "overrides", "where", "path", "fragment", "count"),
-                         [c[1:] for c in CASES], ids=[c[0] for c in CASES])
+@pytest.mark.parametrize(
+    ("body", "overrides", "where", "path", "fragment", "count"), [c[1:] for c in CASES], ids=[c[0] for c in CASES]
+)
 def test_rejected_at_line_and_path(spec_dir, body, overrides, where, path, fragment, count) -> None:
     spec_dir.write("bad.yaml", HEAD + body)
     errors = [p for p in spec_dir.problems("bad.yaml", overrides) if p.severity == "error"]
@@ -112,11 +333,16 @@ def test_at_least_25_distinct_defects() -> None:
 
 
 def test_all_errors_of_a_file_in_one_pass(spec_dir) -> None:
-    spec_dir.write("bad.yaml", HEAD + "algorithm:\n  stepsize: 0.1\n  horizon: abc\ngoal:\n  angle: 180dg\n"
-                   "evaluation:\n  rollouts: -3\n")
+    spec_dir.write(
+        "bad.yaml",
+        HEAD + "algorithm:\n  stepsize: 0.1\n  horizon: abc\ngoal:\n  angle: 180dg\nevaluation:\n  rollouts: -3\n",
+    )
     errors = spec_dir.problems("bad.yaml")
     assert [(p.line, p.path) for p in errors] == [
-        (6, "algorithm.stepsize"), (7, "algorithm.horizon"), (9, "goal.angle"), (11, "evaluation.rollouts")
+        (6, "algorithm.stepsize"),
+        (7, "algorithm.horizon"),
+        (9, "goal.angle"),
+        (11, "evaluation.rollouts"),
     ]
 
 
@@ -144,8 +370,9 @@ def test_error_in_an_included_spec_points_into_it(spec_dir) -> None:
 
 def test_later_file_wins_the_position(spec_dir) -> None:
     # valve_dapg sets algorithm.name after valve_npg: the error must point at the file that set it last.
-    spec_dir.write("bad.yaml", "defaults:\n  - valve_dapg\n  - _self_\nname: bad\nalgorithm:\n  dapg:\n"
-                   "    lambda1: 1.5\n")
+    spec_dir.write(
+        "bad.yaml", "defaults:\n  - valve_dapg\n  - _self_\nname: bad\nalgorithm:\n  dapg:\n    lambda1: 1.5\n"
+    )
     errors = spec_dir.problems("bad.yaml", require_demos=False)
     assert [(e.file, e.line, e.path) for e in errors] == [("bad.yaml", 7, "algorithm.dapg.lambda1")]
 
@@ -173,8 +400,12 @@ def test_demo_dimensions_must_match(spec_dir) -> None:
     write_demo_meta_only(spec_dir.root / "demos/obs.mcap", {"observation_size": 11, "action_size": 9})
     write_demo_meta_only(spec_dir.root / "demos/act.mcap", {"observation_size": 20, "action_size": 16})
     (spec_dir.root / "demos/junk.mcap").write_bytes(b"not an mcap file at all")
-    for name, fragment in [("ok", None), ("obs", "observations of size 11 but this spec observes 20"),
-                           ("act", "actions of size 16 but dclaw takes 9"), ("junk", "not a readable MCAP")]:
+    for name, fragment in [
+        ("ok", None),
+        ("obs", "observations of size 11 but this spec observes 20"),
+        ("act", "actions of size 16 but dclaw takes 9"),
+        ("junk", "not a readable MCAP"),
+    ]:
         spec_dir.write("bad.yaml", HEAD + f"algorithm:\n  name: dapg\n  dapg:\n    demos: demos/{name}.mcap\n")
         errors = spec_dir.problems("bad.yaml")
         if fragment is None:
@@ -201,12 +432,15 @@ def test_bus_limit_matches_the_catalogue(spec_dir) -> None:
         assert len(spec_dir.problems("hw.yaml")) == n_errors, rate
 
 
-@pytest.mark.parametrize(("override", "fragment"), [
-    ("sim2real=C", "config group 'sim2real' is not in this spec's defaults list; add it with +sim2real=C"),
-    ("robot.joint_limits.f0_base=[0,1]", "add it with a leading '+': +robot.joint_limits.f0_base=[0,1]"),
-    ("robot.joint_limts.f0_base=[0,1]", "unknown field 'joint_limts'; did you mean 'joint_limits'?"),
-    ("+seed=3", "'seed' is already set; drop the '+' to change it"),
-])
+@pytest.mark.parametrize(
+    ("override", "fragment"),
+    [
+        ("sim2real=C", "config group 'sim2real' is not in this spec's defaults list; add it with +sim2real=C"),
+        ("robot.joint_limits.f0_base=[0,1]", "add it with a leading '+': +robot.joint_limits.f0_base=[0,1]"),
+        ("robot.joint_limts.f0_base=[0,1]", "unknown field 'joint_limts'; did you mean 'joint_limits'?"),
+        ("+seed=3", "'seed' is already set; drop the '+' to change it"),
+    ],
+)
 def test_override_hints(spec_dir, override, fragment) -> None:
     errors = spec_dir.problems("door_npg.yaml", (override,))  # door_npg has no sim2real group, no joint_limits
     assert [(e.where, fragment in e.message) for e in errors] == [(f"override '{override}'", True)], errors
@@ -215,7 +449,8 @@ def test_override_hints(spec_dir, override, fragment) -> None:
 def test_error_below_an_added_key_points_at_the_override(spec_dir) -> None:
     errors = spec_dir.problems("door_npg.yaml", ("+robot.joint_limits.f0_base=[-1,1]",))
     assert [(e.where, e.path) for e in errors] == [
-        ("override '+robot.joint_limits.f0_base=[-1,1]'", "robot.joint_limits.f0_base")]
+        ("override '+robot.joint_limits.f0_base=[-1,1]'", "robot.joint_limits.f0_base")
+    ]
 
 
 def test_a_config_group_file_is_not_validated_as_a_spec(spec_dir) -> None:
@@ -239,4 +474,5 @@ def test_odd_success_criterion_is_a_warning(spec_dir) -> None:
 
 def test_a_folder_is_a_usage_error(spec_dir) -> None:
     assert [(p.severity, p.message) for p in spec_dir.problems("reward")] == [
-        ("usage", "is a folder; expected a spec file (.yaml)")]
+        ("usage", "is a folder; expected a spec file (.yaml)")
+    ]

@@ -18,8 +18,10 @@ EDIT = st.tuples(st.integers(0, len(BASE) - 1), st.sampled_from(["delete", "inse
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(edits=st.lists(EDIT, min_size=1, max_size=5),
-       override=st.sampled_from([None, "reward=r3", "algorithm.step_size=[1]", "seed=null", "+x=1", "~name"]))
+@given(
+    edits=st.lists(EDIT, min_size=1, max_size=5),
+    override=st.sampled_from([None, "reward=r3", "algorithm.step_size=[1]", "seed=null", "+x=1", "~name"]),
+)
 def test_random_edits_are_reported_not_raised(edits, override) -> None:
     text = list(BASE)
     for pos, op, char in edits:
@@ -37,6 +39,15 @@ def test_random_edits_are_reported_not_raised(edits, override) -> None:
         (root / "valve_npg.yaml").write_text("".join(text))
         result = check_spec(root / "valve_npg.yaml", [override] if override else [])
         for problem in result.problems:  # every problem renders as FILE:LINE:COL or override '...'
-            assert str(problem).startswith((str(root / "valve_npg.yaml") + ":", "valve_npg.yaml:", "override '",
-                                            str(root), "reward/", "action/", "sim2real/")), str(problem)
+            assert str(problem).startswith(
+                (
+                    str(root / "valve_npg.yaml") + ":",
+                    "valve_npg.yaml:",
+                    "override '",
+                    str(root),
+                    "reward/",
+                    "action/",
+                    "sim2real/",
+                )
+            ), str(problem)
         assert (result.spec is None) == any(p.severity == "error" for p in result.problems)

@@ -16,8 +16,16 @@ from dexspec.schema.render import spec_yaml
 from dexspec.schema.sizes import action_size, observation_size
 from schema.conftest import SHIPPED
 
-PAPER_SPECS = {"valve_npg", "valve_dapg", "valve_dapg_wide", "foam_valve_npg", "box_npg", "box_dapg", "door_npg",
-               "allegro_valve_npg"}
+PAPER_SPECS = {
+    "valve_npg",
+    "valve_dapg",
+    "valve_dapg_wide",
+    "foam_valve_npg",
+    "box_npg",
+    "box_dapg",
+    "door_npg",
+    "allegro_valve_npg",
+}
 
 
 def test_one_spec_per_experiment_of_the_paper() -> None:
@@ -44,15 +52,17 @@ def test_every_config_group_option_composes(group) -> None:
 def test_paper_reward_and_success_criteria() -> None:
     valve = load_spec(SPECS / "valve_npg.yaml")
     terms = {(t.term, t.weight, t.params.get("threshold")) for t in valve.reward.values()}
-    assert terms == {("object_angle_error", -1.0, None), ("object_angle_within", 10.0, 0.1),
-                     ("object_angle_within", 50.0, 0.05)}
+    assert terms == {
+        ("object_angle_error", -1.0, None),
+        ("object_angle_within", 10.0, 0.1),
+        ("object_angle_within", 50.0, 0.05),
+    }
     assert valve.success.criterion == "fraction_below" and valve.success.min_fraction == 0.2
     assert valve.success.threshold == pytest.approx(np.deg2rad(20))
     door = load_spec(SPECS / "door_npg.yaml")
     assert door.success.criterion == "any_above" and door.success.threshold == pytest.approx(np.deg2rad(30))
     wide = load_spec(SPECS / "valve_dapg_wide.yaml", require_demos=False)
-    assert (wide.object.initial_angle.low, wide.object.initial_angle.high) == pytest.approx(
-        (-np.pi / 4, np.pi / 4))
+    assert (wide.object.initial_angle.low, wide.object.initial_angle.high) == pytest.approx((-np.pi / 4, np.pi / 4))
 
 
 def test_overrides_swap_config_groups() -> None:
@@ -99,8 +109,13 @@ def test_json_schema_accepts_group_files_and_rejects_bad_values() -> None:
         assert list(whole.iter_errors(yaml.safe_load(option.read_text()))) == [], option
     strict = jsonschema.Draft202012Validator(spec_json_schema())
     good = compose_spec_dict(SPECS / "valve_npg.yaml")
-    for key, bad in [("goal", {"angle": "180dg"}), ("evaluation", {"rollouts": 0}), ("extra_section", {}),
-                     ("observation", {"terms": ["objct_angle"]}), ("object", {"initial_angle": [1, 2, 3]})]:
+    for key, bad in [
+        ("goal", {"angle": "180dg"}),
+        ("evaluation", {"rollouts": 0}),
+        ("extra_section", {}),
+        ("observation", {"terms": ["objct_angle"]}),
+        ("object", {"initial_angle": [1, 2, 3]}),
+    ]:
         assert not strict.is_valid({**good, key: bad}), key
 
 

@@ -18,26 +18,50 @@ from dexspec.schema.units import (
 )
 
 
-@pytest.mark.parametrize(("text", "radians"), [
-    ("180deg", math.pi), ("-45deg", -math.pi / 4), ("3.14159rad", 3.14159), (0.5, 0.5), ("0.5", 0.5),
-    ("90 DEG", math.pi / 2), ("1e-3rad", 1e-3), (".5deg", math.radians(0.5)), (2, 2.0),
-])
+@pytest.mark.parametrize(
+    ("text", "radians"),
+    [
+        ("180deg", math.pi),
+        ("-45deg", -math.pi / 4),
+        ("3.14159rad", 3.14159),
+        (0.5, 0.5),
+        ("0.5", 0.5),
+        ("90 DEG", math.pi / 2),
+        ("1e-3rad", 1e-3),
+        (".5deg", math.radians(0.5)),
+        (2, 2.0),
+    ],
+)
 def test_parse_angle(text, radians) -> None:
     assert parse_angle(text) == pytest.approx(radians, rel=1e-15, abs=1e-15)
 
 
-@pytest.mark.parametrize(("parse", "text", "value"), [
-    (parse_duration, "4s", 4.0), (parse_duration, "250ms", 0.25), (parse_duration, "2min", 120.0),
-    (parse_frequency, "10Hz", 10.0), (parse_frequency, "1kHz", 1000.0), (parse_frequency, 40, 40.0),
-])
+@pytest.mark.parametrize(
+    ("parse", "text", "value"),
+    [
+        (parse_duration, "4s", 4.0),
+        (parse_duration, "250ms", 0.25),
+        (parse_duration, "2min", 120.0),
+        (parse_frequency, "10Hz", 10.0),
+        (parse_frequency, "1kHz", 1000.0),
+        (parse_frequency, 40, 40.0),
+    ],
+)
 def test_parse_duration_and_frequency(parse, text, value) -> None:
     assert parse(text) == pytest.approx(value)
 
 
-@pytest.mark.parametrize(("value", "fragment"), [
-    ("180dg", "unknown unit 'dg'"), ("deg", "expected an angle"), (True, "got a boolean"),
-    (float("nan"), "finite"), ([1, 2], "expected an angle"), ("1.2.3deg", "expected an angle"),
-])
+@pytest.mark.parametrize(
+    ("value", "fragment"),
+    [
+        ("180dg", "unknown unit 'dg'"),
+        ("deg", "expected an angle"),
+        (True, "got a boolean"),
+        (float("nan"), "finite"),
+        ([1, 2], "expected an angle"),
+        ("1.2.3deg", "expected an angle"),
+    ],
+)
 def test_bad_angles_say_what_was_expected(value, fragment) -> None:
     with pytest.raises(ValueError, match=fragment) as info:
         parse_angle(value)

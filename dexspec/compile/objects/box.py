@@ -25,15 +25,49 @@ def build(spec):
     root = mjcf.RootElement(model="box")
     for side in (-1, 1):
         x = side * (HALF_SIZE[0] + 0.03)
-        root.worldbody.add("geom", name=f"post{'lr'[side > 0]}", type="box", size=(0.01, 0.015, AXIS_HEIGHT / 2),
-                           pos=(x, 0, AXIS_HEIGHT / 2), rgba=(0.35, 0.35, 0.35, 1), contype=0, conaffinity=0)
+        root.worldbody.add(
+            "geom",
+            name=f"post{'lr'[side > 0]}",
+            type="box",
+            size=(0.01, 0.015, AXIS_HEIGHT / 2),
+            pos=(x, 0, AXIS_HEIGHT / 2),
+            rgba=(0.35, 0.35, 0.35, 1),
+            contype=0,
+            conaffinity=0,
+        )
     body = root.worldbody.add("body", name="box", pos=(0, 0, AXIS_HEIGHT))
-    body.add("joint", name=HINGE, type="hinge", axis=(1, 0, 0), damping=DAMPING, frictionloss=FRICTIONLOSS,
-             armature=2e-4, limited=False)
-    body.add("geom", name="box", type="box", size=HALF_SIZE, mass=0.08, condim=3, friction=(1.0, 0.01, 0.0005),
-             rgba=(0.85, 0.6, 0.2, 1))
-    body.add("geom", name="axle", type="cylinder", size=(0.006, HALF_SIZE[0] + 0.03), euler=(0, math.pi / 2, 0),
-             rgba=(0.6, 0.6, 0.6, 1), contype=0, conaffinity=0, mass=0.005)
+    body.add(
+        "joint",
+        name=HINGE,
+        type="hinge",
+        axis=(1, 0, 0),
+        damping=DAMPING,
+        frictionloss=FRICTIONLOSS,
+        armature=2e-4,
+        limited=False,
+    )
+    body.add(
+        "geom",
+        name="box",
+        type="box",
+        size=HALF_SIZE,
+        mass=0.08,
+        condim=3,
+        friction=(1.0, 0.01, 0.0005),
+        rgba=(0.85, 0.6, 0.2, 1),
+    )
+    body.add(
+        "geom",
+        name="axle",
+        type="cylinder",
+        size=(0.006, HALF_SIZE[0] + 0.03),
+        euler=(0, math.pi / 2, 0),
+        rgba=(0.6, 0.6, 0.6, 1),
+        contype=0,
+        conaffinity=0,
+        mass=0.005,
+    )
     body.add("site", name="top", pos=(0, 0, HALF_SIZE[2]), size=(0.005,), rgba=(1, 0, 0, 1))
-    return ObjectParts(mjcf_root=root, joint=HINGE, sites={"top": "top"}, angle_range=(-math.pi, math.pi),
-                       max_timestep=MAX_TIMESTEP)
+    return ObjectParts(
+        mjcf_root=root, joint=HINGE, sites={"top": "top"}, angle_range=(-math.pi, math.pi), max_timestep=MAX_TIMESTEP
+    )

@@ -54,19 +54,48 @@ def build(spec: object) -> ObjectParts:
     # The frame: a jamb on each side and a lintel, fixed to the world; the jamb on the free side is behind the leaf
     # (x > 0), so the leaf rests against nothing when it opens towards the robot.
     half_h = DOOR_HEIGHT / 2
-    wb.add("geom", name="jamb_hinge", type="box", size=(0.02, 0.015, half_h + 0.03),
-           pos=(0.03, 0.03, 0.0), material=metal)
-    wb.add("geom", name="jamb_free", type="box", size=(0.02, 0.015, half_h + 0.03),
-           pos=(0.03, -DOOR_WIDTH - 0.03, 0.0), material=metal)
-    wb.add("geom", name="lintel", type="box", size=(0.02, DOOR_WIDTH / 2 + 0.045, 0.015),
-           pos=(0.03, -DOOR_WIDTH / 2, half_h + 0.045), material=metal)
+    wb.add(
+        "geom", name="jamb_hinge", type="box", size=(0.02, 0.015, half_h + 0.03), pos=(0.03, 0.03, 0.0), material=metal
+    )
+    wb.add(
+        "geom",
+        name="jamb_free",
+        type="box",
+        size=(0.02, 0.015, half_h + 0.03),
+        pos=(0.03, -DOOR_WIDTH - 0.03, 0.0),
+        material=metal,
+    )
+    wb.add(
+        "geom",
+        name="lintel",
+        type="box",
+        size=(0.02, DOOR_WIDTH / 2 + 0.045, 0.015),
+        pos=(0.03, -DOOR_WIDTH / 2, half_h + 0.045),
+        material=metal,
+    )
 
     leaf = wb.add("body", name="leaf")
-    leaf.add("joint", name=HINGE, type="hinge", axis=(0, 0, -1), range=(0.0, OPEN_LIMIT), limited=True,
-             damping=0.4, stiffness=0.15, frictionloss=0.02, armature=0.005)
-    leaf.add("geom", name="panel", type="box", mass=1.5, material=wood,
-             size=(DOOR_THICKNESS / 2, DOOR_WIDTH / 2, half_h),
-             pos=(DOOR_THICKNESS / 2, -DOOR_WIDTH / 2, 0.0))
+    leaf.add(
+        "joint",
+        name=HINGE,
+        type="hinge",
+        axis=(0, 0, -1),
+        range=(0.0, OPEN_LIMIT),
+        limited=True,
+        damping=0.4,
+        stiffness=0.15,
+        frictionloss=0.02,
+        armature=0.005,
+    )
+    leaf.add(
+        "geom",
+        name="panel",
+        type="box",
+        mass=1.5,
+        material=wood,
+        size=(DOOR_THICKNESS / 2, DOOR_WIDTH / 2, half_h),
+        pos=(DOOR_THICKNESS / 2, -DOOR_WIDTH / 2, 0.0),
+    )
     leaf.add("site", name="hinge_axis", type="cylinder", size=(0.006, half_h), rgba=(0.2, 0.2, 0.2, 1))
 
     # Handle: two sprung links along -x from the front face, then the grip bar (along y).
@@ -76,12 +105,27 @@ def build(spec: object) -> ObjectParts:
     for i in range(2):
         link = parent.add("body", name=f"handle_link{i}", pos=pos)
         link.add("joint", name=f"handle_flex{i}", type="ball", stiffness=0.5, damping=0.02, armature=0.0005)
-        link.add("geom", name=f"handle_post{i}", type="capsule", fromto=(0, 0, 0, -link_len, 0, 0),
-                 size=(0.007,), mass=0.02, material=rubber)
+        link.add(
+            "geom",
+            name=f"handle_post{i}",
+            type="capsule",
+            fromto=(0, 0, 0, -link_len, 0, 0),
+            size=(0.007,),
+            mass=0.02,
+            material=rubber,
+        )
         parent, pos = link, (-link_len, 0.0, 0.0)
     bar_x = -link_len
-    parent.add("geom", name="handle_bar", type="capsule", size=(BAR_RADIUS,), mass=0.03, material=rubber,
-               fromto=(bar_x, -BAR_HALF_LENGTH, 0, bar_x, BAR_HALF_LENGTH, 0), friction=(1.2, 0.005, 0.0001))
+    parent.add(
+        "geom",
+        name="handle_bar",
+        type="capsule",
+        size=(BAR_RADIUS,),
+        mass=0.03,
+        material=rubber,
+        fromto=(bar_x, -BAR_HALF_LENGTH, 0, bar_x, BAR_HALF_LENGTH, 0),
+        friction=(1.2, 0.005, 0.0001),
+    )
     parent.add("site", name=HANDLE_SITE, pos=(bar_x, 0, 0), size=(0.006,), rgba=(1, 0.3, 0.1, 1))
 
     # A view of arm, hand and door from the side (renders use an object's "overview" camera when it has one).

@@ -29,12 +29,26 @@ def add_foam_spokes(root, rotor, n: int, offset: float) -> tuple[dict[str, str],
         a = offset + 2 * math.pi * k / n
         r = HUB_RADIUS - 0.005 + length / 2
         spoke = rotor.add(
-            "flexcomp", name=f"spoke{k}", type="grid", dim=3, dof="trilinear", count=(4, 2, 2), spacing=spacing,
-            pos=(r * math.cos(a), r * math.sin(a), 0.0), euler=(0, 0, a), mass=SPOKE_MASS, radius=0.002,
+            "flexcomp",
+            name=f"spoke{k}",
+            type="grid",
+            dim=3,
+            dof="trilinear",
+            count=(4, 2, 2),
+            spacing=spacing,
+            pos=(r * math.cos(a), r * math.sin(a), 0.0),
+            euler=(0, 0, a),
+            mass=SPOKE_MASS,
+            radius=0.002,
             rgba=(0.95, 0.85, 0.3, 1) if k else (0.95, 0.4, 0.3, 1),
         )
         spoke.elasticity.set_attributes(young=YOUNG, poisson=POISSON, damping=DAMPING)
-        spoke.contact.set_attributes(condim=3, friction=(0.9, 0.01, 0.0005), selfcollide="none",
-                                     contype=ROBOT_ONLY_BITS, conaffinity=ROBOT_ONLY_BITS)
+        spoke.contact.set_attributes(
+            condim=3,
+            friction=(0.9, 0.01, 0.0005),
+            selfcollide="none",
+            contype=ROBOT_ONLY_BITS,
+            conaffinity=ROBOT_ONLY_BITS,
+        )
         spoke.add("pin", id=(0, 1, 2, 3))  # the four hub-side corner nodes
     return {"integrator": "discrete"}, FOAM_TIMESTEP

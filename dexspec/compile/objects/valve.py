@@ -36,13 +36,37 @@ def build(spec):
 
     n = spec.object.spokes
     root = mjcf.RootElement(model="valve")
-    root.worldbody.add("geom", name="post", type="cylinder", size=(0.03, 0.008), pos=(0, 0, 0.008),
-                       rgba=(0.35, 0.35, 0.35, 1), contype=0, conaffinity=0)
+    root.worldbody.add(
+        "geom",
+        name="post",
+        type="cylinder",
+        size=(0.03, 0.008),
+        pos=(0, 0, 0.008),
+        rgba=(0.35, 0.35, 0.35, 1),
+        contype=0,
+        conaffinity=0,
+    )
     rotor = root.worldbody.add("body", name="rotor", pos=(0, 0, SPOKE_CENTRE_HEIGHT))
-    rotor.add("joint", name=HINGE, type="hinge", axis=(0, 0, 1), damping=DAMPING, frictionloss=FRICTIONLOSS,
-              armature=ARMATURE, limited=False)
-    rotor.add("geom", name="hub", type="cylinder", size=(HUB_RADIUS, SPOKE_HALF_HEIGHT), rgba=(0.8, 0.8, 0.8, 1),
-              mass=0.02, contype=0, conaffinity=0)
+    rotor.add(
+        "joint",
+        name=HINGE,
+        type="hinge",
+        axis=(0, 0, 1),
+        damping=DAMPING,
+        frictionloss=FRICTIONLOSS,
+        armature=ARMATURE,
+        limited=False,
+    )
+    rotor.add(
+        "geom",
+        name="hub",
+        type="cylinder",
+        size=(HUB_RADIUS, SPOKE_HALF_HEIGHT),
+        rgba=(0.8, 0.8, 0.8, 1),
+        mass=0.02,
+        contype=0,
+        conaffinity=0,
+    )
     rotor.add("site", name="marker", pos=(HUB_RADIUS, 0, SPOKE_HALF_HEIGHT), size=(0.005,), rgba=(1, 0, 0, 1))
     option: dict[str, str] = {}
     max_timestep = 0.01  # s: fingertip-fin contacts penetrate < 0.2 mm at this step
@@ -56,9 +80,22 @@ def build(spec):
             half = (SPOKE_LENGTH - HUB_RADIUS) / 2
             r = HUB_RADIUS + half
             rotor.add(
-                "geom", name=f"spoke{k}", type="box", size=(half, SPOKE_HALF_THICKNESS, SPOKE_HALF_HEIGHT),
-                pos=(r * math.cos(a), r * math.sin(a), 0), euler=(0, 0, a), mass=SPOKE_MASS, condim=3,
-                friction=(0.9, 0.01, 0.0005), rgba=(0.1, 0.5, 0.9, 1) if k else (0.9, 0.2, 0.2, 1),
+                "geom",
+                name=f"spoke{k}",
+                type="box",
+                size=(half, SPOKE_HALF_THICKNESS, SPOKE_HALF_HEIGHT),
+                pos=(r * math.cos(a), r * math.sin(a), 0),
+                euler=(0, 0, a),
+                mass=SPOKE_MASS,
+                condim=3,
+                friction=(0.9, 0.01, 0.0005),
+                rgba=(0.1, 0.5, 0.9, 1) if k else (0.9, 0.2, 0.2, 1),
             )
-    return ObjectParts(mjcf_root=root, joint=HINGE, sites={"marker": "marker"}, option=option,
-                       max_timestep=max_timestep, angle_range=(-math.pi, math.pi))
+    return ObjectParts(
+        mjcf_root=root,
+        joint=HINGE,
+        sites={"marker": "marker"},
+        option=option,
+        max_timestep=max_timestep,
+        angle_range=(-math.pi, math.pi),
+    )

@@ -58,16 +58,30 @@ def _quat_axis(axis: tuple[float, float, float], angle: float) -> tuple[float, f
 
 
 def _link(body, name: str, length: float, radius: float, mass: float, rgba) -> None:
-    body.add("geom", name=name, type="capsule", size=(radius,), fromto=(0.004, 0, 0, length - 0.004, 0, 0),
-             mass=mass, rgba=rgba)
+    body.add(
+        "geom",
+        name=name,
+        type="capsule",
+        size=(radius,),
+        fromto=(0.004, 0, 0, length - 0.004, 0, 0),
+        mass=mass,
+        rgba=rgba,
+    )
 
 
 def _finger(palm, name: str, y: float, ranges: dict[str, tuple[float, float]]) -> None:
     black, white = (0.12, 0.12, 0.12, 1.0), (0.92, 0.92, 0.92, 1.0)
     base = palm.add("body", name=f"{name}_base", pos=(PALM_LENGTH / 2, y, 0.0))
     base.add("joint", name=f"{name}_j0", axis=(0, 0, 1), range=ranges[f"{name}_j0"])
-    base.add("geom", name=f"{name}_block", type="box", size=(LINK0 / 2, 0.012, 0.012), pos=(LINK0 / 2, 0, 0),
-             mass=0.01, rgba=black)
+    base.add(
+        "geom",
+        name=f"{name}_block",
+        type="box",
+        size=(LINK0 / 2, 0.012, 0.012),
+        pos=(LINK0 / 2, 0, 0),
+        mass=0.01,
+        rgba=black,
+    )
     prox = base.add("body", name=f"{name}_proximal", pos=(LINK0, 0, 0))
     prox.add("joint", name=f"{name}_j1", axis=(0, 1, 0), range=ranges[f"{name}_j1"])
     _link(prox, f"{name}_l1", LINK1, 0.012, 0.065, black)
@@ -77,19 +91,32 @@ def _finger(palm, name: str, y: float, ranges: dict[str, tuple[float, float]]) -
     dist = mid.add("body", name=f"{name}_distal", pos=(LINK2, 0, 0))
     dist.add("joint", name=f"{name}_j3", axis=(0, 1, 0), range=ranges[f"{name}_j3"])
     _link(dist, f"{name}_l3", LINK3, 0.011, 0.02, black)
-    dist.add("geom", name=f"{name}_tip", type="sphere", size=(TIP_RADIUS,), pos=(LINK3 + 0.005, 0, 0),
-             mass=0.01, rgba=white, friction=(1.0, 0.01, 0.0005))
+    dist.add(
+        "geom",
+        name=f"{name}_tip",
+        type="sphere",
+        size=(TIP_RADIUS,),
+        pos=(LINK3 + 0.005, 0, 0),
+        mass=0.01,
+        rgba=white,
+        friction=(1.0, 0.01, 0.0005),
+    )
     dist.add("site", name=f"{name}_tip_site", pos=(LINK3 + 0.005, 0, 0), size=(0.004,), rgba=(1, 1, 0, 1))
 
 
 def _thumb(palm, ranges: dict[str, tuple[float, float]]) -> None:
     black, white = (0.12, 0.12, 0.12, 1.0), (0.92, 0.92, 0.92, 1.0)
     # Local frame: x along the thumb (initially the hand's +y), y = hand -x, z = hand +z.
-    base = palm.add("body", name="thumb_base", pos=(-0.01, PALM_WIDTH / 2 - 0.01, -PALM_THICKNESS / 2),
-                    quat=_quat_axis((0, 0, 1), math.pi / 2))
+    base = palm.add(
+        "body",
+        name="thumb_base",
+        pos=(-0.01, PALM_WIDTH / 2 - 0.01, -PALM_THICKNESS / 2),
+        quat=_quat_axis((0, 0, 1), math.pi / 2),
+    )
     base.add("joint", name="thumb_j0", axis=(0, 1, 0), range=ranges["thumb_j0"])
-    base.add("geom", name="thumb_block", type="box", size=(0.012, 0.012, 0.012), pos=(0.01, 0, 0), mass=0.02,
-             rgba=black)
+    base.add(
+        "geom", name="thumb_block", type="box", size=(0.012, 0.012, 0.012), pos=(0.01, 0, 0), mass=0.02, rgba=black
+    )
     l0, l1, l2 = THUMB_LINKS
     rot = base.add("body", name="thumb_rotator", pos=(0.012, 0, 0))
     rot.add("joint", name="thumb_j1", axis=(0, 0, -1), range=ranges["thumb_j1"])
@@ -100,8 +127,16 @@ def _thumb(palm, ranges: dict[str, tuple[float, float]]) -> None:
     dist = prox.add("body", name="thumb_distal", pos=(l1, 0, 0))
     dist.add("joint", name="thumb_j3", axis=(0, 1, 0), range=ranges["thumb_j3"])
     _link(dist, "thumb_l3", l2, 0.011, 0.035, black)
-    dist.add("geom", name="thumb_tip", type="sphere", size=(TIP_RADIUS,), pos=(l2 + 0.005, 0, 0), mass=0.01,
-             rgba=white, friction=(1.0, 0.01, 0.0005))
+    dist.add(
+        "geom",
+        name="thumb_tip",
+        type="sphere",
+        size=(TIP_RADIUS,),
+        pos=(l2 + 0.005, 0, 0),
+        mass=0.01,
+        rgba=white,
+        friction=(1.0, 0.01, 0.0005),
+    )
     dist.add("site", name="thumb_tip_site", pos=(l2 + 0.005, 0, 0), size=(0.004,), rgba=(1, 1, 0, 1))
 
 
@@ -125,10 +160,25 @@ def build(spec) -> RobotParts:
     root.default.geom.conaffinity = ROBOT_CONAFFINITY
 
     palm = root.worldbody.add("body", name="palm")
-    palm.add("geom", name="palm", type="box", size=(PALM_LENGTH / 2, PALM_WIDTH / 2, PALM_THICKNESS / 2),
-             mass=0.4, rgba=(0.12, 0.12, 0.12, 1.0))
-    palm.add("geom", name="wrist_mount", type="cylinder", size=(0.03, 0.04), pos=(-PALM_LENGTH / 2 - 0.02, 0, 0.03),
-             quat=_quat_axis((0, 1, 0), math.pi / 2), rgba=(0.5, 0.5, 0.55, 1.0), contype=0, conaffinity=0)
+    palm.add(
+        "geom",
+        name="palm",
+        type="box",
+        size=(PALM_LENGTH / 2, PALM_WIDTH / 2, PALM_THICKNESS / 2),
+        mass=0.4,
+        rgba=(0.12, 0.12, 0.12, 1.0),
+    )
+    palm.add(
+        "geom",
+        name="wrist_mount",
+        type="cylinder",
+        size=(0.03, 0.04),
+        pos=(-PALM_LENGTH / 2 - 0.02, 0, 0.03),
+        quat=_quat_axis((0, 1, 0), math.pi / 2),
+        rgba=(0.5, 0.5, 0.55, 1.0),
+        contype=0,
+        conaffinity=0,
+    )
     palm.add("site", name="palm_site", pos=(0, 0, -PALM_THICKNESS / 2), size=(0.005,), rgba=(0, 0, 0, 0))
     for i, finger in enumerate(FINGERS):
         _finger(palm, finger, SPACING * (1 - i), ranges)

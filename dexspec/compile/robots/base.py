@@ -84,8 +84,15 @@ def commanded_ranges(spec: object, joint_names: tuple[str, ...], defaults: np.nd
     return ranges
 
 
-def add_position_servos(root: object, joint_names: tuple[str, ...], ctrl_range: np.ndarray, spec: object,
-                        default_kp: float, default_kd: float, max_torque: float) -> tuple[float, float]:
+def add_position_servos(
+    root: object,
+    joint_names: tuple[str, ...],
+    ctrl_range: np.ndarray,
+    spec: object,
+    default_kp: float,
+    default_kd: float,
+    max_torque: float,
+) -> tuple[float, float]:
     """One PD position servo per joint (general actuator, affine bias), as Dynamixel and Allegro firmware do.
 
     Gains come from ``spec.robot.gains`` when set, else the robot's defaults; returns the (kp, kd) used. The
@@ -95,8 +102,16 @@ def add_position_servos(root: object, joint_names: tuple[str, ...], ctrl_range: 
     kd = default_kd if spec.robot.gains.kd is None else spec.robot.gains.kd
     for j, name in enumerate(joint_names):
         root.actuator.add(
-            "general", name=name, joint=name, ctrllimited=True, ctrlrange=ctrl_range[j], forcelimited=True,
-            forcerange=(-max_torque, max_torque), gaintype="fixed", gainprm=(kp,), biastype="affine",
+            "general",
+            name=name,
+            joint=name,
+            ctrllimited=True,
+            ctrlrange=ctrl_range[j],
+            forcelimited=True,
+            forcerange=(-max_torque, max_torque),
+            gaintype="fixed",
+            gainprm=(kp,),
+            biastype="affine",
             biasprm=(0, -kp, -kd),
         )
     return kp, kd

@@ -50,26 +50,67 @@ def _finger(parent, i: int, info) -> None:
     a = finger_azimuth(i)
     prefix = f"f{i}"
     mount = parent.add(
-        "body", name=f"{prefix}_mount", pos=(MOUNT_RADIUS * math.cos(a), MOUNT_RADIUS * math.sin(a), 0.0),
+        "body",
+        name=f"{prefix}_mount",
+        pos=(MOUNT_RADIUS * math.cos(a), MOUNT_RADIUS * math.sin(a), 0.0),
         quat=_quat_z(a),
     )
-    mount.add("geom", name=f"{prefix}_servo0", type="box", size=(0.017, 0.023, 0.014), pos=(0, 0, 0.012),
-              rgba=(0.15, 0.15, 0.15, 1), contype=0, conaffinity=0, mass=0.08)
+    mount.add(
+        "geom",
+        name=f"{prefix}_servo0",
+        type="box",
+        size=(0.017, 0.023, 0.014),
+        pos=(0, 0, 0.012),
+        rgba=(0.15, 0.15, 0.15, 1),
+        contype=0,
+        conaffinity=0,
+        mass=0.08,
+    )
     ranges = {j.name: (j.low, j.high) for j in info.joints}
     link1 = mount.add("body", name=f"{prefix}_link1")
     link1.add("joint", name=f"{prefix}_base", type="hinge", axis=(1, 0, 0), range=ranges[f"{prefix}_base"])
-    link1.add("geom", name=f"{prefix}_l1", type="box", size=(0.014, 0.017, LINK1 / 2), pos=(0, 0, -LINK1 / 2),
-              rgba=(0.2, 0.2, 0.22, 1), mass=0.09)
+    link1.add(
+        "geom",
+        name=f"{prefix}_l1",
+        type="box",
+        size=(0.014, 0.017, LINK1 / 2),
+        pos=(0, 0, -LINK1 / 2),
+        rgba=(0.2, 0.2, 0.22, 1),
+        mass=0.09,
+    )
     link2 = link1.add("body", name=f"{prefix}_link2", pos=(0, 0, -LINK1))
     link2.add("joint", name=f"{prefix}_mid", type="hinge", axis=(0, 1, 0), range=ranges[f"{prefix}_mid"])
-    link2.add("geom", name=f"{prefix}_l2", type="capsule", size=(0.012,), fromto=(0, 0, -0.012, 0, 0, -LINK2 + 0.012),
-              rgba=(0.25, 0.25, 0.3, 1), mass=0.09)
+    link2.add(
+        "geom",
+        name=f"{prefix}_l2",
+        type="capsule",
+        size=(0.012,),
+        fromto=(0, 0, -0.012, 0, 0, -LINK2 + 0.012),
+        rgba=(0.25, 0.25, 0.3, 1),
+        mass=0.09,
+    )
     link3 = link2.add("body", name=f"{prefix}_link3", pos=(0, 0, -LINK2))
     link3.add("joint", name=f"{prefix}_tip", type="hinge", axis=(0, 1, 0), range=ranges[f"{prefix}_tip"])
-    link3.add("geom", name=f"{prefix}_l3", type="capsule", size=(0.009,), fromto=(0, 0, -0.012, 0, 0, -LINK3 + 0.005),
-              rgba=(0.7, 0.7, 0.75, 1), mass=0.025)
-    link3.add("geom", name=f"{prefix}_tip", type="sphere", size=(TIP_RADIUS,), pos=(0, 0, -LINK3),
-              rgba=(0.9, 0.4, 0.1, 1), mass=0.01, friction=(1.0, 0.01, 0.0005), condim=3)
+    link3.add(
+        "geom",
+        name=f"{prefix}_l3",
+        type="capsule",
+        size=(0.009,),
+        fromto=(0, 0, -0.012, 0, 0, -LINK3 + 0.005),
+        rgba=(0.7, 0.7, 0.75, 1),
+        mass=0.025,
+    )
+    link3.add(
+        "geom",
+        name=f"{prefix}_tip",
+        type="sphere",
+        size=(TIP_RADIUS,),
+        pos=(0, 0, -LINK3),
+        rgba=(0.9, 0.4, 0.1, 1),
+        mass=0.01,
+        friction=(1.0, 0.01, 0.0005),
+        condim=3,
+    )
     link3.add("site", name=f"{prefix}_tip_site", pos=(0, 0, -LINK3), size=(0.004,), rgba=(1, 1, 0, 1))
 
 
@@ -89,8 +130,15 @@ def build(spec) -> RobotParts:
     root.default.geom.conaffinity = ROBOT_COLLISION_BITS
     root.default.geom.friction = (1.0, 0.01, 0.0005)
     plate = root.worldbody.add("body", name="plate", pos=(0, 0, 0.03))
-    plate.add("geom", name="plate", type="cylinder", size=(MOUNT_RADIUS + 0.03, 0.006), rgba=(0.3, 0.3, 0.32, 1),
-              contype=0, conaffinity=0)
+    plate.add(
+        "geom",
+        name="plate",
+        type="cylinder",
+        size=(MOUNT_RADIUS + 0.03, 0.006),
+        rgba=(0.3, 0.3, 0.32, 1),
+        contype=0,
+        conaffinity=0,
+    )
     for i in range(3):
         _finger(root.worldbody, i, info)
     default_range = np.array([(j.low, j.high) for j in info.joints])

@@ -88,51 +88,137 @@ def build(spec) -> RobotParts:
     arm_rgba = (0.75, 0.1, 0.1, 1.0)  # Sawyer red
     dark = (0.2, 0.2, 0.22, 1.0)
     wb = root.worldbody
-    wb.add("geom", name="pedestal", type="cylinder", size=(0.07, SHOULDER[2] / 2),
-           pos=(SHOULDER[0], 0, SHOULDER[2] / 2), rgba=dark, contype=0, conaffinity=0)
+    wb.add(
+        "geom",
+        name="pedestal",
+        type="cylinder",
+        size=(0.07, SHOULDER[2] / 2),
+        pos=(SHOULDER[0], 0, SHOULDER[2] / 2),
+        rgba=dark,
+        contype=0,
+        conaffinity=0,
+    )
     wb.add("site", name="arm_ref", pos=(0, 0, 0), size=(0.005,), rgba=(0, 0, 0, 0))
 
     # The set-point carriage of the arm controller: no geometry, carries nothing; its armature stands for the drives.
     carriage = wb.add("body", name="wrist_setpoint", pos=(0, 0, 0))
-    carriage.add("joint", name="wrist_x", type="slide", axis=(1, 0, 0), range=(phys.low, phys.high),
-                 limited=True, ref=x0, armature=CARRIAGE_INERTIA, damping=0.0)
+    carriage.add(
+        "joint",
+        name="wrist_x",
+        type="slide",
+        axis=(1, 0, 0),
+        range=(phys.low, phys.high),
+        limited=True,
+        ref=x0,
+        armature=CARRIAGE_INERTIA,
+        damping=0.0,
+    )
     carriage.add("inertial", pos=(0, 0, 0), mass=1e-3, diaginertia=(1e-6, 1e-6, 1e-6))
 
     # The arm, written in its default pose (joint refs = the IK of DEFAULT_X), links along each body's +x.
     upper = wb.add("body", name="upper_arm", pos=SHOULDER, quat=_quat_y(q0), gravcomp=1.0)
-    upper.add("joint", name="shoulder", type="hinge", axis=(0, -1, 0), ref=q0, damping=ARM_DAMPING,
-              armature=ARM_ARMATURE, range=(0.05, 1.5), limited=True)
-    upper.add("geom", name="upper_link", type="capsule", size=(0.04,), fromto=(0, 0, 0, LINK, 0, 0),
-              rgba=arm_rgba, mass=2.0, contype=0, conaffinity=0)
+    upper.add(
+        "joint",
+        name="shoulder",
+        type="hinge",
+        axis=(0, -1, 0),
+        ref=q0,
+        damping=ARM_DAMPING,
+        armature=ARM_ARMATURE,
+        range=(0.05, 1.5),
+        limited=True,
+    )
+    upper.add(
+        "geom",
+        name="upper_link",
+        type="capsule",
+        size=(0.04,),
+        fromto=(0, 0, 0, LINK, 0, 0),
+        rgba=arm_rgba,
+        mass=2.0,
+        contype=0,
+        conaffinity=0,
+    )
     fore = upper.add("body", name="forearm", pos=(LINK, 0, 0), quat=_quat_y(-2 * q0), gravcomp=1.0)
-    fore.add("joint", name="elbow", type="hinge", axis=(0, -1, 0), ref=-2 * q0, damping=ARM_DAMPING,
-             armature=ARM_ARMATURE, range=(-3.0, -0.1), limited=True)
-    fore.add("geom", name="fore_link", type="capsule", size=(0.035,), fromto=(0, 0, 0, LINK, 0, 0),
-             rgba=arm_rgba, mass=1.5, contype=0, conaffinity=0)
+    fore.add(
+        "joint",
+        name="elbow",
+        type="hinge",
+        axis=(0, -1, 0),
+        ref=-2 * q0,
+        damping=ARM_DAMPING,
+        armature=ARM_ARMATURE,
+        range=(-3.0, -0.1),
+        limited=True,
+    )
+    fore.add(
+        "geom",
+        name="fore_link",
+        type="capsule",
+        size=(0.035,),
+        fromto=(0, 0, 0, LINK, 0, 0),
+        rgba=arm_rgba,
+        mass=1.5,
+        contype=0,
+        conaffinity=0,
+    )
     mount = fore.add("body", name="hand_mount", pos=(LINK, 0, 0), quat=_quat_y(q0), gravcomp=1.0)
-    mount.add("joint", name="wrist", type="hinge", axis=(0, -1, 0), ref=q0, damping=ARM_DAMPING,
-              armature=ARM_ARMATURE, range=(0.05, 1.5), limited=True)
-    mount.add("geom", name="wrist_link", type="cylinder", size=(0.035, WRIST_OFFSET / 2),
-              pos=(WRIST_OFFSET / 2, 0, 0), quat=(0.7071068, 0, 0.7071068, 0), rgba=dark, mass=0.4,
-              contype=0, conaffinity=0)
+    mount.add(
+        "joint",
+        name="wrist",
+        type="hinge",
+        axis=(0, -1, 0),
+        ref=q0,
+        damping=ARM_DAMPING,
+        armature=ARM_ARMATURE,
+        range=(0.05, 1.5),
+        limited=True,
+    )
+    mount.add(
+        "geom",
+        name="wrist_link",
+        type="cylinder",
+        size=(0.035, WRIST_OFFSET / 2),
+        pos=(WRIST_OFFSET / 2, 0, 0),
+        quat=(0.7071068, 0, 0.7071068, 0),
+        rgba=dark,
+        mass=0.4,
+        contype=0,
+        conaffinity=0,
+    )
     mount.add("site", name=WRIST_SITE, pos=(WRIST_OFFSET, 0, 0), size=(0.01,), rgba=(0.1, 0.6, 1, 1))
     # The claw hangs along its -z; turn it so its fingers point along +x with finger 0 on top.
-    mount.add("site", name="claw_mount", pos=(WRIST_OFFSET + CLAW_OFFSET, 0, 0), quat=(0.7071068, 0, -0.7071068, 0),
-              size=(0.005,), rgba=(0, 0, 0, 0)).attach(claw.mjcf_root)
+    mount.add(
+        "site",
+        name="claw_mount",
+        pos=(WRIST_OFFSET + CLAW_OFFSET, 0, 0),
+        quat=(0.7071068, 0, -0.7071068, 0),
+        size=(0.005,),
+        rgba=(0, 0, 0, 0),
+    ).attach(claw.mjcf_root)
 
     coef = ik_polynomial(phys.low, phys.high, x0)
     solref = (0.01, 1.0)
-    root.equality.add("joint", name="ik_shoulder", joint1="shoulder", joint2="wrist_x", polycoef=coef,
-                      solref=solref)
-    root.equality.add("joint", name="ik_elbow", joint1="elbow", joint2="shoulder", polycoef=(0, -2, 0, 0, 0),
-                      solref=solref)
-    root.equality.add("joint", name="ik_wrist", joint1="wrist", joint2="shoulder", polycoef=(0, 1, 0, 0, 0),
-                      solref=solref)
+    root.equality.add("joint", name="ik_shoulder", joint1="shoulder", joint2="wrist_x", polycoef=coef, solref=solref)
+    root.equality.add(
+        "joint", name="ik_elbow", joint1="elbow", joint2="shoulder", polycoef=(0, -2, 0, 0, 0), solref=solref
+    )
+    root.equality.add(
+        "joint", name="ik_wrist", joint1="wrist", joint2="shoulder", polycoef=(0, 1, 0, 0, 0), solref=solref
+    )
 
     # Actuators: the claw's own (already in its attached model), then the arm's wrist_x servo.
     root.actuator.add(
-        "general", name="wrist_x", joint="wrist_x", ctrllimited=True, ctrlrange=x_range, forcelimited=True,
-        forcerange=(-WRIST_MAX_FORCE, WRIST_MAX_FORCE), gaintype="fixed", gainprm=(WRIST_KP,), biastype="affine",
+        "general",
+        name="wrist_x",
+        joint="wrist_x",
+        ctrllimited=True,
+        ctrlrange=x_range,
+        forcelimited=True,
+        forcerange=(-WRIST_MAX_FORCE, WRIST_MAX_FORCE),
+        gaintype="fixed",
+        gainprm=(WRIST_KP,),
+        biastype="affine",
         biasprm=(0, -WRIST_KP, -WRIST_KD),
     )
     hand_names = tuple(f"hand/{n}" for n in claw.joint_names)

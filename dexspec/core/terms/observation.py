@@ -42,11 +42,15 @@ OBSERVATION_TERMS: dict[str, ObservationTerm] = {
         lambda s: s.last_action, _joint_labels("a_prev"), lambda c: np.full(len(c.joint_names), 2.0)
     ),
     "arm_position": ObservationTerm(
-        lambda s: s.site("wrist"), lambda c: ["wrist_x", "wrist_y", "wrist_z"], lambda c: np.full(3, c.workspace),
+        lambda s: s.site("wrist"),
+        lambda c: ["wrist_x", "wrist_y", "wrist_z"],
+        lambda c: np.full(3, c.workspace),
         sites=("wrist",),
     ),
     "handle_position": ObservationTerm(
-        lambda s: s.site("handle"), lambda c: ["handle_x", "handle_y", "handle_z"],
-        lambda c: np.full(3, c.workspace), sites=("handle",),
+        lambda s: s.site("handle"),
+        lambda c: ["handle_x", "handle_y", "handle_z"],
+        lambda c: np.full(3, c.workspace),
+        sites=("handle",),
     ),
 }
