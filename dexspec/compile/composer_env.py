@@ -1,12 +1,12 @@
 """The spec as a ``dm_control.composer.Environment`` (dm_env API): the public face of a compiled task.
 
-``build_env(spec)`` assembles the same MJCF as the batched ``SimVectorTask`` (same builders, same arena, same attach
-order, checked against ``model.build`` when the environment is made) from small composer Entities: ``RobotEntity``
-(the hand, or arm + hand) and ``ObjectEntity`` (valve, box or door) attached to an ``ArenaEntity``. ``SpecTask``
-only wires them: its observables, reward and success call the very term functions of ``dexspec.core.terms``
-(with a one-environment ``BatchState``), its actions go through the same ``ActionMapper`` and actuator
-configuration, and its resets draw the initial angle exactly as ``SimVectorTask.reset(seed)`` does for N = 1. So a
-policy sees the same numbers here, in the batched sampler and (through the gym adapter) in other libraries.
+``build_env(spec)`` assembles the batched ``SimVectorTask``'s MJCF through ``model.build`` itself, whose attach step
+here wraps each part in a small composer Entity: ``RobotEntity`` (the hand, or arm + hand) and ``ObjectEntity``
+(valve, box or door) attached to an ``ArenaEntity``. ``SpecTask`` only wires them to the spec's ``TaskCore``
+(``dexspec.core.task_core``), the one the batched and hardware tasks hold too: observables, reward and success
+are its term functions on a one-environment ``BatchState``, actions go through its ``ActionMapper`` and noise, and
+resets draw the initial angle exactly as ``SimVectorTask.reset(seed)`` does for N = 1. So a policy sees the same
+numbers here, in the batched sampler and (through the gym adapter) in other libraries.
 
 The model is compiled once (``recompile_mjcf_every_episode=False``); a reset is ``mj_resetData`` plus state writes.
 Physics is stepped with ``mj_step`` (``legacy_step=False``), like ``mujoco.batch``; sites are brought up to date
@@ -23,23 +23,12 @@ from dm_control import composer, mjcf
 from dm_control.composer.observation import observable
 from dm_env import specs
 
-from dexspec.compile.model import (
-    DEFAULT_MAX_TIMESTEP,
-    OBJECT_BUILDERS,
-    ROBOT_BUILDERS,
-    ModelInfo,
-    _arena,
-    _load_builder,
-    build,
-    timing,
-)
+from dexspec.compile.model import ModelInfo, build, task_core
 from dexspec.compile.objects.base import ObjectParts
 from dexspec.compile.randomize import Randomizer
 from dexspec.compile.robots.base import RobotParts
-from dexspec.core.actions import PD_MODES, ActionMapper, configure_actuators
-from dexspec.core.terms import OBSERVATION_TERMS, BatchState, TermContext
-from dexspec.core.terms.wiring import SpecTerms
-from dexspec.schema.catalog import ROBOTS
+from dexspec.core.actions import PD_MODES, configure_actuators
+from dexspec.core.terms import OBSERVATION_TERMS, BatchState
 
 
 class _PartEntity(composer.Entity):
@@ -120,72 +109,22 @@ class _OneModel:
 
 
 class SpecTask(composer.Task):
-    """Wires robot and object entities to the spec's terms; holds nothing the batched task does not."""
+    """Wires robot and object entities to the spec's task core; holds nothing the batched task does not."""
 
     def __init__(self, spec, seed: int | None = None):
         self.spec = spec
-        robot = _load_builder(ROBOT_BUILDERS, "robot", spec.robot.type)(spec)
-        obj = _load_builder(OBJECT_BUILDERS, "object", spec.object.type)(spec)
-        self._arena = ArenaEntity(_arena(spec.name.replace("/", "_")), spec.name.replace("/", "_"))
-        for key, value in obj.option.items():
-            setattr(self._arena.mjcf_model.option, key, value)
-        self.object = ObjectEntity(obj)
-        self.robot = RobotEntity(robot)
-        # Same order and frames as model.build, so the compiled model is the batched task's model.
-        frame = self._arena.attach(self.object)
-        frame.pos, frame.quat = obj.attach_pos, obj.attach_quat
-        frame = self._arena.attach(self.robot)
-        frame.pos, frame.quat = robot.attach_pos, robot.attach_quat
-        limit = min(DEFAULT_MAX_TIMESTEP, getattr(robot, "max_timestep", DEFAULT_MAX_TIMESTEP), obj.max_timestep)
-        timestep, self.frame_skip = timing(spec.robot.control_rate, limit)
-        self.set_timesteps(control_timestep=timestep * self.frame_skip, physics_timestep=timestep)
-        self.info = ModelInfo(
-            root=self._arena.mjcf_model,
-            robot=robot,
-            object=obj,
-            timestep=timestep,
-            frame_skip=self.frame_skip,
-            joint_names=tuple("robot/" + j for j in robot.joint_names),
-            actuator_names=tuple("robot/" + a for a in robot.actuator_names),
-            object_joint="object/" + obj.joint,
-            sites={
-                **{r: "robot/" + s for r, s in robot.sites.items()},
-                **{r: "object/" + s for r, s in obj.sites.items()},
-            },
-            fingertip_sites=tuple("robot/" + s for s in robot.fingertip_sites),
-        )
+        self._arena: ArenaEntity | None = None
+        self.info: ModelInfo = build(spec, attach=self._attach)  # the batched task's assembly, with entities
+        self.frame_skip = self.info.frame_skip
+        self.set_timesteps(control_timestep=self.info.timestep * self.frame_skip, physics_timestep=self.info.timestep)
         self.seed = spec.seed if seed is None else int(seed)
         self._episodes = 0
         self._next: tuple[int, float | None] | None = None
-
-        catalog = {j.name: (j.low, j.high) for j in ROBOTS[spec.robot.type].joints}
-        self.ctx = TermContext(
-            joint_names=robot.joint_names,
-            joint_range=np.array(
-                [catalog.get(j, tuple(r)) for j, r in zip(robot.joint_names, robot.ctrl_range, strict=True)]
-            ),
-            max_velocity=robot.max_velocity,
-            object_angle_range=obj.angle_range,
-            goal=float(spec.goal.angle),
-        )
-        self.terms = SpecTerms(spec, self.ctx)
-        self.obs_terms = self.terms.observation_terms
-        self.reward_term_names = self.terms.reward_names
-        self._roles = self.terms.require_sites(self.info.sites)
-        self.action_size = len(robot.joint_names)
-        self.obs_noise, self.act_noise = spec.observation.noise, spec.action.noise
-        self.mapper = ActionMapper(
-            spec.action.mode,
-            spec.action.scale,
-            timestep * self.frame_skip,
-            robot.ctrl_range,
-            robot.max_velocity,
-            robot.max_torque,
-            1,
-        )
-        self._rng = np.random.default_rng(self.seed)
-        self._last_action = np.zeros((1, self.action_size))
-        self._initial = np.zeros(1)
+        self.core = task_core(spec, self.info, num_envs=1)
+        self.obs_terms = self.core.terms.observation_terms
+        self.reward_term_names = self.core.reward_term_names
+        self._roles = self.core.terms.require_sites(self.info.sites)
+        self.action_size = self.core.action_size
         self._state: BatchState | None = None
         self.reward_terms = np.zeros(len(self.reward_term_names))  # weighted, columns in reward_term_names
         self.success_signals: list[float] = []
@@ -197,15 +136,24 @@ class SpecTask(composer.Task):
             obs = observable.Generic(
                 lambda physics, fn=term.fn: fn(self.state(physics))[0], update_interval=self.frame_skip
             )
-            span = np.asarray(term.span(self.ctx), dtype=float)
+            span = np.asarray(term.span(self.core.ctx), dtype=float)
             obs.corruptor = lambda value, random_state, span=span: self._corrupt(value, span)
             obs.enabled = True
             self._observables[name] = obs
+
+    def _attach(self, kind: str, arena: mjcf.RootElement, parts: RobotParts | ObjectParts) -> mjcf.Element:
+        """``model.build``'s attach step, through composer Entities (so the compiled model is the batched one)."""
+        if self._arena is None:
+            self._arena = ArenaEntity(arena, arena.model)
+        entity = ObjectEntity(parts) if kind == "object" else RobotEntity(parts)
+        setattr(self, kind, entity)
+        return self._arena.attach(entity)
 
     # ------------------------------------------------------------ composer hooks
 
     @property
     def root_entity(self) -> ArenaEntity:
+        assert self._arena is not None
         return self._arena
 
     @property
@@ -250,41 +198,31 @@ class SpecTask(composer.Task):
     def reset_episode(self, physics, seed: int, init_angle: float | None = None) -> None:
         """The batched reset for one environment (called inside the environment's reset context)."""
         self._episodes += 1
-        self._rng = np.random.default_rng(seed)
-        if self.randomizer.active:
-            self.randomizer.apply(self._rng)
-        lo, hi = self.spec.object.initial_angle.low, self.spec.object.initial_angle.high
-        angle = np.full(1, float(init_angle)) if init_angle is not None else self._rng.uniform(lo, hi, size=1)
+        randomize = self.randomizer.apply if self.randomizer.active else None
+        angle = self.core.begin_episode(seed, init_angle, randomize)
         d = physics.data
         d.qpos[:] = self._default_qpos
         d.qpos[self.obj_qpos] = angle[0]
-        self._initial = angle.copy()
         d.ctrl[:] = 0.0
-        d.ctrl[self.act_ids] = self.mapper.reset(d.qpos[self.qpos_idx][None])[0]
-        self._last_action[:] = 0.0
+        d.ctrl[self.act_ids] = self.core.start_controls(d.qpos[self.qpos_idx])[0]
         self._state = None
         self.reward_terms = np.zeros(len(self.reward_term_names))
         self.success_signals = []
 
     def before_step(self, physics, action, random_state) -> None:
-        a = np.clip(np.asarray(action, dtype=float).reshape(1, self.action_size), -1.0, 1.0)
-        applied = a
-        if self.act_noise > 0:
-            noise = self._rng.uniform(-2 * self.act_noise, 2 * self.act_noise, size=a.shape)
-            applied = np.clip(a + noise, -1.0, 1.0)
-        physics.data.ctrl[self.act_ids] = self.mapper(applied)[0]
-        self._pending = a
+        self._pending, controls = self.core.act(action)
+        physics.data.ctrl[self.act_ids] = controls[0]
 
     def after_step(self, physics, random_state) -> None:
         import mujoco
 
         if self._roles:
             mujoco.mj_kinematics(physics.model.ptr, physics.data.ptr)
-        self._last_action[:] = self._pending
+        self.core.last_action[:] = self._pending
         self._state = None
         state = self.state(physics)
-        self.reward_terms = self.terms.rewards(state, self._pending)[0]
-        self.success_signals.append(float(self.terms.signal(state)[0]))
+        self.reward_terms = self.core.terms.rewards(state, self._pending)[0]
+        self.success_signals.append(float(self.core.terms.signal(state)[0]))
 
     def get_reward(self, physics) -> float:
         return float(self.reward_terms.sum())
@@ -298,21 +236,15 @@ class SpecTask(composer.Task):
         """The one-environment ``BatchState`` every term reads (cached until the next step or reset)."""
         if self._state is None:
             d = physics.data
-            self._state = BatchState(
-                qpos=d.qpos[self.qpos_idx][None].copy(),
-                qvel=d.qvel[self.dof_idx][None].copy(),
-                object_angle=np.array([d.qpos[self.obj_qpos]]),
-                object_initial=self._initial.copy(),
-                goal=self.ctx.goal,
-                last_action=self._last_action.copy(),
-                sites={r: d.site_xpos[i][None].copy() for r, i in self.site_ids.items()},
-            )
+            sites = {r: d.site_xpos[i] for r, i in self.site_ids.items()}
+            self._state = self.core.state(d.qpos[self.qpos_idx], d.qvel[self.dof_idx], d.qpos[self.obj_qpos], sites)
         return self._state
 
     def _corrupt(self, value: np.ndarray, span: np.ndarray) -> np.ndarray:
-        if self.obs_noise <= 0:
+        noise = self.core.obs_noise
+        if noise <= 0:
             return value
-        return value + self._rng.uniform(-1.0, 1.0, size=np.shape(value)) * self.obs_noise * span
+        return value + self.core.rng.uniform(-1.0, 1.0, size=np.shape(value)) * noise * span
 
     def observation_vector(self, observation: dict) -> np.ndarray:
         """The flat observation in the batched task's order (term by term, as in ``observation_names``)."""
@@ -322,10 +254,10 @@ class SpecTask(composer.Task):
         """The spec's success criterion over the steps of the current episode so far."""
         if not self.success_signals:
             return False
-        return bool(self.terms.episode_success(np.asarray(self.success_signals)[:, None])[0])
+        return bool(self.core.episode_success(np.asarray(self.success_signals)[:, None])[0])
 
     def set_noise(self, observation: float, action: float) -> None:
-        self.obs_noise, self.act_noise = self.terms.check_noise(observation, action)
+        self.core.set_noise(observation, action)
 
 
 def build_env(spec, seed: int | None = None, time_limit: float | None = None) -> composer.Environment:
@@ -348,9 +280,3 @@ def build_env(spec, seed: int | None = None, time_limit: float | None = None) ->
         legacy_step=False,
     )
     return env
-
-
-def same_model_as_batched(spec) -> bool:
-    """Whether the composer assembly writes the same MJCF as ``model.build`` (the batched task's model)."""
-    task = SpecTask(spec)
-    return task.root_entity.mjcf_model.to_xml_string() == build(spec).root.to_xml_string()

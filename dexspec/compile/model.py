@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import importlib
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -19,6 +20,8 @@ import numpy as np
 
 from dexspec.compile.objects.base import ObjectParts
 from dexspec.compile.robots.base import RobotParts
+from dexspec.core.task_core import TaskCore
+from dexspec.schema.catalog import ROBOTS
 
 if TYPE_CHECKING:
     import mujoco
@@ -114,18 +117,30 @@ def _arena(model_name: str) -> mjcf.RootElement:
     return root
 
 
-def build(spec: Spec) -> ModelInfo:
-    """Build robot and object through the registries and attach them to a fresh arena."""
+Attach = Callable[[str, "mjcf.RootElement", "RobotParts | ObjectParts"], "mjcf.Element"]
+
+
+def _attach_mjcf(kind: str, arena: mjcf.RootElement, parts: RobotParts | ObjectParts) -> mjcf.Element:
+    return arena.attach(parts.mjcf_root)
+
+
+def build(spec: Spec, attach: Attach = _attach_mjcf) -> ModelInfo:
+    """Build robot and object through the registries and attach them to a fresh arena.
+
+    ``attach(kind, arena, parts)`` attaches one part ("object", then "robot") and returns its attachment frame; the
+    composer environment passes one that wraps each part in a composer Entity, so both paths assemble one model in
+    one place.
+    """
     robot = _load_builder(ROBOT_BUILDERS, "robot", spec.robot.type)(spec)
     obj = _load_builder(OBJECT_BUILDERS, "object", spec.object.type)(spec)
     root = _arena(spec.name.replace("/", "_"))
     for key, value in obj.option.items():
         setattr(root.option, key, value)
-    robot.mjcf_root.model = "robot"
-    obj.mjcf_root.model = "object"
-    obj_frame = root.attach(obj.mjcf_root)
+    robot.mjcf_root.model = ROBOT_PREFIX.rstrip("/")
+    obj.mjcf_root.model = OBJECT_PREFIX.rstrip("/")
+    obj_frame = attach("object", root, obj)
     obj_frame.pos, obj_frame.quat = obj.attach_pos, obj.attach_quat
-    robot_frame = root.attach(robot.mjcf_root)
+    robot_frame = attach("robot", root, robot)
     robot_frame.pos, robot_frame.quat = robot.attach_pos, robot.attach_quat
     max_dt = min(DEFAULT_MAX_TIMESTEP, robot.max_timestep, obj.max_timestep)
     timestep, frame_skip = timing(spec.robot.control_rate, max_dt)
@@ -143,6 +158,27 @@ def build(spec: Spec) -> ModelInfo:
         object_joint=OBJECT_PREFIX + obj.joint,
         sites=sites,
         fingertip_sites=tuple(ROBOT_PREFIX + s for s in robot.fingertip_sites),
+    )
+
+
+def task_core(spec: Spec, info: ModelInfo, num_envs: int) -> TaskCore:
+    """The simulated task's core: term ranges from the robot's physical joint ranges (the catalogue's, where it
+    has the joint) and the actuators' command ranges, gains and limits from the robot builder."""
+    parts = info.robot
+    physical = {j.name: (j.low, j.high) for j in ROBOTS[spec.robot.type].joints}
+    joint_range = np.array(
+        [physical.get(j, tuple(r)) for j, r in zip(parts.joint_names, parts.ctrl_range, strict=True)], dtype=float
+    )
+    return TaskCore(
+        spec,
+        num_envs=num_envs,
+        control_period=info.timestep * info.frame_skip,
+        joint_names=parts.joint_names,
+        joint_range=joint_range,
+        ctrl_range=parts.ctrl_range,
+        max_velocity=parts.max_velocity,
+        max_torque=parts.max_torque,
+        object_angle_range=info.object.angle_range,
     )
 
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from dexspec.compile.objects import door
 from dexspec.compile.robots import dclaw, sawyer_dclaw
-from dexspec.demos.scripted import CONTROLLERS, object_angle_from, observation_slices, require_position_mode
+from dexspec.demos.scripted import object_angle_from, observation_slices, require_position_mode
 
 APPROACH_S = 2.0  # s, longest approach (the phase ends earlier once the wrist has arrived)
 MIN_APPROACH_S = 0.8  # s, let the arm settle at the hook position
@@ -52,7 +52,7 @@ class DoorPull:
         self.spec = spec
         self.low, self.high = parts.ctrl_range[:, 0], parts.ctrl_range[:, 1]
         self.action_size = len(parts.joint_names)
-        self.slices = observation_slices(spec, self.action_size)
+        self.slices = observation_slices(spec)
         self.dt = 1.0 / spec.robot.control_rate
         self.grip_x: np.ndarray | None = None
         self.phase = np.zeros(0, dtype=int)  # 0 approach, 1 hook, 2 pull, per environment
@@ -127,6 +127,3 @@ class DoorPull:
             if hold.any() and wrist is not None:
                 q[hold, -1] = wrist[hold]
         return self.normalize(q)
-
-
-CONTROLLERS["door"] = DoorPull

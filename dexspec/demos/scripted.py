@@ -2,7 +2,7 @@
 
 They read only the ``VectorTask`` observation (so they can drive the hardware task too) and return normalized
 position actions; ``make_scripted_controller(spec)`` picks one by object type through ``CONTROLLERS`` (the door's
-controller registers itself there from its own module). ``dexspec demos generate`` reuses them.
+controller is named there by module path and imported on first use). ``dexspec demos generate`` reuses them.
 
 The D'Claw valve gait: every finger repeats lift -> move behind the next spoke -> lower -> push it counter-clockwise
 along a circle around the hinge, using the claw's analytic inverse kinematics; it holds the fingers up once the
@@ -18,16 +18,19 @@ from collections.abc import Callable
 import numpy as np
 
 from dexspec.compile.robots import dclaw
-from dexspec.compile.sim_task import observation_term_names
+from dexspec.schema.catalog import term_size
+from dexspec.schema.sizes import observed_terms
 
-_SIZES = {"object_angle": 1, "object_angle_sincos": 2, "goal_distance": 1, "arm_position": 3, "handle_position": 3}
 
+def observation_slices(spec) -> dict[str, slice]:
+    """Where each observation term sits in the observation vector of the spec's task.
 
-def observation_slices(spec, n_joints: int) -> dict[str, slice]:
-    """Where each observation term sits in the observation vector of the spec's task."""
+    Sizes come from the term catalogue, the one declaration the task's layout is checked against, so a new term
+    cannot shift the slices of the terms after it.
+    """
     out, k = {}, 0
-    for name in observation_term_names(spec):
-        size = _SIZES.get(name, n_joints)
+    for name in observed_terms(spec):
+        size = term_size(name, spec.robot.type)
         out[name] = slice(k, k + size)
         k += size
     return out
@@ -83,7 +86,7 @@ class _PositionController:
         require_position_mode(spec)
         parts = dclaw.build(spec)
         self.spec, self.low, self.high = spec, parts.ctrl_range[:, 0], parts.ctrl_range[:, 1]
-        self.slices = observation_slices(spec, len(parts.joint_names))
+        self.slices = observation_slices(spec)
         self.action_size = len(parts.joint_names)
         self.rng = np.random.default_rng(0)
 

@@ -78,7 +78,7 @@ class ScriptedOperator:
 
 def actions_from_poses(task: object, q: np.ndarray) -> np.ndarray:
     """(T+1, n) recorded poses -> (T, n) normalized actions whose command is the next pose, per action mode."""
-    m = task.mapper
+    m = task.core.mapper
     dt = task.control_period
     if m.mode == "position":
         a = 2.0 * (q[1:] - m.low) / (m.high - m.low) - 1.0
@@ -123,20 +123,20 @@ def record_episode(task: object, index: int, operator: Operator, max_steps: int)
             qvel=v[t][None],
             object_angle=ang[t : t + 1],
             object_initial=ang[:1],
-            goal=task.ctx.goal,
+            goal=task.core.ctx.goal,
             last_action=prev[t][None],
         )
-        obs.append(task._observe(state)[0])
+        obs.append(task.core.observe(state)[0])
         after = BatchState(
             qpos=q[t + 1][None],
             qvel=v[t + 1][None],
             object_angle=ang[t + 1 : t + 2],
             object_initial=ang[:1],
-            goal=task.ctx.goal,
+            goal=task.core.ctx.goal,
             last_action=actions[t][None],
         )
-        rewards[t] = task.terms.rewards(after, actions[t][None]).sum()
-        signals[t] = task.terms.signal(after)[0]
+        rewards[t] = task.core.terms.rewards(after, actions[t][None]).sum()
+        signals[t] = task.core.terms.signal(after)[0]
     success = bool(task.episode_success(signals[:, None])[0])
     return DemoEpisode(
         np.array(obs),

@@ -1,10 +1,10 @@
 """The D'Claw on its Dynamixel bus as a `dexspec.core.task.VectorTask` (num_envs = 1), for the simulation's runtime.
 
-Observation, reward and success come from the simulation's term registries (`dexspec.core.terms`) applied to a
-`BatchState` built from bus readings, and actions go through the simulation's `ActionMapper`, so a policy cannot
-tell the backends apart. A control step is: map the action to goals -> safety layer (clamp, rate limit) -> sync
-write -> sleep until the next tick of a fixed-rate schedule -> sync read of the state and of torque/error flags ->
-safety checks -> terms. The loop records when every tick actually happened (``timing``) and logs its jitter.
+Observation, reward, success, action mapping and noise come from the spec's `TaskCore` (`dexspec.core.task_core`),
+the one the simulation holds, fed with bus readings, so a policy cannot tell the backends apart. A control step is:
+map the action to goals -> safety layer (clamp, rate limit) -> sync write -> sleep until the next tick of a
+fixed-rate schedule -> sync read of the state and of torque/error flags -> safety checks -> terms. The loop records
+when every tick actually happened (``timing``) and logs its jitter.
 
 ``hardware.port: emulator`` (or ``emulator://mujoco``, ``emulator://first_order``) starts the Protocol 2.0 emulator
 of `emulator.py` in this process and drives it exactly as it would a robot ("hardware in the loop").
@@ -17,10 +17,8 @@ import time
 
 import numpy as np
 
-from dexspec.core.actions import ActionMapper
 from dexspec.core.task import StepResult
-from dexspec.core.terms import BatchState, TermContext
-from dexspec.core.terms.wiring import SpecTerms
+from dexspec.core.task_core import TaskCore
 from dexspec.hardware.bus import BusError, DynamixelBus, Reading
 from dexspec.hardware.reset import Resetter, errors_until_ok, read_until_ok
 from dexspec.hardware.safety import SafetyLayer, SafetyStop
@@ -106,32 +104,28 @@ class HardwareTask:
         self.safety = SafetyLayer(spec, self.bus)
         self.safety.start()
         lim = self.safety.limits
+        # The safety limits bound the command range; on hardware torque modes do not exist (max torque unused).
         ctrl = np.stack([np.maximum(parts.ctrl_range[:, 0], lim.low), np.minimum(parts.ctrl_range[:, 1], lim.high)], 1)
-        self.mapper = ActionMapper(
-            spec.action.mode, spec.action.scale, self.control_period, ctrl, parts.max_velocity, np.zeros(len(ctrl)), 1
-        )
-        self.ctx = TermContext(
+        self.core = TaskCore(
+            spec,
+            num_envs=1,
+            control_period=self.control_period,
             joint_names=parts.joint_names,
             joint_range=np.stack([lim.low, lim.high], axis=1),
+            ctrl_range=ctrl,
             max_velocity=parts.max_velocity,
+            max_torque=np.zeros(len(ctrl)),
             object_angle_range=info.object.angle_range,
-            goal=float(spec.goal.angle),
         )
-        self.terms = SpecTerms(spec, self.ctx)
-        self.obs_terms = self.terms.observation_terms
-        if self.terms.site_roles:
+        if self.core.terms.site_roles:
             raise BusError(
-                f"spec '{spec.name}': terms need positions ({', '.join(self.terms.site_roles)}) that the "
+                f"spec '{spec.name}': terms need positions ({', '.join(self.core.terms.site_roles)}) that the "
                 "D'Claw bus cannot measure"
             )
-        self.reward_term_names = self.terms.reward_names
-        self.observation_names = self.terms.observation_names
-        self.observation_size = self.terms.observation_size
-        self.action_size = len(parts.joint_names)
-        self.obs_noise, self.act_noise = spec.observation.noise, spec.action.noise
-        self._rng = np.random.default_rng(spec.seed)
-        self._last_action = np.zeros((1, self.action_size))
-        self._initial = np.zeros(1)
+        self.reward_term_names = self.core.reward_term_names
+        self.observation_names = self.core.observation_names
+        self.observation_size = self.core.observation_size
+        self.action_size = self.core.action_size
         self.timer = LoopTimer(self.control_period)
         self.resetter = Resetter(spec, self.bus, self.safety, parts.default_qpos, self.timer.wait)
         self.reset_duration = 0.0
@@ -142,9 +136,7 @@ class HardwareTask:
     # ------------------------------------------------------------ VectorTask
 
     def reset(self, seed: int, init_angle: float | None = None) -> np.ndarray:
-        self._rng = np.random.default_rng(seed)
-        lo, hi = self.spec.object.initial_angle.low, self.spec.object.initial_angle.high
-        angle = float(init_angle) if init_angle is not None else float(self._rng.uniform(lo, hi))
+        angle = float(self.core.begin_episode(seed, init_angle)[0])
         t0 = time.monotonic()
         self.timer.restart()
         reading, attempts = self.resetter(angle)
@@ -152,42 +144,28 @@ class HardwareTask:
         self.resets += 1
         # the runtime charges reset_duration per reset: keep the running mean of what resets really cost
         self.reset_duration += (took - self.reset_duration) / self.resets
-        self._initial[:] = reading.object_angle
-        self._last_action[:] = 0.0
-        self.mapper.reset(self.safety.last_command[None])
+        self.core.initial[:] = reading.object_angle  # the angle the station really reached
+        self.core.start_controls(self.safety.last_command)
         self.timer.restart()
         self._reading = reading
-        return self._observe(self._state(reading))
+        return self.core.observe(self.core.state(reading.positions, reading.velocities, reading.object_angle))
 
     def step(self, action: np.ndarray) -> StepResult:
-        a = np.clip(np.asarray(action, dtype=float).reshape(1, self.action_size), -1.0, 1.0)
-        applied = a
-        if self.act_noise > 0:
-            applied = np.clip(a + self._rng.uniform(-2 * self.act_noise, 2 * self.act_noise, size=a.shape), -1, 1)
-        target = self.mapper(applied)[0]
-        self.safety.command(target)
+        a, target = self.core.act(action)
+        self.safety.command(target[0])
         self.timer.wait()
         reading = read_until_ok(self.bus, self.safety)
         errors = errors_until_ok(self.bus, self.safety)
         self.safety.check(reading, errors)
         self._recover_reboots(reading)
         self._reading = reading
-        self._last_action[:] = a
-        state = self._state(reading)
-        terms = self.terms.rewards(state, a)
-        return StepResult(
-            observation=self._observe(state),
-            reward=terms.sum(axis=1),
-            reward_terms=terms,
-            success_signal=self.terms.signal(state),
-            info={"object_angle": state.object_angle.copy(), "object_opening": state.object_angle - self._initial},
-        )
+        return self.core.finish_step(a, reading.positions, reading.velocities, reading.object_angle)
 
     def episode_success(self, success_signals: np.ndarray) -> np.ndarray:
-        return self.terms.episode_success(success_signals)
+        return self.core.episode_success(success_signals)
 
     def set_noise(self, observation: float, action: float) -> None:
-        self.obs_noise, self.act_noise = self.terms.check_noise(observation, action)
+        self.core.set_noise(observation, action)
 
     def close(self) -> None:
         """Torque off, stop the watchdog, close the port (and the in-process emulator); log the loop's timing."""
@@ -216,19 +194,6 @@ class HardwareTask:
                 self.safety.emergency_stop(f"servo {dxl_id} rebooted and refuses torque; torque is off")
             self.reboots.append(dxl_id)
             log.warning("servo %d rebooted during an episode; torque re-enabled at its present angle", dxl_id)
-
-    def _state(self, r: Reading) -> BatchState:
-        return BatchState(
-            qpos=r.positions[None].copy(),
-            qvel=r.velocities[None].copy(),
-            object_angle=np.array([r.object_angle]),
-            object_initial=self._initial.copy(),
-            goal=self.ctx.goal,
-            last_action=self._last_action.copy(),
-        )
-
-    def _observe(self, state: BatchState) -> np.ndarray:
-        return self.terms.observe(state, self.obs_noise, self._rng)
 
 
 _OPEN: dict[str, list] = {}  # hardware.port -> [task, users]: one robot is one task, however often it is asked for

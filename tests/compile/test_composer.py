@@ -9,7 +9,8 @@ from conftest import load
 from dm_control import composer
 
 from dexspec.compile import build_env
-from dexspec.compile.composer_env import same_model_as_batched
+from dexspec.compile.composer_env import SpecTask
+from dexspec.compile.model import build
 from dexspec.compile.sim_task import SimVectorTask
 
 CASES = [
@@ -56,7 +57,9 @@ def test_same_observations_and_rewards_as_the_batched_task(case):
 
 def test_assembles_the_same_mjcf_as_the_batched_task():
     for name in ("valve_npg.yaml", "door_npg.yaml", "allegro_valve_npg.yaml", "foam_valve_npg.yaml"):
-        assert same_model_as_batched(load(name)), name
+        spec = load(name)
+        composer_xml = SpecTask(spec).root_entity.mjcf_model.to_xml_string()
+        assert composer_xml == build(spec).root.to_xml_string(), name
 
 
 def test_episode_lasts_the_horizon_and_ends_truncated():

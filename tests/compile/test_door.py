@@ -29,7 +29,7 @@ def _episode(spec, act, n: int = 2, seed: int = 0):
         obs = result.observation
         signals.append(result.success_signal)
         angles.append(result.info["object_angle"])
-        wrist.append(task._state().site("wrist").copy())
+        wrist.append(task.state().site("wrist").copy())
     return task, np.array(signals), np.array(angles), np.array(wrist)
 
 
@@ -88,7 +88,7 @@ def test_commanded_wrist_x_moves_the_wrist_level_at_constant_height(door_spec):
         a[0, -1] = 2 * (x - low) / (high - low) - 1
         for _ in range(15):
             task.step(a)
-        w = task._state().site("wrist")[0]
+        w = task.state().site("wrist")[0]
         heights.append(w[2])
         xs.append((x, w[0]))
         q = task._qpos[0]

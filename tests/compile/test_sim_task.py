@@ -110,7 +110,7 @@ def test_set_noise_perturbs_observations_within_the_fraction_of_range():
     clean = task.reset(0)
     task.set_noise(0.05, 0.0)
     noisy = task.reset(0)
-    bound = 0.05 * task.terms.observation_span
+    bound = 0.05 * task.core.terms.observation_span
     assert np.all(np.abs(noisy - clean) <= bound + 1e-12)
     assert np.all(np.abs(noisy - clean).max(axis=0) > 0.5 * bound)
     with pytest.raises(ValueError):
@@ -157,7 +157,7 @@ def test_action_noise_perturbs_the_commanded_targets_within_bounds():
     mid = (lo + hi) / 2
     deviation = np.abs(target - mid) / (hi - lo)  # fraction of the range
     assert deviation.max() <= 0.1 + 1e-12 and deviation.max() > 0.05
-    assert np.all(task._last_action == 0.0)  # the policy's action is observed, not the noisy one
+    assert np.all(task.core.last_action == 0.0)  # the policy's action is observed, not the noisy one
 
 
 def test_substep_recording_gives_the_physics_rate_joint_trace_of_the_same_trajectory():

@@ -46,7 +46,7 @@ def test_recorded_demo_file_is_valid_and_matches_what_the_person_did(tmp_path):
     for ep, saved in zip(episodes, demos, strict=True):
         np.testing.assert_allclose(saved.actions, ep.actions)
         # position mode: each action commands the next recorded pose; the person swung the fingers
-        low, high = task.mapper.low, task.mapper.high
+        low, high = task.core.mapper.low, task.core.mapper.high
         commanded = low + (saved.actions + 1) / 2 * (high - low)
         q = saved.observations[:, :9]  # joint_angles come first in the valve spec
         np.testing.assert_allclose(commanded[:-1], q[1:], atol=1e-9)

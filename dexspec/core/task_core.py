@@ -1,0 +1,161 @@
+"""The one task core: everything a spec says about a task that does not depend on where the physics happens.
+
+A backend (the batched MuJoCo task, the composer environment, the Dynamixel robot) only reads and writes physical
+state: joint angles and velocities, the object angle, site positions, actuator controls. The core owns the rest,
+once: the term wiring (`SpecTerms`), the action mapping and its integrators, action and observation noise, the
+random generator of an episode, the start-angle draw, the previous action, and the assembly of a `StepResult`.
+So a change to how a spec becomes numbers is one change, and the three backends cannot drift apart.
+
+A backend's step is::
+
+    action, controls = core.act(action)        # clip, noise, map onto the action mode
+    ... write controls, advance physics, read state ...
+    return core.finish_step(action, qpos, qvel, object_angle, sites)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from dexspec.core.actions import ActionMapper
+from dexspec.core.task import StepResult
+from dexspec.core.terms import BatchState, TermContext
+from dexspec.core.terms.wiring import SpecTerms
+
+
+class TaskCore:
+    """The spec's wiring for ``num_envs`` episodes in lock-step (see the module docstring)."""
+
+    def __init__(
+        self,
+        spec,
+        num_envs: int,
+        control_period: float,
+        joint_names: tuple[str, ...],
+        joint_range: np.ndarray,
+        ctrl_range: np.ndarray,
+        max_velocity: np.ndarray,
+        max_torque: np.ndarray,
+        object_angle_range: tuple[float, float],
+    ):
+        self.spec = spec
+        self.num_envs = num_envs
+        self.ctx = TermContext(
+            joint_names=tuple(joint_names),
+            joint_range=np.asarray(joint_range, dtype=float),
+            max_velocity=np.asarray(max_velocity, dtype=float),
+            object_angle_range=object_angle_range,
+            goal=float(spec.goal.angle),
+        )
+        self.terms = SpecTerms(spec, self.ctx)
+        self.mapper = ActionMapper(
+            spec.action.mode, spec.action.scale, control_period, ctrl_range, max_velocity, max_torque, num_envs
+        )
+        self.action_size = len(joint_names)
+        self.obs_noise, self.act_noise = spec.observation.noise, spec.action.noise
+        self.rng = np.random.default_rng(spec.seed)
+        self.last_action = np.zeros((num_envs, self.action_size))
+        self.initial = np.zeros(num_envs)  # the object angle each episode started at
+
+    # ------------------------------------------------------------ what the task interface exposes
+
+    @property
+    def observation_names(self) -> tuple[str, ...]:
+        return self.terms.observation_names
+
+    @property
+    def observation_size(self) -> int:
+        return self.terms.observation_size
+
+    @property
+    def reward_term_names(self) -> tuple[str, ...]:
+        return self.terms.reward_names
+
+    # ------------------------------------------------------------ an episode
+
+    def begin_episode(
+        self,
+        seed: int,
+        init_angle: float | None = None,
+        randomize: Callable[[np.random.Generator], object] | None = None,
+    ) -> np.ndarray:
+        """Reseed, let the backend draw its physics randomization, draw the start angles: (N,) radians.
+
+        The order of draws (randomization first, then the start angle) is part of the seed's meaning: the same seed
+        gives the same episode on every backend.
+        """
+        self.rng = np.random.default_rng(seed)
+        if randomize is not None:
+            randomize(self.rng)
+        start = self.spec.object.initial_angle
+        if init_angle is not None:
+            angle = np.full(self.num_envs, float(init_angle))
+        else:
+            angle = self.rng.uniform(start.low, start.high, size=self.num_envs)
+        self.initial = angle.copy()
+        self.last_action[:] = 0.0
+        return angle
+
+    def start_controls(self, qpos: np.ndarray) -> np.ndarray:
+        """(N, n) controls that hold the reset pose; restarts the action integrators from it."""
+        return self.mapper.reset(np.asarray(qpos, dtype=float).reshape(self.num_envs, self.action_size))
+
+    def act(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(clipped action, controls): the policy's action in [-1, 1], and the controls of its noisy execution."""
+        a = np.clip(np.asarray(action, dtype=float).reshape(self.num_envs, self.action_size), -1.0, 1.0)
+        applied = a
+        if self.act_noise > 0:
+            noise = self.rng.uniform(-2 * self.act_noise, 2 * self.act_noise, size=a.shape)
+            applied = np.clip(a + noise, -1.0, 1.0)
+        return a, self.mapper(applied)
+
+    def state(
+        self, qpos: np.ndarray, qvel: np.ndarray, object_angle: np.ndarray, sites: dict[str, np.ndarray] | None = None
+    ) -> BatchState:
+        """The `BatchState` every term reads, from a backend's readings (copied: backends reuse their buffers)."""
+        return BatchState(
+            qpos=np.array(qpos, dtype=float).reshape(self.num_envs, self.action_size),
+            qvel=np.array(qvel, dtype=float).reshape(self.num_envs, self.action_size),
+            object_angle=np.array(object_angle, dtype=float).reshape(self.num_envs),
+            object_initial=self.initial,
+            goal=self.ctx.goal,
+            last_action=self.last_action.copy(),
+            sites={role: np.array(xyz, dtype=float).reshape(self.num_envs, 3) for role, xyz in (sites or {}).items()},
+        )
+
+    def observe(self, state: BatchState) -> np.ndarray:
+        """(N, obs_dim): the observed terms plus the spec's (or `set_noise`'s) observation noise."""
+        return self.terms.observe(state, self.obs_noise, self.rng)
+
+    def finish_step(
+        self,
+        action: np.ndarray,
+        qpos: np.ndarray,
+        qvel: np.ndarray,
+        object_angle: np.ndarray,
+        sites: dict[str, np.ndarray] | None = None,
+        info: dict[str, np.ndarray] | None = None,
+    ) -> StepResult:
+        """The `StepResult` of a control step that executed ``action`` (from `act`) and ended in this state."""
+        self.last_action[:] = action
+        state = self.state(qpos, qvel, object_angle, sites)
+        terms = self.terms.rewards(state, action)
+        return StepResult(
+            observation=self.observe(state),
+            reward=terms.sum(axis=1),
+            reward_terms=terms,
+            success_signal=self.terms.signal(state),
+            info={
+                "object_angle": state.object_angle.copy(),
+                "object_opening": state.object_angle - self.initial,
+                **(info or {}),
+            },
+        )
+
+    def episode_success(self, success_signals: np.ndarray) -> np.ndarray:
+        return self.terms.episode_success(success_signals)
+
+    def set_noise(self, observation: float, action: float) -> None:
+        self.obs_noise, self.act_noise = self.terms.check_noise(observation, action)
