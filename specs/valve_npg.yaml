@@ -16,8 +16,6 @@ robot:
 
 object:
   type: valve
-  material: rigid
-  spokes: 3
   initial_angle: [-3deg, 3deg]   # where the station's reset servo leaves the valve; evaluation rollouts differ
 
 goal:

@@ -16,7 +16,14 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from dexspec.schema.errors import Problem, SpecError, suggest, unknown_field_message, unwrap_type
+from dexspec.schema.errors import (
+    Problem,
+    SpecError,
+    suggest,
+    tagged_members,
+    unknown_field_message,
+    unwrap_type,
+)
 from dexspec.schema.models import Spec
 from dexspec.schema.provenance import display_name, parse_file
 
@@ -239,7 +246,9 @@ def _first_unknown(loc: tuple[str | int, ...]) -> tuple[str | int, ...]:
     """``loc`` cut after its first part that is not a field (all of ``loc`` plus a sentinel if every part is)."""
     tp: Any = Spec
     for i, part in enumerate(loc):
-        tp = unwrap_type(tp)
+        members = tagged_members(tp)  # robot/object: a field of any of their types
+        owner = next((m for m in (members or {}).values() if str(part) in m.model_fields), None)
+        tp = owner if owner is not None else unwrap_type(tp)
         origin = typing.get_origin(tp)
         if isinstance(tp, type) and issubclass(tp, BaseModel):
             if str(part) not in tp.model_fields:

@@ -103,6 +103,12 @@ def model_at(root: type[BaseModel], loc: typing.Sequence[str | int]) -> type[Bas
     """The pydantic model class that validates the value at ``loc`` (None if it is not a model)."""
     tp: Any = root
     for part in loc:
+        members = tagged_members(tp)
+        if members is not None:  # a discriminated section (robot, object): the loc names the member by class
+            if str(part) in members:
+                tp = members[str(part)]
+                continue
+            return None
         tp = unwrap_type(tp)
         origin = typing.get_origin(tp)
         if isinstance(tp, type) and issubclass(tp, BaseModel):
@@ -120,14 +126,49 @@ def model_at(root: type[BaseModel], loc: typing.Sequence[str | int]) -> type[Bas
     return tp if isinstance(tp, type) and issubclass(tp, BaseModel) else None
 
 
+def tagged_members(tp: Any) -> dict[str, type[BaseModel]] | None:
+    """Class name -> member of a union of two or more models, as pydantic keeps a discriminated section's
+    annotation (None for any other type)."""
+    inner = typing.get_args(tp)[0] if typing.get_origin(tp) is typing.Annotated else tp
+    if typing.get_origin(inner) not in (typing.Union, types.UnionType) or len(typing.get_args(inner)) < 2:
+        return None
+    members = {}
+    for arg in typing.get_args(inner):
+        model = unwrap_type(arg)
+        if not (isinstance(model, type) and issubclass(model, BaseModel)):
+            return None
+        members[model.__name__] = model
+    return members
+
+
 def unknown_field_message(root: type[BaseModel], loc: typing.Sequence[str | int]) -> str:
-    """``unknown field 'stepsize'; did you mean 'step_size'? (expected one of: ...)``."""
+    """``unknown field 'stepsize'; did you mean 'step_size'? (expected one of: ...)``; in a section chosen by its
+    ``type`` (robot, object), which types do have the field."""
     model = model_at(root, loc[:-1])
     name = str(loc[-1])
     if model is None:
-        return f"unknown field '{name}'"
+        parent = model_at(root, loc[:-2]) if len(loc) >= 2 else None
+        section = parent.model_fields.get(str(loc[-2])) if parent is not None else None
+        members = tagged_members(section.annotation) if section is not None else None
+        if not members:
+            return f"unknown field '{name}'"
+        fields = list(dict.fromkeys(f for m in members.values() for f in m.model_fields))
+        return f"unknown field '{name}'{suggest(name, fields)} (expected one of: {', '.join(fields)})"
     fields = list(model.model_fields)
-    return f"unknown field '{name}'{suggest(name, fields)} (expected one of: {', '.join(fields)})"
+    message = f"unknown field '{name}'{suggest(name, fields)} (expected one of: {', '.join(fields)})"
+    parent = model_at(root, loc[:-3]) if len(loc) >= 3 else None
+    section = parent.model_fields.get(str(loc[-3])) if parent is not None else None
+    members = tagged_members(section.annotation) if section is not None else None
+    if members:
+        owners = [_type_name(m) for m in members.values() if name in m.model_fields]
+        if owners:
+            message += f"; '{name}' belongs to type {' / '.join(owners)}, this section is type {_type_name(model)}"
+    return message
+
+
+def _type_name(model: type[BaseModel]) -> str:
+    """The ``type`` literal of a discriminated section's member (``valve`` for ``Valve``)."""
+    return str(typing.get_args(model.model_fields["type"].annotation)[0])
 
 
 # ---------------------------------------------------------------- pydantic errors -> messages
@@ -211,7 +252,7 @@ def _about(root: type[BaseModel], loc: typing.Sequence[str | int]) -> str:
     return f" ({field.description})" if field is not None and field.description else ""
 
 
-def strip_union_tags(loc: tuple[Any, ...], data: Any) -> tuple[Any, ...]:
+def strip_union_tags(loc: tuple[Any, ...], data: Any, keep: typing.Collection[str] = ()) -> tuple[Any, ...]:
     """Drop the location parts pydantic adds for union members (``'float'``, ``'function-after[...]'``): parts
     that are not a key or index of the input data and look like a type name. Missing fields are kept."""
     out: list[Any] = []
@@ -221,7 +262,7 @@ def strip_union_tags(loc: tuple[Any, ...], data: Any) -> tuple[Any, ...]:
             node = node[part]
         elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
             node = node[part]
-        elif isinstance(part, str) and _is_tag(part):
+        elif isinstance(part, str) and _is_tag(part) and part not in keep:
             continue
         else:
             node = None

@@ -21,6 +21,19 @@ def _enum(names: dict[str, catalog.TermInfo]) -> dict[str, Any]:
     return {"type": "string", "enum": list(names)}
 
 
+def _one_of_as_any_of(node: Any) -> None:
+    """The robot and object sections are unions chosen by ``type``; a partial file (editor mode, or a section
+    without ``type``) may fit several members, which ``oneOf`` would call an error."""
+    if isinstance(node, dict):
+        if "oneOf" in node:
+            node["anyOf"] = node.pop("oneOf")
+        for value in node.values():
+            _one_of_as_any_of(value)
+    elif isinstance(node, list):
+        for value in node:
+            _one_of_as_any_of(value)
+
+
 def _drop_required(node: Any) -> None:
     if isinstance(node, dict):
         node.pop("required", None)
@@ -78,6 +91,7 @@ def spec_json_schema(editor: bool = False, section: str | None = None) -> dict[s
             },
         }
         _drop_required(schema)
+    _one_of_as_any_of(schema)
     if section is not None:
         if section not in schema["properties"]:
             raise KeyError(section)

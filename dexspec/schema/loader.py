@@ -25,7 +25,7 @@ from dexspec.schema.compose import (
     parse_overrides,
 )
 from dexspec.schema.errors import Problem, SpecError, describe, strip_union_tags
-from dexspec.schema.models import Spec
+from dexspec.schema.models import SECTION_MEMBERS, Spec
 from dexspec.schema.provenance import SourceMap, display_name, node_sources, parse_file
 
 __all__ = ["CheckResult", "Problem", "SpecError", "check_spec", "compose_spec_dict", "load_spec"]
@@ -212,8 +212,9 @@ def _validation_problems(exc: ValidationError, data: dict, sources: SourceMap) -
     seen: set[tuple[str, str]] = set()
     for err in exc.errors():
         loc = strip_union_tags(tuple(err["loc"]), data)
-        err = dict(err, loc=loc)
-        problem = sources.problem(loc, describe(err, Spec), at_key=err["type"] in ("extra_forbidden", "missing"))
+        # the message keeps the robot/object member (Valve, Box, ...) so it can say which type has the field
+        message = describe(dict(err, loc=strip_union_tags(tuple(err["loc"]), data, keep=SECTION_MEMBERS)), Spec)
+        problem = sources.problem(loc, message, at_key=err["type"] in ("extra_forbidden", "missing"))
         if (problem.path, problem.where) in seen:
             continue  # one message per field: union members fail together
         seen.add((problem.path, problem.where))

@@ -7,13 +7,15 @@ that needs an observation the spec does not produce, DAPG without demos, ...) li
 
 from __future__ import annotations
 
-from typing import Annotated, Any, ClassVar, Literal
+from typing import Annotated, Any, ClassVar, Literal, Union
 
 from pydantic import (
     BaseModel,
     ConfigDict,
+    Discriminator,
     Field,
     GetJsonSchemaHandler,
+    Tag,
     ValidationInfo,
     field_validator,
     model_validator,
@@ -21,7 +23,7 @@ from pydantic import (
 from pydantic.json_schema import JsonSchemaValue
 from pydantic_core import core_schema as cs
 
-from dexspec.schema.catalog import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGNALS
+from dexspec.schema.catalog import OBJECTS, OBSERVATION_TERMS, REWARD_TERMS, ROBOTS, SUCCESS_SIGNALS
 from dexspec.schema.units import _ANGLE_SCHEMA, Angle, Duration, Frequency
 
 PositiveFloat = Annotated[float, Field(gt=0)]
@@ -88,8 +90,7 @@ class Gains(StrictModel):
     kd: Annotated[float, Field(ge=0)] | None = Field(None, description="damping gain, N m s / rad")
 
 
-class Robot(StrictModel):
-    type: Literal["dclaw", "allegro", "sawyer_dclaw"] = Field("dclaw", description="the hand (and arm)")
+class _RobotBase(StrictModel):
     control_rate: Frequency = Field(10.0, gt=0, le=1000, description="policy steps per second (10Hz, 40Hz, ...)")
     joint_limits: dict[str, AngleRange] = Field(
         default_factory=dict, description="commanded range per joint name, overriding the robot's default"
@@ -97,11 +98,75 @@ class Robot(StrictModel):
     gains: Gains = Field(default_factory=Gains)
 
 
-class Obj(StrictModel):
-    type: Literal["valve", "box", "door"] = "valve"
+class DClaw(_RobotBase):
+    """The 9-DoF three-finger Dynamixel claw (D'Claw)."""
+
+    type: Literal["dclaw"] = Field("dclaw", description="the hand (and arm)")
+
+
+class Allegro(_RobotBase):
+    """The 16-DoF Allegro hand (simulation only)."""
+
+    type: Literal["allegro"] = Field(description="the hand (and arm)")
+
+
+class SawyerDClaw(_RobotBase):
+    """A D'Claw on an articulated arm (simulation only): 9 hand joints plus the wrist's x."""
+
+    type: Literal["sawyer_dclaw"] = Field(description="the hand (and arm)")
+
+
+class _ObjectBase(StrictModel):
+    initial_angle: AngleRange = Field(default_factory=lambda: AngleRange(low=0.0, high=0.0))
+
+
+class Valve(_ObjectBase):
+    """A valve turned about its vertical axis; rigid or with deformable foam spokes."""
+
+    type: Literal["valve"] = "valve"
     material: Literal["rigid", "foam"] = "rigid"
     spokes: int = Field(3, ge=2, le=6, description="number of valve spokes")
-    initial_angle: AngleRange = Field(default_factory=lambda: AngleRange(low=0.0, high=0.0))
+
+
+class Box(_ObjectBase):
+    """A box flipped about its long, horizontal axis."""
+
+    type: Literal["box"]
+
+
+class Door(_ObjectBase):
+    """A door on a hinge, opened by its flexible handle."""
+
+    type: Literal["door"]
+
+
+def _tagged_union(models: dict[str, type[StrictModel]], default: str) -> Any:
+    """A union discriminated by ``type`` (absent = ``default``), its members tagged by class name so that error
+    locations read ``object.spokes`` and a field of another type is an unknown field of this one."""
+    tags = {name: model.__name__ for name, model in models.items()}
+
+    def pick(value: Any) -> str | None:
+        kind = value.get("type", default) if isinstance(value, dict) else getattr(value, "type", default)
+        return tags.get(kind) if isinstance(kind, str) else None
+
+    members = tuple(Annotated[model, Tag(model.__name__)] for model in models.values())
+    known = ", ".join(models)
+    discriminator = Discriminator(
+        pick,
+        custom_error_type="unknown_type",
+        custom_error_message=f"unknown type; expected one of: {known}",
+        custom_error_context={"expected": known},
+    )
+    return Annotated[Union[members], discriminator]  # noqa: UP007
+
+
+ROBOT_MODELS: dict[str, type[_RobotBase]] = {"dclaw": DClaw, "allegro": Allegro, "sawyer_dclaw": SawyerDClaw}
+OBJECT_MODELS: dict[str, type[_ObjectBase]] = {"valve": Valve, "box": Box, "door": Door}
+if set(ROBOT_MODELS) != set(ROBOTS) or set(OBJECT_MODELS) != set(OBJECTS):  # the catalogue is the vocabulary
+    raise ImportError("schema.models: robot/object sections out of step with schema.catalog")
+SECTION_MEMBERS = frozenset(m.__name__ for m in (*ROBOT_MODELS.values(), *OBJECT_MODELS.values()))
+Robot = _tagged_union(ROBOT_MODELS, "dclaw")
+Obj = _tagged_union(OBJECT_MODELS, "valve")
 
 
 class Goal(StrictModel):
@@ -297,8 +362,8 @@ class Spec(StrictModel):
     seed: int = Field(0, ge=0, description="same spec + seed -> same result")
     backend: Literal["sim", "hardware"] = Field("sim", description="sim (MuJoCo) or hardware (Dynamixel)")
     description: str = ""
-    robot: Robot = Field(default_factory=Robot)
-    object: Obj = Field(default_factory=Obj)
+    robot: Robot = Field(default_factory=DClaw)
+    object: Obj = Field(default_factory=Valve)
     goal: Goal = Field(default_factory=Goal)
     observation: Observation
     action: Action = Field(default_factory=Action)

@@ -476,3 +476,30 @@ def test_a_folder_is_a_usage_error(spec_dir) -> None:
     assert [(p.severity, p.message) for p in spec_dir.problems("reward")] == [
         ("usage", "is a folder; expected a spec file (.yaml)")
     ]
+
+
+def test_fields_of_another_object_type_are_errors_naming_each_field(spec_dir) -> None:
+    """A box has no spokes and no material: the object section is chosen by its type (a discriminated union)."""
+    spec_dir.write(
+        "box_foam.yaml",
+        """
+        defaults:
+          - valve_npg
+          - _self_
+        name: box_foam
+        object:
+          type: box
+          material: foam
+          spokes: 5
+        """,
+    )
+    problems = spec_dir.problems("box_foam.yaml")
+    assert [(p.path, p.line) for p in problems] == [("object.material", 7), ("object.spokes", 8)]
+    assert all("belongs to type valve, this section is type box" in p.message for p in problems)
+
+
+def test_robot_and_object_types_are_the_catalogue_s() -> None:
+    from dexspec.schema import catalog
+    from dexspec.schema.models import OBJECT_MODELS, ROBOT_MODELS
+
+    assert set(ROBOT_MODELS) == set(catalog.ROBOTS) and set(OBJECT_MODELS) == set(catalog.OBJECTS)
