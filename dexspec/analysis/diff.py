@@ -15,7 +15,7 @@ import tempfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from dexspec.analysis.runs import SUMMARY_METRICS, Run, RunFolderError, find_runs, flatten, folder_error, spec_dump
+from dexspec.analysis.runs import SUMMARY_METRICS, Run, RunDataError, find_runs, flatten, folder_error, spec_dump
 from dexspec.analysis.stats import Estimate, estimate, intervals_overlap
 from dexspec.schema.loader import SpecError
 
@@ -83,7 +83,7 @@ def resolve(arg: str, where: tuple[str, ...] = ()) -> Side:
     if path.is_dir():
         runs = find_runs(path)
         return Side(label=arg, specs=[r.spec for r in runs], runs=runs)
-    raise folder_error(arg, "no such spec file, run folder or sweep folder (or SPEC@GITREV)")
+    raise folder_error(arg, "no such spec file, run folder or sweep folder (or SPEC@GITREV)", usage=True)
 
 
 def _git(cwd: Path, *args: str) -> bytes:
@@ -124,7 +124,7 @@ def spec_at_revision(path: Path, rev: str) -> dict:
                     else text.replace(str(Path(tmp)) + "/", "").replace(rel_spec, f"{rel_spec}@{rev}")
                 )
 
-            raise RunFolderError(
+            raise RunDataError(
                 [replace(p, file=at_rev(p.file), message=at_rev(p.message) or "") for p in exc.items]
             ) from None
         demos = spec.algorithm.dapg.demos

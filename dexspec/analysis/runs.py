@@ -31,13 +31,17 @@ SUMMARY_METRICS: dict[str, tuple[str, str]] = {
 }
 
 
-class RunFolderError(SpecError):
-    """A folder that is not a run folder (or sweep of them): same error style as specs."""
+class RunDataError(SpecError):
+    """A folder that is not a run folder (or sweep of them) as analysis reads it: same error style as specs.
+
+    (The runtime's ``RunFolderError`` is about writing one: a folder that already holds a run, a bad checkpoint.)
+    """
 
 
-def folder_error(where: object, message: str) -> RunFolderError:
-    """``WHERE: message`` in the spec error style (WHERE a path, or path:line:col)."""
-    return RunFolderError([Problem(message, file=str(where), line=0)])
+def folder_error(where: object, message: str, usage: bool = False) -> RunDataError:
+    """``WHERE: message`` in the spec error style (WHERE a path, or path:line:col); ``usage`` for a path that is
+    not there at all (exit code 2)."""
+    return RunDataError([Problem(message, file=str(where), line=0)], usage=usage)
 
 
 @dataclass

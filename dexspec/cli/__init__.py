@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import typer
 
-from dexspec.cli import analysis_cmds, hardware_cmds, run_cmds, runtime_cmds, sim_cmds, spec_cmds
+from dexspec.cli import analysis_cmds, run_cmds, runtime_cmds, sim_cmds, spec_cmds
 
 app = typer.Typer(
     name="dexspec",
@@ -17,7 +17,7 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
-for module in (spec_cmds, sim_cmds, run_cmds, runtime_cmds, analysis_cmds, hardware_cmds):
+for module in (spec_cmds, sim_cmds, run_cmds, runtime_cmds, analysis_cmds):
     module.register(app)
 
 

@@ -6,11 +6,7 @@ from pathlib import Path
 
 import typer
 
-
-def _fail(errors: list[str]) -> None:
-    for line in errors:
-        typer.echo(line, err=True)
-    raise typer.Exit(1)
+from dexspec.cli.common import fail
 
 
 def diff(
@@ -28,11 +24,11 @@ def diff(
     from dexspec.schema.loader import SpecError
 
     if fmt not in ("text", "md", "json"):
-        _fail([f"--format {fmt}: expected one of text, md, json"])
+        fail([f"--format {fmt}: expected one of text, md, json"], 2)
     try:
         result = run_diff(a, b, include_meta=include_meta, where_a=tuple(where_a or ()), where_b=tuple(where_b or ()))
     except SpecError as exc:
-        _fail(exc.errors)
+        fail(exc.errors, 2 if exc.usage else 1)
     typer.echo(render(result, fmt))
 
 
@@ -48,7 +44,7 @@ def report(
     try:
         path = build_report(list(paths), out)
     except SpecError as exc:
-        _fail(exc.errors)
+        fail(exc.errors, 2 if exc.usage else 1)
     typer.echo(f"report: {path}")
 
 

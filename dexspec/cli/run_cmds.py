@@ -6,11 +6,7 @@ from pathlib import Path
 
 import typer
 
-
-def _fail(errors: list[str]) -> None:
-    for line in errors:
-        typer.echo(line, err=True)
-    raise typer.Exit(1)
+from dexspec.cli.common import fail
 
 
 def run(
@@ -31,18 +27,18 @@ def run(
     overrides = list(overrides or [])
     if resume is not None:
         if spec is not None or overrides or multirun:
-            _fail(["--resume takes only the run folder: its spec.yaml is the spec (no SPEC, overrides or -m)"])
+            fail(["--resume takes only the run folder: its spec.yaml is the spec (no SPEC, overrides or -m)"], 2)
         _resume(resume, quiet)
         return
     if spec is None:
-        _fail(["missing SPEC: dexspec run SPEC [KEY=VALUE...] [-m]  (or dexspec run --resume RUN_DIR)"])
+        fail(["missing SPEC: dexspec run SPEC [KEY=VALUE...] [-m]  (or dexspec run --resume RUN_DIR)"], 2)
 
     from dexspec.launch.hydra_app import launch
 
     try:
         run_dirs = launch(Path(spec), overrides, multirun=multirun, quiet=quiet)
     except SpecError as exc:
-        _fail(exc.errors)
+        fail(exc.errors, 2 if exc.usage else 1)
     except Exception as exc:
         _fail_on_run_folder(exc)
         raise
@@ -59,11 +55,11 @@ def _resume(run_dir: Path, quiet: bool) -> None:
 
     spec_file = run_dir / "spec.yaml"
     if not spec_file.is_file():
-        _fail([f"{spec_file}: no such file; --resume expects a run folder written by dexspec run"])
+        fail([f"{spec_file}: no such file; --resume expects a run folder written by dexspec run"], 2)
     try:
         (spec,) = validate_jobs(spec_file, [[]])
     except SpecError as exc:
-        _fail(exc.errors)
+        fail(exc.errors, 2 if exc.usage else 1)
     try:
         trainer.train(spec, run_dir.resolve(), make_task, resume=True, quiet=quiet)
     except Exception as exc:
@@ -78,9 +74,9 @@ def _fail_on_run_folder(exc: Exception) -> None:
     from dexspec.runtime.run_folder import RunFolderError
 
     if isinstance(exc, RunFolderError):
-        _fail([str(exc)])
+        fail([str(exc)], 1)
     if isinstance(exc, TaskError):
-        _fail(
+        fail(
             [
                 f"stopped: {exc}",
                 "every finished iteration is kept in the run folder; fix the cause, then resume"

@@ -91,11 +91,9 @@ def record(
 
     Example: dexspec demos record specs/valve_hw.yaml --n 20 --out demos/valve_kinesthetic.mcap
     """
+    from dexspec.hardware.record import record_demos_interactive
+
     loaded = _load(spec, overrides or [], require_demos=False)
-    try:
-        from dexspec.hardware.record import record_demos_interactive
-    except ImportError:
-        _fail("kinesthetic recording needs the hardware backend (dexspec.hardware.record)")
     count = record_demos_interactive(loaded, n, out)
     typer.echo(f"wrote {count} demos to {out}")
 

@@ -105,24 +105,18 @@ def validate(
         raise typer.Exit(1)
 
 
-def _robot_time(spec: object) -> float | None:
-    """The hardware engineer's estimate of the robot time a run of this spec costs, if that module is there."""
-    try:
-        from dexspec.hardware.preflight import estimate_robot_time_s
-    except ImportError:
-        return None
+def _robot_time(spec: object) -> float:
+    """The robot time a run of this spec costs on hardware (training, evaluation and resets), seconds."""
+    from dexspec.hardware.preflight import estimate_robot_time_s
+
     return float(estimate_robot_time_s(spec))
 
 
 def _preflight(spec: object, spec_path: str) -> list:
-    """`dexspec.hardware.preflight.run_preflight(spec) -> list[str]`, owned by the hardware engineer."""
+    """`dexspec.hardware.preflight.run_preflight(spec) -> list[str]` as problems of the spec file."""
+    from dexspec.hardware.preflight import run_preflight
     from dexspec.schema.errors import Problem
 
-    try:
-        from dexspec.hardware.preflight import run_preflight
-    except ImportError:
-        _err("hardware preflight not available")
-        return []
     try:
         found = run_preflight(spec)
     except Exception as exc:  # noqa: BLE001 - a failing preflight is a finding, not a crash

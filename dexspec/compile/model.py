@@ -4,7 +4,7 @@
 environment and the batched task both compile it), ``build_model(spec)`` the compiled ``mujoco.MjModel`` and
 ``build(spec)`` both plus the prefixed names every consumer needs (``ModelInfo``), so nobody re-derives names.
 
-Robot and object modules are imported lazily by dotted path: a module another engineer has not written yet gives a
+Robot and object modules are imported lazily by dotted path: a registry entry whose module is missing gives a
 clear error naming it, and importing ``dexspec.compile`` never imports every robot.
 """
 

@@ -166,12 +166,7 @@ class MujocoPlant:
 
 
 def make_plant(spec: object, q0: np.ndarray, kind: str = "auto") -> PlantModel:
-    """``kind``: "mujoco", "first_order", or "auto" (MuJoCo when the compiler provides ``build_model``)."""
+    """``kind``: "mujoco" (and "auto"): the spec's MuJoCo model; "first_order": a first-order servo response."""
     if kind == "first_order":
         return FirstOrderPlant(q0)
-    try:
-        return MujocoPlant(spec, q0)
-    except ImportError:
-        if kind == "mujoco":
-            raise
-        return FirstOrderPlant(q0)
+    return MujocoPlant(spec, q0)

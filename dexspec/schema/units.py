@@ -11,7 +11,7 @@ import math
 import re
 from typing import Annotated, Any
 
-from pydantic import BeforeValidator, PlainSerializer, WithJsonSchema
+from pydantic import BeforeValidator, WithJsonSchema
 
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _QUANTITY = re.compile(rf"^\s*({_NUMBER})\s*([a-zA-Z]*)\s*$")
@@ -104,12 +104,3 @@ _FREQUENCY_SCHEMA = _quantity_schema(FREQUENCY_UNITS, "a frequency", "10Hz, 1kHz
 Angle = Annotated[float, BeforeValidator(parse_angle), WithJsonSchema(_ANGLE_SCHEMA)]
 Duration = Annotated[float, BeforeValidator(parse_duration), WithJsonSchema(_DURATION_SCHEMA)]
 Frequency = Annotated[float, BeforeValidator(parse_frequency), WithJsonSchema(_FREQUENCY_SCHEMA)]
-# The same, but serialized back with units (used for round-trips in `dexspec show`).
-AngleOut = Annotated[
-    float,
-    BeforeValidator(parse_angle),
-    PlainSerializer(format_angle, when_used="json"),
-    WithJsonSchema(_ANGLE_SCHEMA),
-]
-
-UNIT_PARSERS = {parse_angle: format_angle_exact, parse_frequency: format_frequency, parse_duration: None}

@@ -19,9 +19,9 @@ def test_diff_cli_formats_and_errors(tmp_path: Path, valve_dump: dict) -> None:
     as_json = CliRunner().invoke(app, ["diff", a, b, "--format", "json"])
     assert json.loads(as_json.output)["a"]["label"] == a
     bad = CliRunner().invoke(app, ["diff", a, str(tmp_path / "missing")])
-    assert bad.exit_code == 1 and "no such spec file, run folder" in bad.output and "Traceback" not in bad.output
+    assert bad.exit_code == 2 and "no such spec file, run folder" in bad.output and "Traceback" not in bad.output
     fmt = CliRunner().invoke(app, ["diff", a, b, "--format", "xml"])
-    assert fmt.exit_code == 1 and "text, md, json" in fmt.output
+    assert fmt.exit_code == 2 and "text, md, json" in fmt.output
 
 
 def test_report_cli_on_a_sweep(tmp_path: Path, valve_dump: dict) -> None:

@@ -1,0 +1,40 @@
+"""The layering of pyproject.toml's import-linter contracts holds, and a violating import would be caught."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from conftest import REPO
+
+
+def lint_imports(root: Path) -> subprocess.CompletedProcess[str]:
+    """``lint-imports`` on the package under ``root`` with the repository's contracts."""
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    script = "import sys; from importlinter.cli import lint_imports_command; sys.exit(lint_imports_command())"
+    return subprocess.run(
+        [sys.executable, "-c", script, "--config", str(REPO / "pyproject.toml"), "--no-cache"],
+        cwd=root,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
+def test_the_package_keeps_its_import_contracts() -> None:
+    result = lint_imports(REPO)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "BROKEN" not in result.stdout
+
+
+def test_a_runtime_module_importing_the_simulator_breaks_the_contract(tmp_path: Path) -> None:
+    shutil.copytree(REPO / "dexspec", tmp_path / "dexspec", ignore=shutil.ignore_patterns("__pycache__"))
+    sampler = tmp_path / "dexspec" / "runtime" / "sampler.py"
+    sampler.write_text(sampler.read_text() + "\nfrom dexspec.compile.sim_task import SimVectorTask  # noqa\n")
+    result = lint_imports(tmp_path)
+    assert result.returncode != 0
+    assert "dexspec.runtime is not allowed to import dexspec.compile" in result.stdout
