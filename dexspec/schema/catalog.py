@@ -107,6 +107,11 @@ REWARD_TERMS: dict[str, TermInfo] = {
     "joint_velocity_norm": TermInfo(
         "||q_dot||_2 of the hand joints (r3's control cost)", needs_any=("joint_angles", "joint_velocities")
     ),
+    "joint_speed_penalty": TermInfo(
+        "sum over joints of max(0, |q_dot| - limit), rad/s: ROBEL's safety-style joint speed cost",
+        params={"limit": "float"},
+        needs_any=("joint_angles", "joint_velocities"),
+    ),
     "action_norm": TermInfo("||a||_2 of the normalized action", needs_any=("last_action", "joint_angles")),
     "arm_handle_distance": TermInfo(
         "x_arm - x_door: horizontal distance from the wrist to the handle, metres",

@@ -74,3 +74,37 @@ def test_any_above_needs_one_step_over_the_threshold():
 def test_unknown_criterion_is_an_error():
     with pytest.raises(ValueError, match="unknown success criterion"):
         episode_success(np.zeros((2, 1)), "most", 0.1, 0.2)
+
+
+def test_joint_speed_penalty_counts_only_speed_above_the_limit():
+    from dexspec.core.terms import BatchState
+
+    qvel = np.array([[0.5, -3.0, 2.5], [0.0, 0.0, 0.0]])
+    state = BatchState(
+        qpos=np.zeros((2, 3)),
+        qvel=qvel,
+        object_angle=np.zeros(2),
+        object_initial=np.zeros(2),
+        goal=0.0,
+        last_action=np.zeros((2, 3)),
+    )
+    cost = REWARD_TERMS["joint_speed_penalty"](state, np.zeros((2, 3)), {"limit": 2.0})
+    np.testing.assert_allclose(cost, [1.0 + 0.5, 0.0])
+
+
+def test_a_spec_override_trains_with_the_joint_speed_penalty(tmp_path):
+    from dexspec.launch.tasks import make_task
+    from dexspec.runtime.trainer import train
+
+    spec = load(
+        "valve_npg.yaml",
+        "+reward.speed_cost={term:joint_speed_penalty,weight:-0.1,params:{limit:2.0}}",
+        "algorithm.iterations=1",
+        "algorithm.trajectories_per_iter=4",
+        "algorithm.horizon=8",
+        "evaluation.rollouts=2",
+    )
+    summary = train(spec, tmp_path / "run", make_task, quiet=True)
+    assert "speed_cost" in summary["reward_terms"]
+    header = (tmp_path / "run" / "metrics.csv").read_text().splitlines()[0]
+    assert "reward.speed_cost" in header

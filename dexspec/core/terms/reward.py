@@ -31,6 +31,11 @@ def joint_velocity_norm(s: BatchState, a: np.ndarray, p: Mapping[str, float]) ->
     return np.linalg.norm(s.qvel, axis=1)
 
 
+def joint_speed_penalty(s: BatchState, a: np.ndarray, p: Mapping[str, float]) -> np.ndarray:
+    """ROBEL's safety-style cost: the summed joint speed above ``limit`` (rad/s), zero below it."""
+    return np.clip(np.abs(s.qvel) - float(p["limit"]), 0.0, None).sum(axis=1)
+
+
 def action_norm(s: BatchState, a: np.ndarray, p: Mapping[str, float]) -> np.ndarray:
     return np.linalg.norm(a, axis=1)
 
@@ -47,6 +52,7 @@ REWARD_TERMS: dict[str, RewardFn] = {
     "object_angle_within": object_angle_within,
     "object_opening_sq": object_opening_sq,
     "joint_velocity_norm": joint_velocity_norm,
+    "joint_speed_penalty": joint_speed_penalty,
     "action_norm": action_norm,
     "arm_handle_distance": arm_handle_distance,
 }
