@@ -117,37 +117,36 @@ def _describe(exc: Exception) -> str:
     return " ".join(str(exc).split())
 
 
-def spec_from_config(data: dict, spec_dir: Path) -> Spec:
-    """The Spec of a composed job config: Hydra's node stripped, demo paths made absolute as load_spec does."""
-    data = {k: v for k, v in data.items() if k != "hydra"}
-    spec = Spec.model_validate(data)
-    demos = spec.algorithm.dapg.demos
-    if demos and not Path(demos).is_absolute():
-        spec.algorithm.dapg.demos = str((spec_dir / demos).resolve())
-    return spec
+def job_key(overrides: Sequence[str]) -> tuple[str, ...]:
+    """How a job is recognized, by us before launching and by Hydra's task function: its spec overrides."""
+    return tuple(sorted(overrides))
 
 
 @dataclass
 class TrainTask:
     """Hydra's task function: one job -> one training run in Hydra's output folder.
 
-    A module-level dataclass (not a closure) so launchers that pickle the task (joblib/loky, submitit, ray) can.
+    It carries the specs ``validate_jobs`` already composed and validated (demo paths made absolute there), keyed
+    by each job's overrides, so a job trains the very spec that was checked: Hydra composes its config again only
+    for its own bookkeeping (the run folder, ``.hydra/``). A module-level dataclass (not a closure) so launchers
+    that pickle the task (joblib/loky, submitit, ray) can.
     """
 
-    spec_dir: str
+    specs: dict[tuple[str, ...], Spec]
     quiet: bool = False
 
     def __call__(self, cfg: Any) -> dict:
         from hydra.core.hydra_config import HydraConfig
-        from omegaconf import OmegaConf
 
         from dexspec.launch.tasks import make_task
         from dexspec.runtime import trainer
 
-        run_dir = Path(HydraConfig.get().runtime.output_dir)
-        data = OmegaConf.to_container(cfg, resolve=True)
-        spec = spec_from_config(data, Path(self.spec_dir))
-        return trainer.train(spec, run_dir, make_task, resume=False, quiet=self.quiet)
+        hydra_cfg = HydraConfig.get()
+        run_dir = Path(hydra_cfg.runtime.output_dir)
+        key = job_key([o for o in hydra_cfg.overrides.task if not o.lstrip("+~").startswith("hydra")])
+        if key not in self.specs:
+            raise RuntimeError(f"Hydra launched a job that was not validated: overrides {list(key)}")
+        return trainer.train(self.specs[key], run_dir, make_task, resume=False, quiet=self.quiet)
 
 
 def hydra_overrides(user: Sequence[str], spec_name: str) -> list[str]:
@@ -178,14 +177,15 @@ def launch(spec_path: Path, overrides: Sequence[str], multirun: bool, quiet: boo
     spec_path = Path(spec_path).resolve()
     if not spec_path.is_file():
         raise SpecError([Problem("no such spec file", file=str(spec_path), line=0)], usage=True)
-    validate_jobs(spec_path, expand_jobs(overrides, multirun))
+    jobs = expand_jobs(overrides, multirun)
+    specs = {job_key(job): spec for job, spec in zip(jobs, validate_jobs(spec_path, jobs), strict=True)}
 
     version.setbase("1.3")
     search_path = create_config_search_path(f"file://{spec_path.parent}")
     search_path.append(provider="dexspec", path=PACKAGED_CONF, anchor=SearchPathQuery(provider="main"))
     GlobalHydra.instance().clear()
     hydra = Hydra.create_main_hydra2(task_name=spec_path.stem, config_search_path=search_path)
-    task = TrainTask(spec_dir=str(spec_path.parent), quiet=quiet)
+    task = TrainTask(specs=specs, quiet=quiet)
     args = hydra_overrides(overrides, spec_path.stem)
     try:
         if multirun:

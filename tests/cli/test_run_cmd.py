@@ -114,7 +114,7 @@ def test_resume_reloads_the_run_folder(fake: list) -> None:
     assert fake[1]["resume"] is True and fake[1]["run_dir"] == run_dir.resolve()
     assert fake[1]["spec"].seed == 4 and fake[1]["spec"].algorithm.iterations == 2
     bad = CliRunner().invoke(app, ["run", "--resume", "nowhere"])
-    assert bad.exit_code == 1 and "spec.yaml" in bad.output
+    assert bad.exit_code == 2 and "spec.yaml" in bad.output  # a usage error: no such run folder
 
 
 def test_multirun_flag_after_the_overrides(fake: list) -> None:
