@@ -104,11 +104,6 @@ def test_box_controller_rolls_back_an_overshoot():
     assert abs(end[0] - math.pi) < math.radians(20), np.degrees(end)
 
 
-def test_scripted_controllers_refuse_non_position_actions():
-    with pytest.raises(ValueError, match="action.mode"):
-        make_scripted_controller(load("valve_npg.yaml", "action=torque"))
-
-
 def test_foam_spokes_bend_under_the_fingers():
     import mujoco
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from dexspec.core.mcap_io import read_messages
+from dexspec.core.task import TaskError
 from dexspec.runtime.run_folder import RunFolderError
 from dexspec.runtime.trainer import train
 from runtime.toy_task import PointReachTask
@@ -66,22 +67,41 @@ def test_same_seed_same_metrics(tmp_path, toy_spec):
     assert without_time(metrics(tmp_path / "a")) == without_time(metrics(tmp_path / "b"))
 
 
+class FailingAfter(PointReachTask):
+    """The toy task, failing (like a robot stop) in its ``fail_at``-th step: a run interrupted mid-iteration."""
+
+    def __init__(self, num_envs: int, fail_at: int):
+        super().__init__(num_envs)
+        self.steps, self.fail_at = 0, fail_at
+
+    def step(self, action):
+        self.steps += 1
+        if self.steps == self.fail_at:
+            raise TaskError("the robot stopped")
+        return super().step(action)
+
+
 def test_resume_continues_to_identical_metrics(tmp_path, toy_spec):
     full = tmp_path / "full"
     train(toy_spec, full, (lambda s, n, t=PointReachTask(64): t), quiet=True)
     part = tmp_path / "part"
-    train(
-        toy_spec.model_copy(update={"algorithm": toy_spec.algorithm.model_copy(update={"iterations": 3})}),
-        part,
-        (lambda s, n, t=PointReachTask(64): t),
-        quiet=True,
-    )
-    # resume under the full budget: the spec on disk must match, so rewrite it as the full one would be
-    import shutil
+    horizon = toy_spec.algorithm.horizon
+    # random baseline + 5 iterations (training, and evaluation every 2nd) + half of the 6th iteration's rollouts
+    fail_at = horizon * (1 + 5 + 2) + horizon // 2
+    with pytest.raises(TaskError):
+        train(toy_spec, part, (lambda s, n, t=FailingAfter(64, fail_at): t), quiet=True)
+    assert 0 < len(metrics(part)) < len(metrics(full))
+    summary = train(toy_spec, part, (lambda s, n, t=PointReachTask(64): t), resume=True, quiet=True)
+    assert summary["finished"]
+    assert without_time(metrics(part)) == without_time(metrics(full))
 
-    shutil.copy(full / "spec.yaml", part / "spec.yaml")
+
+def test_resume_under_a_changed_spec_is_refused(tmp_path, toy_spec):
+    run = tmp_path / "run"
+    short = toy_spec.algorithm.model_copy(update={"iterations": 3})
+    train(toy_spec.model_copy(update={"algorithm": short}), run, (lambda s, n, t=PointReachTask(64): t), quiet=True)
     with pytest.raises(RunFolderError, match="differs"):
-        train(toy_spec, part, (lambda s, n, t=PointReachTask(64): t), resume=True, quiet=True)
+        train(toy_spec, run, (lambda s, n, t=PointReachTask(64): t), resume=True, quiet=True)
 
 
 def test_existing_run_is_not_overwritten(tmp_path, toy_spec):

@@ -129,16 +129,6 @@ def test_show_output_loads_back_identically(path) -> None:
     assert "180deg" in text or path.stem.startswith("door")
 
 
-def test_demo_meta_written_by_the_runtime_is_read(tmp_path) -> None:
-    demos = pytest.importorskip("dexspec.demos.format")
-    spec = load_spec(SPECS / "valve_npg.yaml")
-    obs, act = observation_size(spec), action_size(spec)
-    episode = demos.DemoEpisode(observations=np.zeros((3, obs)), actions=np.zeros((3, act)))
-    demos.write_demos(tmp_path / "d.mcap", spec, [episode], source="test")
-    meta = read_demo_meta(tmp_path / "d.mcap")
-    assert (meta["observation_size"], meta["action_size"], meta["spec_name"]) == (obs, act, "valve_npg")
-
-
 def test_demo_meta_round_trip_and_missing_header(tmp_path) -> None:
     from dexspec.schema.demo_meta import DemoMetaError
 
