@@ -1,14 +1,16 @@
 """The vocabulary of the spec language: robots, term names and what each term needs.
 
-The schema validates names against this catalogue without importing any simulator; `dexspec.compile` implements
-one function per name and a test asserts the two agree, so a typo in a spec is caught at `validate` time and a term
+The schema validates names against this catalogue without importing any simulator or numpy. Robots and objects are
+declared here; terms are declared once, beside their functions in ``dexspec/core/terms/``, and read here from the
+``vocabulary.json`` generated from those declarations, so a typo in a spec is caught at `validate` time and a term
 that exists only on paper cannot slip through.
 """
 
 from __future__ import annotations
 
-import math
+import json
 from dataclasses import dataclass, field
+from pathlib import Path
 
 # ---------------------------------------------------------------- robots
 
@@ -60,10 +62,6 @@ ROBOTS: dict[str, RobotInfo] = {
 }
 
 OBJECTS = ("valve", "box", "door")
-VALVE_MATERIALS = ("rigid", "foam")
-ACTION_MODES = ("position", "velocity", "acceleration", "torque", "torque_rate")
-BACKENDS = ("sim", "hardware")
-ALGORITHMS = ("npg", "dapg", "bc")
 
 # ---------------------------------------------------------------- terms
 
@@ -81,53 +79,29 @@ class TermInfo:
     size: int | str = 1
 
 
-OBSERVATION_TERMS: dict[str, TermInfo] = {
-    "joint_angles": TermInfo("all joint angles of the hand (and arm joints), radians", size="joints"),
-    "joint_velocities": TermInfo("joint velocities, rad/s", size="joints"),
-    "object_angle": TermInfo("angle of the object's sensing servo (valve, box or door), radians", size=1),
-    "object_angle_sincos": TermInfo("sin and cos of the object angle", size=2),
-    "goal_distance": TermInfo("d_theta = theta_object - theta_goal, radians", size=1),
-    "last_action": TermInfo("the previous action, normalized to [-1, 1]", size="action"),
-    "arm_position": TermInfo("Cartesian position of the wrist, metres", objects=("door",), size=3),
-    "handle_position": TermInfo("Cartesian position of the door handle, metres", objects=("door",), size=3),
-}
+def _load_vocabulary() -> dict[str, dict[str, TermInfo]]:
+    """The terms, as their declarations in ``dexspec/core/terms/`` describe them (generated ``vocabulary.json``:
+    this package imports no numpy, so it reads the declarations' facts rather than the declarations)."""
+    raw = json.loads((Path(__file__).with_name("vocabulary.json")).read_text())
+    return {
+        kind: {
+            name: TermInfo(
+                doc=entry["doc"],
+                params=dict(entry.get("params", {})),
+                needs_any=tuple(entry.get("needs_any", ())),
+                objects=tuple(entry.get("objects", OBJECTS)),
+                size=entry.get("size", 1),
+            )
+            for name, entry in terms.items()
+        }
+        for kind, terms in raw.items()
+    }
 
-_OBJECT_STATE = ("object_angle", "goal_distance", "object_angle_sincos")
 
-REWARD_TERMS: dict[str, TermInfo] = {
-    "object_angle_error": TermInfo("|d_theta|, d_theta = theta_object - theta_goal", needs_any=_OBJECT_STATE),
-    "object_angle_error_sq": TermInfo("d_theta^2", needs_any=_OBJECT_STATE),
-    "object_angle_within": TermInfo(
-        "1 if |d_theta| < threshold else 0", params={"threshold": "angle"}, needs_any=_OBJECT_STATE
-    ),
-    "object_opening_sq": TermInfo(
-        "(theta_object - theta_initial)^2: the paper's literal door term, measured from the closed angle",
-        needs_any=_OBJECT_STATE,
-    ),
-    "joint_velocity_norm": TermInfo(
-        "||q_dot||_2 of the hand joints (r3's control cost)", needs_any=("joint_angles", "joint_velocities")
-    ),
-    "joint_speed_penalty": TermInfo(
-        "sum over joints of max(0, |q_dot| - limit), rad/s: ROBEL's safety-style joint speed cost",
-        params={"limit": "float"},
-        needs_any=("joint_angles", "joint_velocities"),
-    ),
-    "action_norm": TermInfo("||a||_2 of the normalized action", needs_any=("last_action", "joint_angles")),
-    "arm_handle_distance": TermInfo(
-        "x_arm - x_door: horizontal distance from the wrist to the handle, metres",
-        needs_any=("arm_position",),
-        objects=("door",),
-    ),
-}
-
-SUCCESS_SIGNALS: dict[str, TermInfo] = {
-    "object_angle_error": TermInfo("|d_theta| to the goal, radians", needs_any=_OBJECT_STATE),
-    "object_opening": TermInfo(
-        "theta_object - theta_initial (door: opening from closed), radians", needs_any=_OBJECT_STATE
-    ),
-}
-
-SUCCESS_CRITERIA = ("fraction_below", "any_above")
+_VOCABULARY = _load_vocabulary()
+OBSERVATION_TERMS: dict[str, TermInfo] = _VOCABULARY["observation"]
+REWARD_TERMS: dict[str, TermInfo] = _VOCABULARY["reward"]
+SUCCESS_SIGNALS: dict[str, TermInfo] = _VOCABULARY["success"]
 
 
 def action_size(robot: str) -> int:
@@ -159,6 +133,3 @@ def max_bus_rate_hz(baud: int, n_motors: int, usb_latency_s: float = 1e-3) -> fl
     read_bytes = 15 + n_motors + 21 * n_motors
     wire_s = 10.0 * (write_bytes + read_bytes) / baud
     return 1.0 / (wire_s + 2 * usb_latency_s)
-
-
-DEG = math.pi / 180.0

@@ -7,15 +7,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dexspec.core.terms.declare import TermFacts
 from dexspec.core.terms.state import BatchState, TermContext
 
 
 @dataclass(frozen=True)
 class ObservationTerm:
+    """One observation term: its function, labels, range and (``facts``) what the spec language knows of it."""
+
     fn: Callable[[BatchState], np.ndarray]  # -> (N, size)
     labels: Callable[[TermContext], list[str]]  # one label per dimension
     span: Callable[[TermContext], np.ndarray]  # (size,) width of the term's range
-    sites: tuple[str, ...] = ()  # site roles it reads (the task computes kinematics only when needed)
+    facts: TermFacts  # doc, size, objects, sites
+
+    @property
+    def sites(self) -> tuple[str, ...]:
+        return self.facts.sites
 
 
 def _joint_labels(prefix: str) -> Callable[[TermContext], list[str]]:
@@ -28,29 +35,51 @@ def _angle_span(ctx: TermContext) -> np.ndarray:
 
 OBSERVATION_TERMS: dict[str, ObservationTerm] = {
     "joint_angles": ObservationTerm(
-        lambda s: s.qpos, _joint_labels("q"), lambda c: c.joint_range[:, 1] - c.joint_range[:, 0]
+        lambda s: s.qpos,
+        _joint_labels("q"),
+        lambda c: c.joint_range[:, 1] - c.joint_range[:, 0],
+        facts=TermFacts("all joint angles of the hand (and arm joints), radians", size="joints"),
     ),
-    "joint_velocities": ObservationTerm(lambda s: s.qvel, _joint_labels("qdot"), lambda c: 2 * c.max_velocity),
-    "object_angle": ObservationTerm(lambda s: s.object_angle[:, None], lambda c: ["theta"], _angle_span),
+    "joint_velocities": ObservationTerm(
+        lambda s: s.qvel,
+        _joint_labels("qdot"),
+        lambda c: 2 * c.max_velocity,
+        facts=TermFacts("joint velocities, rad/s", size="joints"),
+    ),
+    "object_angle": ObservationTerm(
+        lambda s: s.object_angle[:, None],
+        lambda c: ["theta"],
+        _angle_span,
+        facts=TermFacts("angle of the object's sensing servo (valve, box or door), radians"),
+    ),
     "object_angle_sincos": ObservationTerm(
         lambda s: np.stack([np.sin(s.object_angle), np.cos(s.object_angle)], axis=1),
         lambda c: ["sin_theta", "cos_theta"],
         lambda c: np.array([2.0, 2.0]),
+        facts=TermFacts("sin and cos of the object angle", size=2),
     ),
-    "goal_distance": ObservationTerm(lambda s: s.goal_distance[:, None], lambda c: ["d_theta"], _angle_span),
+    "goal_distance": ObservationTerm(
+        lambda s: s.goal_distance[:, None],
+        lambda c: ["d_theta"],
+        _angle_span,
+        facts=TermFacts("d_theta = theta_object - theta_goal, radians"),
+    ),
     "last_action": ObservationTerm(
-        lambda s: s.last_action, _joint_labels("a_prev"), lambda c: np.full(len(c.joint_names), 2.0)
+        lambda s: s.last_action,
+        _joint_labels("a_prev"),
+        lambda c: np.full(len(c.joint_names), 2.0),
+        facts=TermFacts("the previous action, normalized to [-1, 1]", size="action"),
     ),
     "arm_position": ObservationTerm(
         lambda s: s.site("wrist"),
         lambda c: ["wrist_x", "wrist_y", "wrist_z"],
         lambda c: np.full(3, c.workspace),
-        sites=("wrist",),
+        facts=TermFacts("Cartesian position of the wrist, metres", objects=("door",), size=3, sites=("wrist",)),
     ),
     "handle_position": ObservationTerm(
         lambda s: s.site("handle"),
         lambda c: ["handle_x", "handle_y", "handle_z"],
         lambda c: np.full(3, c.workspace),
-        sites=("handle",),
+        facts=TermFacts("Cartesian position of the door handle, metres", objects=("door",), size=3, sites=("handle",)),
     ),
 }

@@ -6,11 +6,18 @@ from collections.abc import Callable
 
 import numpy as np
 
+from dexspec.core.terms.declare import OBJECT_STATE, TermFacts
 from dexspec.core.terms.state import BatchState
 
 SUCCESS_SIGNALS: dict[str, Callable[[BatchState], np.ndarray]] = {
     "object_angle_error": lambda s: np.abs(s.goal_distance),
     "object_opening": lambda s: s.object_angle - s.object_initial,
+}
+SUCCESS_FACTS: dict[str, TermFacts] = {
+    "object_angle_error": TermFacts("|d_theta| to the goal, radians", needs_any=OBJECT_STATE),
+    "object_opening": TermFacts(
+        "theta_object - theta_initial (door: opening from closed), radians", needs_any=OBJECT_STATE
+    ),
 }
 
 

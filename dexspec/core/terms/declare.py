@@ -1,0 +1,38 @@
+"""What the spec language needs to know of a term, declared beside the term's function.
+
+A term is one function plus a `TermFacts` in the same declaration (``reward.py``, ``observation.py``,
+``success.py``). The spec language cannot import numpy, so it reads these facts from a generated file,
+``dexspec/schema/vocabulary.json`` (``python -m dexspec.core.terms.vocabulary`` rewrites it and the vocabulary
+table of ``docs/spec_format.md``; ``tests/core/test_vocabulary.py`` fails while either is stale).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+ALL_OBJECTS = ("valve", "box", "door")
+OBJECT_STATE = ("object_angle", "goal_distance", "object_angle_sincos")  # observations that carry the object angle
+
+
+@dataclass(frozen=True)
+class TermFacts:
+    """A term's documentation and what validation checks about it."""
+
+    doc: str
+    params: dict[str, str] = field(default_factory=dict)  # param name -> kind ("angle", "float", "int")
+    needs_any: tuple[str, ...] = ()  # a spec using the term must observe one of these
+    objects: tuple[str, ...] = ALL_OBJECTS  # objects the term applies to
+    # Observation terms: dimensions in the observation vector, an int, "joints" (one per robot joint) or "action"
+    # (one per action dimension). Demo files and the scripted controllers' slicing are checked against these.
+    size: int | str = 1
+    sites: tuple[str, ...] = ()  # model site roles the term reads (the task computes kinematics only then)
+
+    def as_json(self) -> dict:
+        out: dict = {"doc": self.doc}
+        if self.params:
+            out["params"] = dict(self.params)
+        if self.needs_any:
+            out["needs_any"] = list(self.needs_any)
+        if self.objects != ALL_OBJECTS:
+            out["objects"] = list(self.objects)
+        return out
