@@ -1,4 +1,8 @@
-"""`dexspec run`: train a spec through Hydra (one run, a `-m` sweep, or resuming a run folder)."""
+"""`dexspec run`: train a spec through Hydra (one run, a `-m` sweep, or resuming a run folder).
+
+Exit codes: 0 finished, 1 invalid spec or a run folder the runtime refuses (one line each), 130 interrupted by
+Ctrl-C (every finished iteration saved; ``--resume`` continues), so scripts and launchers know a run did not finish.
+"""
 
 from __future__ import annotations
 
@@ -6,11 +10,13 @@ from pathlib import Path
 
 import typer
 
+INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for a process ended by Ctrl-C
 
-def _fail(errors: list[str]) -> None:
+
+def _fail(errors: list[str], code: int = 1) -> None:
     for line in errors:
         typer.echo(line, err=True)
-    raise typer.Exit(1)
+    raise typer.Exit(code)
 
 
 def run(
@@ -43,6 +49,8 @@ def run(
         run_dirs = launch(Path(spec), overrides, multirun=multirun, quiet=quiet)
     except SpecError as exc:
         _fail(exc.errors)
+    except KeyboardInterrupt as exc:
+        _interrupted(exc)
     except Exception as exc:
         _fail_on_run_folder(exc)
         raise
@@ -66,10 +74,22 @@ def _resume(run_dir: Path, quiet: bool) -> None:
         _fail(exc.errors)
     try:
         trainer.train(spec, run_dir.resolve(), make_task, resume=True, quiet=quiet)
+    except KeyboardInterrupt as exc:
+        _interrupted(exc, run_dir)
     except Exception as exc:
         _fail_on_run_folder(exc)
         raise
     typer.echo(f"run folder: {run_dir}")
+
+
+def _interrupted(exc: KeyboardInterrupt, run_dir: Path | None = None) -> None:
+    """Ctrl-C: the trainer's own line after a saved iteration, else (a second Ctrl-C) where to resume; exit 130."""
+    from dexspec.runtime.run_folder import RunInterrupted
+
+    if isinstance(exc, RunInterrupted):
+        _fail([str(exc)], INTERRUPTED)
+    where = run_dir or "RUN_DIR"
+    _fail([f"interrupted; the run folder keeps its last checkpoint: dexspec run --resume {where}"], INTERRUPTED)
 
 
 def _fail_on_run_folder(exc: Exception) -> None:
@@ -79,6 +99,8 @@ def _fail_on_run_folder(exc: Exception) -> None:
 
     if isinstance(exc, RunFolderError):
         _fail([str(exc)])
+    if isinstance(exc, OSError):  # a user path the runtime did not wrap (Hydra's .hydra/ files, the outputs/ folder)
+        _fail([f"{exc.filename or 'run folder'}: {exc.strerror or exc}"])
     if isinstance(exc, TaskError):
         _fail(
             [

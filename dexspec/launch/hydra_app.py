@@ -7,12 +7,19 @@ runs unchanged on a cluster.
 
 Every job of a sweep is validated against the pydantic schema (through ``dexspec.schema.loader.load_spec``) before
 Hydra launches anything, so a typo in the third value of a sweep fails in a second, not after two trainings.
+
+Run folders: Hydra's ``outputs/DATE/TIME`` has a one-second resolution, and Hydra writes into an existing folder, so
+two runs started in the same second would share (and corrupt) one. `launch` therefore creates the folder itself,
+atomically (``mkdir`` fails if it exists), adding ``-1``, ``-2``, ... to the time until the name is new, and hands
+it to Hydra as ``hydra.run.dir`` (``hydra.sweep.dir`` for ``-m``). A folder the user names with ``hydra.run.dir``
+is used as given, but never one that already holds a run.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +27,8 @@ from dexspec.schema import Spec
 from dexspec.schema.errors import Problem
 from dexspec.schema.loader import SpecError, load_spec
 
-#: Run folders relative to the current directory, in Hydra's layout (the documented default of Hydra >= 1.2).
+#: Run folders relative to the current directory, in Hydra's layout (the documented default of Hydra >= 1.2);
+#: `launch` replaces them with a folder it created (the same name, plus -1, -2, ... if that is taken).
 RUN_DIR = "outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}"
 SWEEP_DIR = "outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}"
 #: Packaged Hydra configs (launcher presets: hydra/launcher=slurm, ray, local_parallel).
@@ -150,12 +158,53 @@ class TrainTask:
         return trainer.train(spec, run_dir, make_task, resume=False, quiet=self.quiet)
 
 
-def hydra_overrides(user: Sequence[str], spec_name: str) -> list[str]:
+def new_folder(root: Path, now: datetime | None = None) -> Path:
+    """Create ``root/DATE/TIME`` (or ``TIME-1``, ``TIME-2``, ...) and return it; the name is new to this process.
+
+    ``mkdir`` without ``exist_ok`` is atomic: of two processes asking for one name, one gets it and the other
+    tries the next suffix.
+    """
+    now = now or datetime.now()
+    base = root / now.strftime("%Y-%m-%d") / now.strftime("%H-%M-%S")
+    base.parent.mkdir(parents=True, exist_ok=True)
+    for n in range(100_000):
+        candidate = base if n == 0 else base.with_name(f"{base.name}-{n}")
+        try:
+            candidate.mkdir()
+        except FileExistsError:
+            continue
+        return candidate
+    raise FileExistsError(f"{base}: no free run folder name")
+
+
+def _user_value(user: Sequence[str], key: str) -> str | None:
+    for override in user:
+        name, _, value = override.partition("=")
+        if name.lstrip("+~") == key:
+            return value.strip("'\"")
+    return None
+
+
+def _run_folder(user: Sequence[str], multirun: bool) -> dict[str, str]:
+    """A new folder for this run (or sweep) unless the user named one; a named single-run folder must be new."""
+    from dexspec.runtime.run_folder import RunFolderError
+
+    key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
+    named = _user_value(user, key)
+    if named is None:
+        return {key: f"'{new_folder(Path('outputs/multirun' if multirun else 'outputs'))}'"}
+    if not multirun and "${" not in named and (Path(named) / "spec.yaml").exists():
+        raise RunFolderError(f"{named} already holds a run; resume it with `dexspec run --resume {named}`")
+    return {}
+
+
+def hydra_overrides(user: Sequence[str], spec_name: str, folders: dict[str, str] | None = None) -> list[str]:
     """Our defaults for Hydra's own config, placed before the user's so theirs win."""
     keys = {o.split("=", 1)[0].lstrip("+~") for o in user}
     ours = {
         "hydra.run.dir": RUN_DIR,
         "hydra.sweep.dir": SWEEP_DIR,
+        **(folders or {}),
         "hydra.sweep.subdir": "${hydra.job.num}",
         "hydra.job.chdir": "false",
         "hydra.job.name": spec_name,
@@ -186,7 +235,8 @@ def launch(spec_path: Path, overrides: Sequence[str], multirun: bool, quiet: boo
     GlobalHydra.instance().clear()
     hydra = Hydra.create_main_hydra2(task_name=spec_path.stem, config_search_path=search_path)
     task = TrainTask(spec_dir=str(spec_path.parent), quiet=quiet)
-    args = hydra_overrides(overrides, spec_path.stem)
+    folders = _run_folder(overrides, multirun)
+    args = hydra_overrides(overrides, spec_path.stem, folders)
     try:
         if multirun:
             results = hydra.multirun(config_name=spec_path.stem, task_function=task, overrides=args)
@@ -196,5 +246,12 @@ def launch(spec_path: Path, overrides: Sequence[str], multirun: bool, quiet: boo
         for job in returns:
             _ = job.return_value  # re-raises a job's exception
         return [Path(job.hydra_cfg.hydra.runtime.output_dir) for job in returns]
+    except Exception:
+        for folder in folders.values():  # Hydra failed before using the folder made for it: leave no empty folder
+            try:
+                Path(folder.strip("'")).rmdir()
+            except OSError:
+                pass  # not empty: it holds what the run wrote
+        raise
     finally:
         GlobalHydra.instance().clear()

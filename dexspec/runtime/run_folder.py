@@ -2,6 +2,13 @@
 
 Every file that a reader may open while training runs, or that a resume depends on, is written to a temporary
 file and renamed into place, so a kill at any instant leaves either the old or the new version, never half of one.
+A failed write (disk full, read-only folder) removes its temporary file and raises one `RunFolderError` naming the
+file, so the folder keeps its last complete state and stays resumable.
+
+Run folders are shared and copied around, so everything read back is untrusted: checkpoints load with
+``torch.load(weights_only=True)`` (tensors, dicts, lists, numbers, strings; never arbitrary pickled objects) and are
+checked for the fields a resume needs. One process writes a run folder at a time: `RunFolder.lock` takes an OS file
+lock (``fcntl.flock``, Linux and macOS; on Windows no lock is taken) on ``.lock`` for the run's life.
 """
 
 from __future__ import annotations
@@ -11,6 +18,8 @@ import hashlib
 import io
 import json
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -43,13 +52,36 @@ class RunFolderError(Exception):
     """A run folder that cannot be used as asked (corrupted checkpoint, resume without a run, ...)."""
 
 
+class RunFolderIOError(RunFolderError):
+    """A file of the run folder could not be written (disk full, read-only, ...): the message names file and cause."""
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped a run after a complete, saved iteration. A KeyboardInterrupt, so a Hydra sweep stops too
+    instead of starting its next job; the command line exits 130 with this message."""
+
+
+@contextmanager
+def writing(path: Path, what: str = "cannot write") -> Iterator[None]:
+    """Turn an OSError while writing ``path`` into one line naming the file and the cause."""
+    try:
+        yield
+    except OSError as error:
+        raise RunFolderIOError(f"{error.filename or path}: {what} ({error.strerror or error})") from None
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    with writing(path):
+        try:
+            with open(tmp, "wb") as f:
+                f.write(data)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except OSError:
+            tmp.unlink(missing_ok=True)  # no stray .NAME.tmp: the old version of the file is still in place
+            raise
 
 
 def atomic_write_text(path: Path, text: str) -> None:
@@ -70,6 +102,43 @@ class RunFolder:
         self.checkpoints = root / "checkpoints"
         self.reward_keys = reward_keys
         self.columns = METRIC_COLUMNS + [f"reward.{k}" for k in reward_keys]
+        self._lock: io.TextIOWrapper | None = None
+
+    # -------------------------------------------------------------- one writer
+
+    def lock(self) -> None:
+        """Take the run folder's writer lock for this process, or fail at once naming the process that holds it.
+
+        An OS lock (not a pid file) so that a killed run never leaves a stale lock behind: the kernel drops it.
+        """
+        try:
+            import fcntl
+        except ImportError:  # Windows: no lock (unsupported there); everything else works
+            return
+        path = self.root / ".lock"
+        with writing(path):
+            self.root.mkdir(parents=True, exist_ok=True)
+            handle = open(path, "a+")
+        try:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.seek(0)
+            holder = handle.read().strip() or "unknown"
+            handle.close()
+            raise RunFolderError(
+                f"{self.root}: another dexspec process (pid {holder}) is writing this run folder; "
+                "wait for it to finish or stop it (one writer per run folder)"
+            ) from None
+        handle.seek(0)
+        handle.truncate()
+        handle.write(f"{os.getpid()}\n")
+        handle.flush()
+        self._lock = handle
+
+    def unlock(self) -> None:
+        if self._lock is not None:
+            self._lock.close()  # closing the file releases the flock
+            self._lock = None
 
     @property
     def checkpoint_path(self) -> Path:
@@ -82,7 +151,8 @@ class RunFolder:
 
     def write_spec(self, spec: Spec) -> str:
         text = spec_to_yaml(spec)
-        self.root.mkdir(parents=True, exist_ok=True)
+        with writing(self.root):
+            self.root.mkdir(parents=True, exist_ok=True)
         atomic_write_text(self.root / "spec.yaml", text)
         return sha256_text(text)
 
@@ -101,13 +171,15 @@ class RunFolder:
         atomic_write_text(self.root / "metrics.csv", buffer.getvalue())
 
     def log_line(self, line: str) -> None:
-        with open(self.root / "train.log", "a") as f:
+        path = self.root / "train.log"
+        with writing(path), open(path, "a") as f:
             f.write(line + "\n")
 
     # -------------------------------------------------------------- checkpoints
 
     def save_checkpoint(self, state: dict[str, Any]) -> None:
-        self.checkpoints.mkdir(parents=True, exist_ok=True)
+        with writing(self.checkpoints):
+            self.checkpoints.mkdir(parents=True, exist_ok=True)
         buffer = io.BytesIO()
         torch.save(state, buffer)
         atomic_write_bytes(self.checkpoint_path, buffer.getvalue())
@@ -117,15 +189,52 @@ class RunFolder:
         if not path.exists():
             raise RunFolderError(f"{self.root}: no checkpoint to resume from ({path} does not exist)")
         try:
-            state = torch.load(path, map_location="cpu", weights_only=False)
+            # weights_only: a shared run folder is untrusted input, and a full unpickler runs whatever code the file
+            # names. dexspec checkpoints hold only tensors, dicts, lists, numbers and strings.
+            state = torch.load(path, map_location="cpu", weights_only=True)
+        except OSError as error:
+            raise RunFolderError(f"{path}: cannot read ({error.strerror or error})") from None
         except Exception as error:  # noqa: BLE001 - any unpickling failure means the same thing to the user
+            reason = " ".join(str(error).split())[:200]
             raise RunFolderError(
-                f"{path}: checkpoint is corrupted or not a dexspec checkpoint ({type(error).__name__}: {error}). "
-                "Delete the checkpoints/ folder to start over, or restore it from a backup."
+                f"{path}: checkpoint is corrupted or not a dexspec checkpoint ({type(error).__name__}: {reason}); "
+                "delete the checkpoints/ folder to start over, or restore it from a backup"
             ) from None
-        if not isinstance(state, dict) or "iteration" not in state or "policy" not in state:
-            raise RunFolderError(f"{path}: not a dexspec checkpoint (missing iteration/policy state)")
+        problem = _checkpoint_problem(state)
+        if problem:
+            raise RunFolderError(f"{path}: not a dexspec checkpoint ({problem})")
         return state
+
+
+#: What a resume reads from a checkpoint, and the type each entry must have.
+CHECKPOINT_FIELDS: dict[str, type | tuple[type, ...]] = {
+    "iteration": int,
+    "counters": dict,
+    "rows": list,
+    "spec_sha256": str,
+    "policy": dict,
+    "baseline": dict,
+    "baseline_optimizer": dict,
+    "generator": torch.Tensor,
+}
+
+
+def _checkpoint_problem(state: Any) -> str | None:
+    """Why ``state`` is not a usable dexspec checkpoint, or None."""
+    if not isinstance(state, dict):
+        return f"expected a mapping, found {type(state).__name__}"
+    missing = [key for key in CHECKPOINT_FIELDS if key not in state]
+    if missing:
+        return f"missing {', '.join(missing)}"
+    for key, kind in CHECKPOINT_FIELDS.items():
+        if not isinstance(state[key], kind) or isinstance(state[key], bool):
+            return f"{key} should be {getattr(kind, '__name__', kind)}, found {type(state[key]).__name__}"
+    if state["generator"].dtype != torch.uint8:  # torch.Generator.set_state takes a ByteTensor
+        return f"generator state should be a uint8 tensor, found {state['generator'].dtype}"
+    for key in ("policy", "baseline"):
+        if not all(isinstance(v, torch.Tensor) for v in state[key].values()):
+            return f"{key} should map parameter names to tensors"
+    return None
 
 
 def _fmt(value: Any) -> Any:

@@ -24,7 +24,7 @@ from dexspec.runtime import npg
 from dexspec.runtime.episodes import EpisodeLog
 from dexspec.runtime.policy import GaussianMLPPolicy, ValueBaseline
 from dexspec.runtime.progress import Progress
-from dexspec.runtime.run_folder import RunFolder, RunFolderError
+from dexspec.runtime.run_folder import RunFolder, RunFolderError, RunFolderIOError, RunInterrupted
 from dexspec.runtime.sampler import Rollouts, collect
 from dexspec.schema import Spec
 
@@ -33,17 +33,33 @@ DTYPE = torch.float64
 
 def train(spec: Spec, run_dir: Path, make_task: TaskFactory, resume: bool = False, quiet: bool = False) -> dict:
     """Train the spec's algorithm into ``run_dir`` on tasks from ``make_task``; returns the final summary (also in
-    summary.json). The factory is the caller's: the runtime knows only the task interface."""
+    summary.json). The factory is the caller's: the runtime knows only the task interface.
+
+    Raises `RunInterrupted` after a Ctrl-C (the iteration finished and saved) and `RunFolderError` for a folder it
+    cannot use: held by another process, unwritable, or a run that became non-finite (its last good checkpoint kept).
+    """
     run_dir = Path(run_dir)
     folder = RunFolder(run_dir, list(spec.reward))
-    if folder.has_checkpoint() and not resume:
-        raise RunFolderError(f"{run_dir} already holds a run; resume it with `dexspec run --resume {run_dir}`")
-    state = folder.load_checkpoint() if resume else None
-    spec_sha = folder.write_spec(spec)
-    if state is not None and state["spec_sha256"] != spec_sha:
-        raise RunFolderError(f"{run_dir}: spec.yaml differs from the spec this run was started with")
-    torch.set_num_threads(1)  # the networks are tiny; both cores go to the simulator
+    folder.lock()  # one writer per run folder, held until this returns
+    try:
+        if folder.has_checkpoint() and not resume:
+            raise RunFolderError(f"{run_dir} already holds a run; resume it with `dexspec run --resume {run_dir}`")
+        state = folder.load_checkpoint() if resume else None
+        spec_sha = folder.write_spec(spec)
+        if state is not None and state["spec_sha256"] != spec_sha:
+            raise RunFolderError(f"{run_dir}: spec.yaml differs from the spec this run was started with")
+        torch.set_num_threads(1)  # the networks are tiny; both cores go to the simulator
+        return _train_on_tasks(spec, folder, state, spec_sha, make_task, quiet)
+    except RunFolderIOError as error:
+        hint = f"; fix it, then resume with: dexspec run --resume {run_dir}" if folder.has_checkpoint() else ""
+        raise RunFolderIOError(f"{error}{hint}") from None
+    finally:
+        folder.unlock()
 
+
+def _train_on_tasks(
+    spec: Spec, folder: RunFolder, state: dict[str, Any] | None, spec_sha: str, make_task: TaskFactory, quiet: bool
+) -> dict:
     alg = spec.algorithm
     n_traj = alg.trajectories_per_iter
     owned: list[VectorTask] = [make_task(spec, n_traj)]  # each closed once (a hardware task counts its users)
@@ -180,6 +196,14 @@ def _run(
                             "wall_s": counters["wall_s"] + time.perf_counter() - start,
                             "robot_s": counters["robot_s"],
                         }
+                bad = _non_finite(row, policy, None if alg.name == "bc" else ro)
+                if bad:  # nothing of this iteration is persisted: checkpoints/latest.pt keeps the last good state
+                    message = (
+                        f"stopped at iteration {k}: {bad} is not finite (NaN or inf); the last good checkpoint "
+                        f"is kept in {folder.checkpoint_path}"
+                    )
+                    folder.log_line(message)
+                    raise RunFolderError(message)
                 counters["wall_s"] += time.perf_counter() - start
                 row.update(env_steps=counters["env_steps"], wall_s=counters["wall_s"], robot_s=counters["robot_s"])
                 if row.get("return_mean") is not None:
@@ -200,9 +224,9 @@ def _run(
                 progress.update(row)
                 folder.log_line(_log_line(row))
                 if stop_requested():
-                    folder.log_line(f"interrupted after iteration {k}; resume with: dexspec run --resume {run_dir}")
-                    progress.note(f"interrupted; resume with: dexspec run --resume {run_dir}")
-                    return _summary(spec, counters, rows, spec_sha, finished=False)
+                    message = f"interrupted after iteration {k}; resume with: dexspec run --resume {run_dir}"
+                    folder.log_line(message)
+                    raise RunInterrupted(message)
         _persist(folder, episodes, spec, policy, baseline, generator, counters, rows, spec_sha, True)
         summary = _summary(spec, counters, rows, spec_sha, finished=True)
         folder.write_summary(summary)
@@ -333,6 +357,24 @@ def _summary(
         "finished": finished,
         "reward_terms": list(spec.reward),
     }
+
+
+def _non_finite(row: dict[str, Any], policy: GaussianMLPPolicy, ro: Rollouts | None) -> str | None:
+    """The first quantity of an iteration that is NaN or inf: sampled data, then the update, then the policy."""
+    if ro is not None:
+        for name, array in (
+            ("observations of the sampled rollouts", ro.obs),
+            ("rewards of the sampled rollouts", ro.reward),
+        ):
+            if not np.isfinite(array).all():
+                return name
+    for key, value in row.items():
+        if isinstance(value, float) and not math.isfinite(value):
+            return key
+    for name, parameter in policy.named_parameters():
+        if not torch.isfinite(parameter).all():
+            return f"policy parameter {name}"
+    return None
 
 
 def _iteration_budget(spec: Spec) -> int:
