@@ -4,6 +4,10 @@ A run folder is recognised by ``spec.yaml`` + ``summary.json``; a sweep (Hydra m
 holding run folders below it. Runs are grouped by what differs between them other than the seed: the Hydra
 overrides of the job when ``.hydra/overrides.yaml`` exists (``reward=r1`` reads better than a list of reward
 fields), otherwise the spec fields that differ.
+
+Run folders are read as untrusted input: a file that is not UTF-8, not valid YAML/JSON/CSV or unreadable is one
+error naming it; a metrics.csv that ends mid-row or has fewer rows than summary.json's iterations (a truncated
+copy) is read up to its last complete row with a warning on stderr, never silently.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ import csv
 import json
 import math
 import os
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -77,12 +82,27 @@ def spec_dump(spec: Spec) -> dict:
     return spec.model_dump(mode="json")
 
 
+def warn(message: str) -> None:
+    """A problem the reader can work around (a truncated metrics.csv): said on stderr, the command goes on."""
+    print(f"warning: {message}", file=sys.stderr, flush=True)
+
+
+def read_text(path: Path) -> str:
+    """A run-folder file as text; not UTF-8 or unreadable is one error naming the file."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise folder_error(path, f"not UTF-8 text (byte {exc.start}: {exc.reason}); the file is damaged") from None
+    except OSError as exc:
+        raise folder_error(path, f"cannot read it ({exc.strerror or exc})") from None
+
+
 def load_spec_file(path: Path) -> dict:
     """A resolved spec.yaml (no defaults list) validated as a Spec; a spec with a defaults list goes through Hydra."""
     from dexspec.launch.hydra_app import validate_jobs
 
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.safe_load(read_text(path))
     except yaml.YAMLError as exc:
         raise folder_error(path, f"not valid YAML ({' '.join(str(exc).split())})") from None
     if isinstance(data, dict) and "defaults" not in data:
@@ -94,20 +114,38 @@ def load_spec_file(path: Path) -> dict:
     return spec_dump(spec)
 
 
-def read_metrics(path: Path) -> dict[str, list[float]]:
-    """metrics.csv as columns of floats (empty cells -> NaN, e.g. eval_success on iterations not evaluated)."""
+def read_metrics(path: Path, iterations: int | None = None) -> dict[str, list[float]]:
+    """metrics.csv as columns of floats (empty cells -> NaN, e.g. eval_success on iterations not evaluated).
+
+    ``iterations``: how many rows summary.json promises; fewer complete rows is a warning (a truncated file).
+    """
     if not path.is_file():
         return {}
-    with path.open(newline="") as handle:
-        reader = csv.DictReader(handle)
-        columns: dict[str, list[float]] = {name: [] for name in reader.fieldnames or []}
-        for row in reader:
-            for name in columns:
-                cell = (row.get(name) or "").strip()
-                try:
-                    columns[name].append(float(cell) if cell else math.nan)
-                except ValueError:
-                    columns[name].append(math.nan)
+    text = read_text(path)
+    try:
+        records = list(csv.reader(text.splitlines()))
+    except csv.Error as exc:
+        raise folder_error(path, f"not a CSV file ({exc})") from None
+    header, body = (records[0], records[1:]) if records else ([], [])
+    if body and (not text.endswith("\n") or len(body[-1]) != len(header)):
+        warn(f"{path}: the last row ({len(body)}) is incomplete, the file was cut; using the {len(body) - 1} before it")
+        body = body[:-1]
+    complete = [r for r in body if len(r) == len(header)]
+    if len(complete) != len(body):
+        warn(f"{path}: {len(body) - len(complete)} rows do not have the {len(header)} columns of the header; skipped")
+    if iterations is not None and len(complete) < iterations:
+        warn(
+            f"{path}: {len(complete)} rows, but summary.json says {iterations} iterations; the file is truncated, its "
+            f"curves end at iteration {len(complete)}"
+        )
+    columns: dict[str, list[float]] = {name: [] for name in header}
+    for row in complete:
+        for name, cell in zip(header, row, strict=True):
+            cell = cell.strip()
+            try:
+                columns[name].append(float(cell) if cell else math.nan)
+            except ValueError:
+                columns[name].append(math.nan)
     return columns
 
 
@@ -120,17 +158,25 @@ def load_run(path: Path) -> Run:
     if not is_run_folder(path):
         raise folder_error(path, "not a run folder (expected spec.yaml and summary.json in it)")
     try:
-        summary = json.loads((path / "summary.json").read_text())
+        summary = json.loads(read_text(path / "summary.json"))
     except json.JSONDecodeError as exc:
         where = f"{path / 'summary.json'}:{exc.lineno}:{exc.colno}"
-        raise folder_error(where, f"not valid JSON ({exc.msg})") from None
+        raise folder_error(where, f"not valid JSON ({exc.msg}); the file is damaged or cut") from None
+    if not isinstance(summary, dict):
+        raise folder_error(path / "summary.json", "expected a JSON object (the run's summary)")
     overrides_file = path / ".hydra" / "overrides.yaml"
-    overrides = yaml.safe_load(overrides_file.read_text()) if overrides_file.is_file() else []
+    try:
+        overrides = yaml.safe_load(read_text(overrides_file)) if overrides_file.is_file() else []
+    except yaml.YAMLError as exc:
+        raise folder_error(overrides_file, f"not valid YAML ({' '.join(str(exc).split())})") from None
+    if not isinstance(overrides, list | type(None)):
+        raise folder_error(overrides_file, "expected a list of overrides")
+    iterations = summary.get("iterations")
     return Run(
         path=path,
         spec=load_spec_file(path / "spec.yaml"),
         summary=summary,
-        metrics=read_metrics(path / "metrics.csv"),
+        metrics=read_metrics(path / "metrics.csv", iterations if isinstance(iterations, int) else None),
         overrides=[str(o) for o in overrides or []],
     )
 

@@ -105,23 +105,34 @@ def eval_command(
     rollouts: int = typer.Option(None, "--rollouts", help="rollouts per condition (default: the spec's)"),
     sweep: list[str] = typer.Option(None, "--sweep", help="init_angle=-45deg:45deg:7 or noise=0:0.2:5 (repeatable)"),
     seed: int = typer.Option(0, help="evaluation seed"),
+    spec_file: Path = typer.Option(
+        None, "--spec", help="evaluate under this resolved spec instead of the one the policy was trained with"
+    ),
 ) -> None:
     """Evaluate a trained run; with --sweep, the paper's robustness study (initial angle, uniform noise).
+
+    The run's spec.yaml must be the spec its checkpoint was trained with (spec_sha256); to evaluate under another
+    (or an edited) spec on purpose, pass it with --spec: the output and eval/robustness.json then say so.
 
     Example: dexspec eval outputs/2026-12-14/18-00-00 --sweep init_angle=-45deg:45deg:7 --sweep noise=0:0.2:5
     """
     from dexspec.launch.tasks import make_task
-    from dexspec.runtime.evaluate import evaluate_run, parse_sweep
+    from dexspec.runtime.evaluate import evaluate_run, open_run, parse_sweep
     from dexspec.runtime.run_folder import RunFolderError
 
     try:
         sweeps = [parse_sweep(s) for s in sweep or []]
-        rows = evaluate_run(run_dir, make_task, rollouts, sweeps, seed)
+        loaded = open_run(run_dir, spec_file)
+        for note in loaded.notes:
+            typer.echo(note, err=True)
+        rows = evaluate_run(run_dir, make_task, rollouts, sweeps, seed, loaded=loaded)
     except (ValueError, RunFolderError) as error:
         _fail(str(error), 2 if isinstance(error, ValueError) else 1)
     typer.echo(f"{'sweep':>10} {'value':>10} {'success':>8} {'return':>10}")
     for r in rows:
         typer.echo(f"{r['sweep']:>10} {r['value']:>10.4g} {r['success_rate']:>8.2f} {r['return_mean']:>10.3f}")
+    for note in loaded.notes:  # again below the table, where the numbers are read
+        typer.echo(note)
     typer.echo(f"wrote {run_dir / 'eval' / 'robustness.csv'}")
 
 

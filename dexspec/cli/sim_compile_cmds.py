@@ -86,6 +86,11 @@ def render_cmd(
     width: int = typer.Option(640, "--width", min=16, help="pixels, a multiple of 16"),
     height: int = typer.Option(480, "--height", min=16, help="pixels, a multiple of 16"),
     camera: str = typer.Option(None, "--camera", help="model camera (default: the object's overview, else front)"),
+    other_spec: bool = typer.Option(
+        False,
+        "--other-spec",
+        help="with --policy RUN_DIR: render under SPEC although the policy was trained on another",
+    ),
 ) -> None:
     import os
 
@@ -100,11 +105,12 @@ def render_cmd(
     spec = _load_sim_spec(args, "render")
     from dexspec.compile.render import RenderError, random_policy, render_episode
     from dexspec.demos.generate import scripted_policy
+    from dexspec.runtime.run_folder import RunFolderError
     from dexspec.schema.catalog import ROBOTS
 
     try:
         if policy not in ("scripted", "random"):
-            act = _trained_policy(run_dir)
+            act = _trained_policy(run_dir, spec, other_spec)
         elif policy == "scripted":
             try:
                 act = scripted_policy(spec)
@@ -113,7 +119,7 @@ def render_cmd(
         else:
             act = random_policy(len(ROBOTS[spec.robot.type].joints), spec.seed if seed is None else seed)
         result = render_episode(spec, act, out, steps=steps, seed=seed, width=width, height=height, camera=camera)
-    except (RenderError, ValueError) as err:
+    except (RenderError, ValueError, RunFolderError) as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(1) from None
     ok = ", ".join("yes" if s else "no" for s in result.successes)
@@ -123,13 +129,23 @@ def render_cmd(
     )
 
 
-def _trained_policy(run_dir: Path):
-    """A run's deterministic policy (the mean action) as an ``act_fn``; the runtime owns the networks."""
+def _trained_policy(run_dir: Path, spec, other_spec: bool):
+    """A run's deterministic policy (the mean action) as an ``act_fn``; the runtime owns the networks.
+
+    SPEC must be the spec the policy was trained with (its checkpoint's spec_sha256) unless ``--other-spec``, and
+    the task's sizes must fit the policy: both are one-line errors, never a traceback mid-render.
+    """
     import torch
 
-    from dexspec.runtime.evaluate import load_run
+    from dexspec.compile.export import task_info
+    from dexspec.runtime.evaluate import check_sizes, open_run
 
-    _, net = load_run(run_dir)
+    loaded = open_run(run_dir, spec, other_spec)
+    for note in loaded.notes:
+        typer.echo(note.replace("evaluating", "rendering"), err=True)
+    info = task_info(spec)
+    check_sizes(loaded, info["observation_size"], info["action_size"])
+    net = loaded.policy
     return lambda obs, t: net.act(torch.from_numpy(np.asarray(obs, dtype=float)[None]), None, True).numpy()[0]
 
 

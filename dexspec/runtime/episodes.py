@@ -3,6 +3,11 @@
 On resume the surviving messages of the killed run (up to its last complete chunk, and only those of iterations
 the checkpoint covers) are copied into a fresh file, so the folder ends with one file identical in content to that
 of an uninterrupted run.
+
+A file damaged by something other than a kill (truncated by a copy, overwritten, not an MCAP file at all) is
+never a crash and never a silent loss: what can be read is kept, the original is kept beside it as
+``episodes.mcap.damaged``, and `resume` returns one line saying how many of the episodes the checkpoint covers were
+recovered and how many were lost.
 """
 
 from __future__ import annotations
@@ -30,21 +35,52 @@ class EpisodeLog:
         if self.enabled:
             self._writer = JsonMcapWriter(self.path, TOPICS)
 
-    def resume(self, iteration: int) -> None:
-        """Keep what the killed run wrote for iterations <= ``iteration``; drop the rest."""
+    def resume(self, iteration: int, expected_episodes: int | None = None) -> str | None:
+        """Keep what the killed run wrote for iterations <= ``iteration``; drop the rest.
+
+        ``expected_episodes``: how many episodes those iterations wrote. Returns None when all of them survived,
+        else one line saying what was recovered and what was lost (the caller logs and prints it).
+        """
         if not self.enabled:
-            return
-        kept: list[tuple[str, dict]] = []
-        if self.path.exists():
-            kept = [(topic, m) for topic, m in read_messages(self.path) if m.get("iteration", 0) <= iteration]
+            return None
+        messages, problem = self._read_back()
+        covered = [(t, m) for t, m in messages if _int(m, "iteration") is not None and m["iteration"] <= iteration]
+        complete = {m["episode"] for t, m in covered if t == "/episode/summary" and _int(m, "episode") is not None}
+        kept = [(t, m) for t, m in covered if m.get("episode") in complete]  # no half episodes
         tmp = self.path.with_name(".episodes.resume.mcap")
         self._writer = JsonMcapWriter(tmp, TOPICS)
         for topic, message in kept:
             self._writer.write(topic, message, log_time_ns=_log_time(message))
         self._writer.flush()
+        expected = len(complete) if expected_episodes is None else expected_episodes
+        lost = expected - len(complete)
+        note = None
+        if lost > 0 or problem:
+            backup = self.path.with_name(self.path.name + ".damaged")
+            if self.path.exists():
+                os.replace(self.path, backup)
+            reason = problem or "the file ends early"
+            note = (
+                f"{self.path}: recovered {len(complete)} of {expected} episodes of iterations 1-{iteration}, "
+                f"lost {max(lost, 0)} ({reason}); the original file is kept as {backup.name}"
+            )
         os.replace(tmp, self.path)
-        summaries = [m["episode"] for topic, m in kept if topic == "/episode/summary"]
-        self._episode = max(summaries) + 1 if summaries else 0
+        self._episode = max(expected, max(complete) + 1 if complete else 0)
+        return note
+
+    def _read_back(self) -> tuple[list[tuple[str, dict]], str | None]:
+        """Every message that can be read, and what stopped the reading (None: the whole file, or a torn tail)."""
+        if not self.path.exists():
+            return [], "the file is missing"
+        messages: list[tuple[str, dict]] = []
+        try:
+            for topic, message in read_messages(self.path, set(TOPICS)):
+                if isinstance(message, dict):
+                    messages.append((topic, message))
+        except Exception as error:  # noqa: BLE001 - a damaged file of any kind: keep what came before the damage
+            detail = " ".join(str(error).split())[:120]
+            return messages, f"unreadable after {len(messages)} messages: {type(error).__name__}: {detail}"
+        return messages, None
 
     def write_training(self, iteration: int, ro: Rollouts, n: int) -> None:
         for i in range(min(n, ro.reward.shape[1])):
@@ -90,6 +126,11 @@ class EpisodeLog:
         if self._writer is not None:
             self._writer.close()
             self._writer = None
+
+
+def _int(message: dict, key: str) -> int | None:
+    value = message.get(key)
+    return value if isinstance(value, int) and not isinstance(value, bool) else None
 
 
 def _log_time(message: dict) -> int:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import signal
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -141,7 +142,10 @@ def _run(
         generator.set_state(state["generator"])
         counters = state["counters"]
         rows = state["rows"]
-        episodes.resume(counters["iteration"])
+        note = episodes.resume(counters["iteration"], _episodes_through(spec, counters["iteration"]))
+        if note:  # episodes lost to a damaged file: say so, in the log and on the console
+            folder.log_line(note)
+            print(f"warning: {note}", file=sys.stderr, flush=True)
         folder.log_line(f"resumed at iteration {counters['iteration']}")
 
     stop_requested, restore_sigint = _install_sigint()
@@ -375,6 +379,14 @@ def _non_finite(row: dict[str, Any], policy: GaussianMLPPolicy, ro: Rollouts | N
         if not torch.isfinite(parameter).all():
             return f"policy parameter {name}"
     return None
+
+
+def _episodes_through(spec: Spec, iteration: int) -> int:
+    """How many episodes iterations 1..iteration wrote to episodes.mcap (what a resume must find there)."""
+    bc = spec.algorithm.name == "bc"
+    train = 0 if bc else min(spec.logging.train_episodes_per_iter, spec.algorithm.trajectories_per_iter)
+    evaluated = iteration if bc else iteration // spec.evaluation.every
+    return train * iteration + spec.evaluation.rollouts * evaluated
 
 
 def _iteration_budget(spec: Spec) -> int:
