@@ -110,7 +110,7 @@ def render_cmd(
 
     try:
         if policy not in ("scripted", "random"):
-            act = _trained_policy(run_dir, spec, other_spec)
+            act = _trained_policy(run_dir, spec, other_spec, _spec_file(args))
         elif policy == "scripted":
             try:
                 act = scripted_policy(spec)
@@ -129,7 +129,14 @@ def render_cmd(
     )
 
 
-def _trained_policy(run_dir: Path, spec, other_spec: bool):
+def _spec_file(args: list[str]) -> str:
+    from dexspec.cli.common import split_spec_args
+
+    path, overrides = split_spec_args(args, "render")
+    return " ".join([path, *overrides])
+
+
+def _trained_policy(run_dir: Path, spec, other_spec: bool, source: str):
     """A run's deterministic policy (the mean action) as an ``act_fn``; the runtime owns the networks.
 
     SPEC must be the spec the policy was trained with (its checkpoint's spec_sha256) unless ``--other-spec``, and
@@ -140,7 +147,7 @@ def _trained_policy(run_dir: Path, spec, other_spec: bool):
     from dexspec.compile.export import task_info
     from dexspec.runtime.evaluate import check_sizes, open_run
 
-    loaded = open_run(run_dir, spec, other_spec)
+    loaded = open_run(run_dir, spec, other_spec, source)
     for note in loaded.notes:
         typer.echo(note.replace("evaluating", "rendering"), err=True)
     info = task_info(spec)

@@ -97,7 +97,9 @@ def read_spec_file(path: Path) -> Spec:
         raise RunFolderError(f"{path}: not a valid resolved spec ({problems})") from None
 
 
-def open_run(run_dir: Path, spec: Spec | Path | None = None, other_spec: bool = False) -> LoadedRun:
+def open_run(
+    run_dir: Path, spec: Spec | Path | None = None, other_spec: bool = False, source: str | None = None
+) -> LoadedRun:
     """The run's policy, under its own spec.yaml, or under ``spec`` (a file or a Spec) when given.
 
     The spec is checked against the checkpoint's ``spec_sha256``: a mismatch is refused unless ``other_spec`` (a
@@ -110,7 +112,7 @@ def open_run(run_dir: Path, spec: Spec | Path | None = None, other_spec: bool = 
     if spec is None:
         source, chosen = str(spec_path), read_spec_file(spec_path)
     elif isinstance(spec, Spec):
-        source, chosen = "SPEC", spec
+        source, chosen = source or "SPEC", spec
     else:
         source, chosen, other_spec = str(spec), read_spec_file(Path(spec)), True
     folder = RunFolder(run_dir, list(chosen.reward))
