@@ -63,11 +63,12 @@ class RunInterrupted(KeyboardInterrupt):
 
 @contextmanager
 def writing(path: Path, what: str = "cannot write") -> Iterator[None]:
-    """Turn an OSError while writing ``path`` into one line naming the file and the cause."""
+    """Turn an OSError while writing ``path`` into one line naming the file and the cause (the file the user knows:
+    ``latest.pt``, not the temporary file it was being written through)."""
     try:
         yield
     except OSError as error:
-        raise RunFolderIOError(f"{error.filename or path}: {what} ({error.strerror or error})") from None
+        raise RunFolderIOError(f"{path}: {what} ({error.strerror or error})") from None
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:

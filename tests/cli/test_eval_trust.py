@@ -44,7 +44,8 @@ def edit_spec(run: Path, change) -> None:
 
 def one_line_error(result) -> str:
     assert result.exit_code == 1, result.output
-    assert "Traceback" not in result.output and result.exception is None or isinstance(result.exception, SystemExit)
+    assert "Traceback" not in result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit), result.exception
     lines = [line for line in result.stderr.strip().splitlines() if not line.startswith("note:")]
     assert len(lines) == 1, result.stderr
     return lines[0]

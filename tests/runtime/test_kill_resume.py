@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import os
 import signal
 import subprocess
@@ -79,10 +80,15 @@ def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path):
     assert episode_messages(killed) == episode_messages(reference)
 
 
-def test_ctrl_c_finishes_the_iteration_and_exits_cleanly(tmp_path):
+CLI = "import sys; from dexspec.cli import main; sys.argv = ['dexspec', *sys.argv[1:]]; main()"
+
+
+def test_ctrl_c_finishes_the_iteration_and_exits_130(tmp_path):
+    """`dexspec run` stopped by Ctrl-C: the iteration finishes and is saved, one line says how to resume, and the exit
+    code is 130 (not 0), so a script or a launcher knows the run did not finish."""
     run = tmp_path / "interrupted"
     child = subprocess.Popen(
-        [sys.executable, "-c", CHILD, str(SPEC), str(run), *OVERRIDES],
+        [sys.executable, "-c", CLI, "run", str(SPEC), *OVERRIDES, f"hydra.run.dir={run}", "--quiet"],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
@@ -92,11 +98,13 @@ def test_ctrl_c_finishes_the_iteration_and_exits_cleanly(tmp_path):
         time.sleep(0.05)
     child.send_signal(signal.SIGINT)
     _, stderr = child.communicate(timeout=60)
-    assert child.returncode == 0, stderr
+    assert child.returncode == 130, stderr
     assert "Traceback" not in stderr
+    assert f"resume with: dexspec run --resume {run}" in stderr
     log = (run / "train.log").read_text()
     assert "interrupted after iteration" in log and "--resume" in log
     done = len(rows_without_time(run))
     assert 1 <= done < 8
+    assert not json.loads((run / "summary.json").read_text())["finished"]
     summary = train(load_spec(SPEC, OVERRIDES), run, make_task, resume=True, quiet=True)
     assert summary["finished"] and summary["iterations"] == 8
