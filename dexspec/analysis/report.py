@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dexspec.analysis.runs import Run, find_runs, group_runs
+from dexspec.analysis.runs import Run, find_runs, folder_error, group_runs
 from dexspec.analysis.stats import median_spread
 
 
@@ -288,10 +288,13 @@ def _time_table(rows: list[list]) -> list[str]:
 def build_report(paths: list[Path], out: Path) -> Path:
     """Write the plots, their CSVs and report.md into ``out``; returns the report path."""
     runs = [run for p in paths for run in find_runs(Path(p))]
-    out.mkdir(parents=True, exist_ok=True)
-    with warnings.catch_warnings():  # all-NaN columns (iterations nobody evaluated) are expected, written empty
-        warnings.simplefilter("ignore", RuntimeWarning)
-        return _build(runs, out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with warnings.catch_warnings():  # all-NaN columns (iterations nobody evaluated) are expected, written empty
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return _build(runs, out)
+    except OSError as exc:  # a read-only or full --out folder: one line naming the file, as for every user path
+        raise folder_error(exc.filename or out, f"cannot write it ({exc.strerror or exc})") from None
 
 
 def _build(runs: list[Run], out: Path) -> Path:
