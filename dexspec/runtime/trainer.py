@@ -23,6 +23,7 @@ from dexspec import __version__
 from dexspec.core.task import TaskFactory, VectorTask
 from dexspec.runtime import npg
 from dexspec.runtime.episodes import EpisodeLog
+from dexspec.runtime.guards import episodes_through, first_non_finite
 from dexspec.runtime.policy import GaussianMLPPolicy, ValueBaseline
 from dexspec.runtime.progress import Progress
 from dexspec.runtime.run_folder import RunFolder, RunFolderError, RunFolderIOError, RunInterrupted
@@ -142,7 +143,7 @@ def _run(
         generator.set_state(state["generator"])
         counters = state["counters"]
         rows = state["rows"]
-        note = episodes.resume(counters["iteration"], _episodes_through(spec, counters["iteration"]))
+        note = episodes.resume(counters["iteration"], episodes_through(spec, counters["iteration"]))
         if note:  # episodes lost to a damaged file: say so, in the log and on the console
             folder.log_line(note)
             print(f"warning: {note}", file=sys.stderr, flush=True)
@@ -200,7 +201,7 @@ def _run(
                             "wall_s": counters["wall_s"] + time.perf_counter() - start,
                             "robot_s": counters["robot_s"],
                         }
-                bad = _non_finite(row, policy, None if alg.name == "bc" else ro)
+                bad = first_non_finite(row, policy, None if alg.name == "bc" else ro)
                 if bad:  # nothing of this iteration is persisted: checkpoints/latest.pt keeps the last good state
                     message = (
                         f"stopped at iteration {k}: {bad} is not finite (NaN or inf); the last good checkpoint "
@@ -361,32 +362,6 @@ def _summary(
         "finished": finished,
         "reward_terms": list(spec.reward),
     }
-
-
-def _non_finite(row: dict[str, Any], policy: GaussianMLPPolicy, ro: Rollouts | None) -> str | None:
-    """The first quantity of an iteration that is NaN or inf: sampled data, then the update, then the policy."""
-    if ro is not None:
-        for name, array in (
-            ("observations of the sampled rollouts", ro.obs),
-            ("rewards of the sampled rollouts", ro.reward),
-        ):
-            if not np.isfinite(array).all():
-                return name
-    for key, value in row.items():
-        if isinstance(value, float) and not math.isfinite(value):
-            return key
-    for name, parameter in policy.named_parameters():
-        if not torch.isfinite(parameter).all():
-            return f"policy parameter {name}"
-    return None
-
-
-def _episodes_through(spec: Spec, iteration: int) -> int:
-    """How many episodes iterations 1..iteration wrote to episodes.mcap (what a resume must find there)."""
-    bc = spec.algorithm.name == "bc"
-    train = 0 if bc else min(spec.logging.train_episodes_per_iter, spec.algorithm.trajectories_per_iter)
-    evaluated = iteration if bc else iteration // spec.evaluation.every
-    return train * iteration + spec.evaluation.rollouts * evaluated
 
 
 def _iteration_budget(spec: Spec) -> int:

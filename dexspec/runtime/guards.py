@@ -1,0 +1,44 @@
+"""Checks the trainer makes on what it is about to persist or resume from, kept out of the training loop's module.
+
+`first_non_finite`: a run whose data, update or policy turned NaN/inf stops before that iteration is written, so
+``checkpoints/latest.pt`` keeps the last good state. `episodes_through`: how many episodes a resume must find in
+episodes.mcap, so a damaged log is reported rather than silently shortened.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import torch
+
+from dexspec.runtime.policy import GaussianMLPPolicy
+from dexspec.runtime.sampler import Rollouts
+from dexspec.schema import Spec
+
+
+def first_non_finite(row: dict[str, Any], policy: GaussianMLPPolicy, ro: Rollouts | None) -> str | None:
+    """The first quantity of an iteration that is NaN or inf: sampled data, then the update, then the policy."""
+    if ro is not None:
+        for name, array in (
+            ("observations of the sampled rollouts", ro.obs),
+            ("rewards of the sampled rollouts", ro.reward),
+        ):
+            if not np.isfinite(array).all():
+                return name
+    for key, value in row.items():
+        if isinstance(value, float) and not math.isfinite(value):
+            return key
+    for name, parameter in policy.named_parameters():
+        if not torch.isfinite(parameter).all():
+            return f"policy parameter {name}"
+    return None
+
+
+def episodes_through(spec: Spec, iteration: int) -> int:
+    """How many episodes iterations 1..iteration wrote to episodes.mcap (what a resume must find there)."""
+    bc = spec.algorithm.name == "bc"
+    train = 0 if bc else min(spec.logging.train_episodes_per_iter, spec.algorithm.trajectories_per_iter)
+    evaluated = iteration if bc else iteration // spec.evaluation.every
+    return train * iteration + spec.evaluation.rollouts * evaluated
