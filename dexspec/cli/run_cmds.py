@@ -1,4 +1,8 @@
-"""`dexspec run`: train a spec through Hydra (one run, a `-m` sweep, or resuming a run folder)."""
+"""`dexspec run`: train a spec through Hydra (one run, a `-m` sweep, or resuming a run folder).
+
+Exit codes: 0 finished, 1 invalid spec or a run folder the runtime refuses (one line each), 130 interrupted by
+Ctrl-C (every finished iteration saved; ``--resume`` continues), so scripts and launchers know a run did not finish.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +11,8 @@ from pathlib import Path
 import typer
 
 from dexspec.cli.common import fail
+
+INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for a process ended by Ctrl-C
 
 
 def run(
@@ -39,6 +45,8 @@ def run(
         run_dirs = launch(Path(spec), overrides, multirun=multirun, quiet=quiet)
     except SpecError as exc:
         fail(exc.errors, 2 if exc.usage else 1)
+    except KeyboardInterrupt as exc:
+        _interrupted(exc)
     except Exception as exc:
         _fail_on_run_folder(exc)
         raise
@@ -62,10 +70,22 @@ def _resume(run_dir: Path, quiet: bool) -> None:
         fail(exc.errors, 2 if exc.usage else 1)
     try:
         trainer.train(spec, run_dir.resolve(), make_task, resume=True, quiet=quiet)
+    except KeyboardInterrupt as exc:
+        _interrupted(exc, run_dir)
     except Exception as exc:
         _fail_on_run_folder(exc)
         raise
     typer.echo(f"run folder: {run_dir}")
+
+
+def _interrupted(exc: KeyboardInterrupt, run_dir: Path | None = None) -> None:
+    """Ctrl-C: the trainer's own line after a saved iteration, else (a second Ctrl-C) where to resume; exit 130."""
+    from dexspec.runtime.run_folder import RunInterrupted
+
+    if isinstance(exc, RunInterrupted):
+        fail([str(exc)], INTERRUPTED)
+    where = run_dir or "RUN_DIR"
+    fail([f"interrupted; the run folder keeps its last checkpoint: dexspec run --resume {where}"], INTERRUPTED)
 
 
 def _fail_on_run_folder(exc: Exception) -> None:
@@ -75,6 +95,8 @@ def _fail_on_run_folder(exc: Exception) -> None:
 
     if isinstance(exc, RunFolderError):
         fail([str(exc)], 1)
+    if isinstance(exc, OSError):  # a user path the runtime did not wrap (Hydra's .hydra/ files, the outputs/ folder)
+        fail([f"{exc.filename or 'run folder'}: {exc.strerror or exc}"], 1)
     if isinstance(exc, TaskError):
         fail(
             [

@@ -97,6 +97,11 @@ def render_cmd(
     width: int = typer.Option(640, "--width", min=16, help="pixels, a multiple of 16"),
     height: int = typer.Option(480, "--height", min=16, help="pixels, a multiple of 16"),
     camera: str = typer.Option(None, "--camera", help="model camera (default: the object's overview, else front)"),
+    other_spec: bool = typer.Option(
+        False,
+        "--other-spec",
+        help="with --policy RUN_DIR: render under SPEC although the policy was trained on another",
+    ),
 ) -> None:
     _choose_gl_backend()
     run_dir = Path(policy)
@@ -109,11 +114,12 @@ def render_cmd(
     spec = _load_sim_spec(args, "render")
     from dexspec.compile.render import RenderError, random_policy, render_episode
     from dexspec.demos.generate import scripted_policy
+    from dexspec.runtime.run_folder import RunFolderError
     from dexspec.schema.catalog import ROBOTS
 
     try:
         if policy not in ("scripted", "random"):
-            act = _trained_policy(run_dir)
+            act = _trained_policy(run_dir, spec, other_spec, _spec_file(args))
         elif policy == "scripted":
             try:
                 act = scripted_policy(spec)
@@ -122,7 +128,7 @@ def render_cmd(
         else:
             act = random_policy(len(ROBOTS[spec.robot.type].joints), spec.seed if seed is None else seed)
         result = render_episode(spec, act, out, steps=steps, seed=seed, width=width, height=height, camera=camera)
-    except (RenderError, ValueError) as err:
+    except (RenderError, ValueError, RunFolderError) as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(1) from None
     ok = ", ".join("yes" if s else "no" for s in result.successes)
@@ -132,13 +138,30 @@ def render_cmd(
     )
 
 
-def _trained_policy(run_dir: Path):
-    """A run's deterministic policy (the mean action) as an ``act_fn``; the runtime owns the networks."""
+def _spec_file(args: list[str]) -> str:
+    from dexspec.cli.common import split_spec_args
+
+    path, overrides = split_spec_args(args, "render")
+    return " ".join([path, *overrides])
+
+
+def _trained_policy(run_dir: Path, spec, other_spec: bool, source: str):
+    """A run's deterministic policy (the mean action) as an ``act_fn``; the runtime owns the networks.
+
+    SPEC must be the spec the policy was trained with (its checkpoint's spec_sha256) unless ``--other-spec``, and
+    the task's sizes must fit the policy: both are one-line errors, never a traceback mid-render.
+    """
     import torch
 
-    from dexspec.runtime.evaluate import load_run
+    from dexspec.compile.export import task_info
+    from dexspec.runtime.evaluate import check_sizes, open_run
 
-    _, net = load_run(run_dir)
+    loaded = open_run(run_dir, spec, other_spec, source)
+    for note in loaded.notes:
+        typer.echo(note.replace("evaluating", "rendering"), err=True)
+    info = task_info(spec)
+    check_sizes(loaded, info["observation_size"], info["action_size"])
+    net = loaded.policy
     return lambda obs, t: net.act(torch.from_numpy(np.asarray(obs, dtype=float)[None]), None, True).numpy()[0]
 
 
