@@ -8,6 +8,7 @@ an editor completes them. ``editor=True`` describes a spec *file* rather than a 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from dexspec.schema import catalog
@@ -21,27 +22,26 @@ def _enum(names: dict[str, catalog.TermInfo]) -> dict[str, Any]:
     return {"type": "string", "enum": list(names)}
 
 
-def _one_of_as_any_of(node: Any) -> None:
+def _walk(node: Any, visit: Callable[[dict], None]) -> None:
+    """Call ``visit`` on every mapping of a JSON schema, depth first."""
+    if isinstance(node, dict):
+        visit(node)
+        for value in node.values():
+            _walk(value, visit)
+    elif isinstance(node, list):
+        for value in node:
+            _walk(value, visit)
+
+
+def _one_of_as_any_of(node: dict) -> None:
     """The robot and object sections are unions chosen by ``type``; a partial file (editor mode, or a section
     without ``type``) may fit several members, which ``oneOf`` would call an error."""
-    if isinstance(node, dict):
-        if "oneOf" in node:
-            node["anyOf"] = node.pop("oneOf")
-        for value in node.values():
-            _one_of_as_any_of(value)
-    elif isinstance(node, list):
-        for value in node:
-            _one_of_as_any_of(value)
+    if "oneOf" in node:
+        node["anyOf"] = node.pop("oneOf")
 
 
-def _drop_required(node: Any) -> None:
-    if isinstance(node, dict):
-        node.pop("required", None)
-        for value in node.values():
-            _drop_required(value)
-    elif isinstance(node, list):
-        for value in node:
-            _drop_required(value)
+def _drop_required(node: dict) -> None:
+    node.pop("required", None)
 
 
 def _unit_hints(node: Any) -> None:
@@ -90,8 +90,8 @@ def spec_json_schema(editor: bool = False, section: str | None = None) -> dict[s
                 ]
             },
         }
-        _drop_required(schema)
-    _one_of_as_any_of(schema)
+        _walk(schema, _drop_required)
+    _walk(schema, _one_of_as_any_of)
     if section is not None:
         if section not in schema["properties"]:
             raise KeyError(section)

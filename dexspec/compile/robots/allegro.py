@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from dexspec.compile.robots.base import RobotParts, add_position_servos, commanded_ranges
+from dexspec.compile.robots.base import RobotParts, commanded_ranges, position_servo_hand
 from dexspec.schema.catalog import ROBOTS
 
 PALM_LENGTH = 0.095  # m, wrist edge to knuckle line
@@ -186,19 +186,13 @@ def build(spec) -> RobotParts:
 
     default_range = np.array([(j.low, j.high) for j in info.joints])
     ctrl = commanded_ranges(spec, names, default_range)
-    kp, kd = add_position_servos(root, names, ctrl, spec, KP, KD, MAX_TORQUE)
-    n = len(names)
-    pose = np.array(FINGER_POSE * 3 + THUMB_POSE)
-    return RobotParts(
-        mjcf_root=root,
-        joint_names=names,
-        actuator_names=names,
-        ctrl_range=ctrl,
-        kp=np.full(n, kp),
-        kd=np.full(n, kd),
-        max_torque=np.full(n, MAX_TORQUE),
-        max_velocity=np.full(n, MAX_VELOCITY),
-        default_qpos=np.clip(pose, ctrl[:, 0], ctrl[:, 1]),
+    return position_servo_hand(
+        root,
+        names,
+        ctrl,
+        spec,
+        (KP, KD, MAX_TORQUE, MAX_VELOCITY),
+        np.array(FINGER_POSE * 3 + THUMB_POSE),
         fingertip_sites=tuple(f"{f}_tip_site" for f in (*FINGERS, "thumb")),
         sites={"palm": "palm_site"},
         attach_pos=(KNUCKLE_X - PALM_LENGTH / 2, 0.0, MOUNT_HEIGHT),

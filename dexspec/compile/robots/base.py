@@ -115,3 +115,34 @@ def add_position_servos(
             biasprm=(0, -kp, -kd),
         )
     return kp, kd
+
+
+def position_servo_hand(
+    root: object,
+    names: tuple[str, ...],
+    ctrl: np.ndarray,
+    spec: object,
+    servo: tuple[float, float, float, float],
+    pose: np.ndarray,
+    **layout: object,
+) -> RobotParts:
+    """The `RobotParts` of a hand whose every joint is one position servo of the same model.
+
+    ``servo`` is (kp, kd, max torque, max velocity) of that model; the spec's gains override kp and kd. ``layout``
+    passes the hand's own fields on (fingertip sites, sites, attachment frame).
+    """
+    default_kp, default_kd, max_torque, max_velocity = servo
+    kp, kd = add_position_servos(root, names, ctrl, spec, default_kp, default_kd, max_torque)
+    n = len(names)
+    return RobotParts(
+        mjcf_root=root,
+        joint_names=names,
+        actuator_names=names,
+        ctrl_range=ctrl,
+        kp=np.full(n, kp),
+        kd=np.full(n, kd),
+        max_torque=np.full(n, max_torque),
+        max_velocity=np.full(n, max_velocity),
+        default_qpos=np.clip(pose, ctrl[:, 0], ctrl[:, 1]),
+        **layout,  # type: ignore[arg-type]
+    )

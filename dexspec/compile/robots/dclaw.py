@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from dexspec.compile.robots.base import ROBOT_COLLISION_BITS, RobotParts, add_position_servos, commanded_ranges
+from dexspec.compile.robots.base import ROBOT_COLLISION_BITS, RobotParts, commanded_ranges, position_servo_hand
 from dexspec.schema.catalog import ROBOTS
 
 MOUNT_RADIUS = 0.06  # m, plate centre to the finger's base axis
@@ -143,18 +143,13 @@ def build(spec) -> RobotParts:
         _finger(root.worldbody, i, info)
     default_range = np.array([(j.low, j.high) for j in info.joints])
     ctrl = commanded_ranges(spec, names, default_range)
-    kp, kd = add_position_servos(root, names, ctrl, spec, KP, KD, MAX_TORQUE)
-    n = len(names)
-    return RobotParts(
-        mjcf_root=root,
-        joint_names=names,
-        actuator_names=names,
-        ctrl_range=ctrl,
-        kp=np.full(n, kp),
-        kd=np.full(n, kd),
-        max_torque=np.full(n, MAX_TORQUE),
-        max_velocity=np.full(n, MAX_VELOCITY),
-        default_qpos=np.clip(np.tile(DEFAULT_POSE, 3), ctrl[:, 0], ctrl[:, 1]),
+    return position_servo_hand(
+        root,
+        names,
+        ctrl,
+        spec,
+        (KP, KD, MAX_TORQUE, MAX_VELOCITY),
+        np.tile(DEFAULT_POSE, 3),
         fingertip_sites=tuple(f"f{i}_tip_site" for i in range(3)),
         attach_pos=(0.0, 0.0, FINGER_LENGTH + TIP_RADIUS + 0.002),  # a straight finger just clears the floor
     )

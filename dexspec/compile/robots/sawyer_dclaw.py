@@ -70,6 +70,21 @@ def _hand_spec(spec):
     return hand
 
 
+def _arm_hinge(body: object, name: str, ref: float, limits: tuple[float, float]) -> None:
+    """One of the arm's three pitch joints, written at its default-pose angle ``ref``."""
+    body.add(  # type: ignore[attr-defined]
+        "joint",
+        name=name,
+        type="hinge",
+        axis=(0, -1, 0),
+        ref=ref,
+        damping=ARM_DAMPING,
+        armature=ARM_ARMATURE,
+        range=limits,
+        limited=True,
+    )
+
+
 def build(spec) -> RobotParts:
     """Arm + claw MJCF; the claw's joints keep their names under the ``hand/`` scope."""
     from dm_control import mjcf
@@ -117,17 +132,7 @@ def build(spec) -> RobotParts:
 
     # The arm, written in its default pose (joint refs = the IK of DEFAULT_X), links along each body's +x.
     upper = wb.add("body", name="upper_arm", pos=SHOULDER, quat=_quat_y(q0), gravcomp=1.0)
-    upper.add(
-        "joint",
-        name="shoulder",
-        type="hinge",
-        axis=(0, -1, 0),
-        ref=q0,
-        damping=ARM_DAMPING,
-        armature=ARM_ARMATURE,
-        range=(0.05, 1.5),
-        limited=True,
-    )
+    _arm_hinge(upper, "shoulder", q0, (0.05, 1.5))
     upper.add(
         "geom",
         name="upper_link",
@@ -140,17 +145,7 @@ def build(spec) -> RobotParts:
         conaffinity=0,
     )
     fore = upper.add("body", name="forearm", pos=(LINK, 0, 0), quat=_quat_y(-2 * q0), gravcomp=1.0)
-    fore.add(
-        "joint",
-        name="elbow",
-        type="hinge",
-        axis=(0, -1, 0),
-        ref=-2 * q0,
-        damping=ARM_DAMPING,
-        armature=ARM_ARMATURE,
-        range=(-3.0, -0.1),
-        limited=True,
-    )
+    _arm_hinge(fore, "elbow", -2 * q0, (-3.0, -0.1))
     fore.add(
         "geom",
         name="fore_link",
@@ -163,17 +158,7 @@ def build(spec) -> RobotParts:
         conaffinity=0,
     )
     mount = fore.add("body", name="hand_mount", pos=(LINK, 0, 0), quat=_quat_y(q0), gravcomp=1.0)
-    mount.add(
-        "joint",
-        name="wrist",
-        type="hinge",
-        axis=(0, -1, 0),
-        ref=q0,
-        damping=ARM_DAMPING,
-        armature=ARM_ARMATURE,
-        range=(0.05, 1.5),
-        limited=True,
-    )
+    _arm_hinge(mount, "wrist", q0, (0.05, 1.5))
     mount.add(
         "geom",
         name="wrist_link",
