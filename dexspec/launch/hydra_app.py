@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from dexspec.schema import Spec
+from dexspec.schema.compose import compose_spec_dict, hydra_form, quote_urls
 from dexspec.schema.errors import Problem
 from dexspec.schema.loader import SpecError, load_spec
 
@@ -178,7 +179,7 @@ def launch(spec_path: Path, overrides: Sequence[str], multirun: bool, quiet: boo
     spec_path = Path(spec_path).resolve()
     if not spec_path.is_file():
         raise SpecError([Problem("no such spec file", file=str(spec_path), line=0)], usage=True)
-    validate_jobs(spec_path, expand_jobs(overrides, multirun))
+    validate_jobs(spec_path, expand_jobs(quote_urls(overrides), multirun))
 
     version.setbase("1.3")
     search_path = create_config_search_path(f"file://{spec_path.parent}")
@@ -186,7 +187,9 @@ def launch(spec_path: Path, overrides: Sequence[str], multirun: bool, quiet: boo
     GlobalHydra.instance().clear()
     hydra = Hydra.create_main_hydra2(task_name=spec_path.stem, config_search_path=search_path)
     task = TrainTask(spec_dir=str(spec_path.parent), quiet=quiet)
-    args = hydra_overrides(overrides, spec_path.stem)
+    # Schema fields the YAML leaves to their defaults are set as Hydra adds keys (++); see compose.hydra_form.
+    base = compose_spec_dict(spec_path)
+    args = hydra_overrides(hydra_form(overrides, spec_path.parent, base), spec_path.stem)
     try:
         if multirun:
             results = hydra.multirun(config_name=spec_path.stem, task_function=task, overrides=args)

@@ -64,7 +64,7 @@ def compose_with_defaults(path: Path, overrides: Sequence[str]) -> tuple[dict, l
         with warnings.catch_warnings(), _hydra_dir(path):
             warnings.simplefilter("ignore")  # Hydra's upgrade notes (missing _self_, ...) are not spec errors
             captured = _capture_defaults(GlobalHydra.instance().config_loader())
-            cfg = compose(config_name=path.stem, overrides=list(overrides))
+            cfg = compose(config_name=path.stem, overrides=hydra_form(overrides, path.parent))
         try:
             data = OmegaConf.to_container(cfg, resolve=True)
         except InterpolationResolutionError as exc:
@@ -107,15 +107,75 @@ def _capture_defaults(loader: Any) -> list[list[Any]]:
     return captured
 
 
+def hydra_form(overrides: Sequence[str], config_dir: Path, composed: dict | None = None) -> list[str]:
+    """The overrides as Hydra must see them for the spec language's rule: a field the schema defines can be set as
+    is, whether or not the spec's YAML spells it out (``evaluation.stop_when_trained=false``).
+
+    Hydra refuses a plain ``KEY=VALUE`` whose key is absent from the composed YAML; that is Hydra's bookkeeping, not
+    the schema's, so a plain override whose every part is a schema field becomes ``++KEY=VALUE`` (set or add).
+    Config groups, Hydra's own keys, ``+``/``++``/``~`` overrides and keys below free-form mappings (a new
+    ``robot.joint_limits`` entry, a new reward term) are left to Hydra, so unknown keys still fail with their
+    "did you mean" hint. URL values are quoted (`quote_urls`). With ``composed`` (the spec composed without
+    overrides) only keys absent from it get the ``++``, so Hydra's records (``.hydra/overrides.yaml``) keep the
+    user's spelling wherever Hydra accepts it.
+    """
+    out = []
+    for text in quote_urls(overrides):
+        key, eq, _ = text.partition("=")
+        if (
+            eq
+            and not key.startswith(("+", "~", "hydra"))
+            and "@" not in key
+            and "/" not in key
+            and not (config_dir / key).is_dir()
+            and _is_field_path(tuple(key_parts(key)))
+            and not (composed is not None and _present(composed, key.split(".")))
+        ):
+            text = f"++{text}"
+        out.append(text)
+    return out
+
+
+def quote_urls(overrides: Sequence[str]) -> list[str]:
+    """``KEY=scheme://...`` with the value quoted: Hydra's grammar reads ``?``, ``&`` and ``=`` in a bare value as
+    syntax, so ``hardware.port=emulator://first_order?missing=21`` would otherwise need shell-and-Hydra quoting."""
+    out = []
+    for text in overrides:
+        key, eq, value = text.partition("=")
+        if eq and "://" in value and value[:1] not in ("'", '"') and "'" not in value and "," not in value:
+            text = f"{key}='{value}'"
+        out.append(text)
+    return out
+
+
+def _present(data: Any, parts: list[str]) -> bool:
+    for part in parts:
+        if not isinstance(data, dict) or part not in data:
+            return False
+        data = data[part]
+    return True
+
+
+def _is_field_path(loc: tuple[str | int, ...]) -> bool:
+    """Whether every part of ``loc`` is a declared field of a schema model (no free-form mapping key, no index)."""
+    tp: Any = Spec
+    for part in loc:
+        tp = unwrap_type(tp)
+        if not (isinstance(tp, type) and issubclass(tp, BaseModel)) or str(part) not in tp.model_fields:
+            return False
+        tp = tp.model_fields[str(part)].annotation
+    return bool(loc)
+
+
 def parse_overrides(overrides: Sequence[str]) -> list[Any]:
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.errors import HydraException
 
     parser = OverridesParser.create()
     out, problems = [], []
-    for text in overrides:
+    for text, quoted in zip(overrides, quote_urls(overrides), strict=True):
         try:
-            out.extend(parser.parse_overrides([text]))
+            out.extend(parser.parse_overrides([quoted]))
         except HydraException as exc:
             first = str(exc).splitlines()[1:2] or [str(exc)]
             problems.append(Problem(f"not a KEY=VALUE override ({first[0].strip()})", override=text))

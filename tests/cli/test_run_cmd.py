@@ -172,3 +172,22 @@ def test_real_short_run_then_a_robot_stop_is_one_clear_message(monkeypatch: pyte
     assert stopped.exit_code == 1
     assert "stopped:" in stopped.stderr and "--resume" in stopped.stderr
     assert "Traceback" not in stopped.output
+
+
+def test_schema_field_absent_from_the_yaml_needs_no_plus_in_run_and_multirun(fake: list) -> None:
+    """`evaluation.stop_when_trained` is a schema field with a default that valve_npg.yaml does not spell out."""
+    single = CliRunner().invoke(app, ["run", VALVE, "evaluation.stop_when_trained=false", "algorithm.iterations=2"])
+    assert single.exit_code == 0, single.output
+    sweep = CliRunner().invoke(app, ["run", VALVE, "-m", "evaluation.patience=1,2", "algorithm.iterations=2"])
+    assert sweep.exit_code == 0, sweep.output
+    assert [c["spec"].evaluation.stop_when_trained for c in fake] == [False, True, True]
+    assert [c["spec"].evaluation.patience for c in fake] == [0, 1, 2]
+    typo = CliRunner().invoke(app, ["run", VALVE, "evaluation.stop_when_traind=false"])
+    assert typo.exit_code == 1 and "did you mean 'stop_when_trained'?" in typo.output
+
+
+def test_emulator_port_with_faults_needs_no_hydra_quoting(fake: list) -> None:
+    hw = str(REPO / "specs" / "valve_hw.yaml")
+    result = CliRunner().invoke(app, ["run", hw, "hardware.port=emulator://first_order?missing=21"])
+    assert result.exit_code == 0, result.output
+    assert fake[0]["spec"].hardware.port == "emulator://first_order?missing=21"

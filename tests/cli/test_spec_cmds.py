@@ -190,3 +190,25 @@ def test_validate_hardware_fails_clearly_without_a_robot() -> None:
     result = run("validate", "--hardware", str(SPECS / "valve_hw.yaml"), "hardware.port=/dev/dexspec-no-such-port")
     assert result.exit_code == 1
     assert "cannot open port /dev/dexspec-no-such-port" in result.stderr
+
+
+@pytest.mark.parametrize("command", ["validate", "show"])
+def test_a_schema_field_is_overridable_without_a_plus(command: str) -> None:
+    valve = str(SPECS / "valve_npg.yaml")
+    result = run(command, valve, "evaluation.stop_when_trained=false", "randomization.friction=[0.8,1.2]")
+    assert result.exit_code == 0, result.output
+    if command == "show":
+        shown = yaml.safe_load(result.stdout)
+        assert shown["evaluation"]["stop_when_trained"] is False and shown["randomization"]["friction"] == [0.8, 1.2]
+    for kept in ("+evaluation.stop_when_trained=false", "++evaluation.rollouts=3"):
+        assert run(command, valve, kept).exit_code == 0, kept
+    typo = run(command, valve, "evaluation.stop_when_traind=false")
+    assert typo.exit_code == 1
+    assert "unknown field 'stop_when_traind'; did you mean 'stop_when_trained'?" in typo.stderr
+
+
+def test_emulator_port_with_faults_validates_unquoted() -> None:
+    hw = str(SPECS / "valve_hw.yaml")
+    result = run("show", hw, "hardware.port=emulator://first_order?missing=21")
+    assert result.exit_code == 0, result.output
+    assert yaml.safe_load(result.stdout)["hardware"]["port"] == "emulator://first_order?missing=21"
