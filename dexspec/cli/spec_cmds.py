@@ -34,6 +34,7 @@ Examples:
   dexspec show specs/valve_npg.yaml
   dexspec show specs/valve_npg.yaml reward=r3 sim2real=C
   dexspec show specs/door_npg.yaml --json
+  dexspec show specs/valve_npg.yaml --overrides      # what KEY=VALUE / GROUP=OPTION can change
 """
 
 SCHEMA_HELP = """Print the JSON Schema of a spec (for editors' YAML language servers and other tools).
@@ -133,6 +134,11 @@ def _preflight(spec: object, spec_path: str) -> list:
 def show(
     args: list[str] = typer.Argument(..., metavar="SPEC [KEY=VALUE...]", help="one spec file, then overrides"),
     as_json: bool = typer.Option(False, "--json", help="JSON (SI units: radians, seconds, hertz) instead of YAML"),
+    overridable: bool = typer.Option(
+        False,
+        "--overrides",
+        help="list the config groups and their options, and every field with its type, unit, default and current value",
+    ),
 ) -> None:
     from dexspec.schema.errors import SpecError
     from dexspec.schema.loader import load_spec
@@ -148,7 +154,14 @@ def show(
         for line in exc.errors:
             _err(line)
         raise typer.Exit(2 if exc.usage else 1) from None
-    if as_json:
+    if overridable:
+        from dexspec.schema import overridable as ov
+
+        groups, rows = ov.config_groups(Path(specs[0]), overrides), ov.field_rows(spec)
+        typer.echo(
+            json.dumps(ov.as_dict(groups, rows), indent=2) if as_json else ov.render_text(groups, rows), nl=as_json
+        )
+    elif as_json:
         typer.echo(json.dumps(spec.model_dump(mode="json"), indent=2))
     else:
         typer.echo(spec_yaml(spec), nl=False)

@@ -212,3 +212,64 @@ def test_emulator_port_with_faults_validates_unquoted() -> None:
     result = run("show", hw, "hardware.port=emulator://first_order?missing=21")
     assert result.exit_code == 0, result.output
     assert yaml.safe_load(result.stdout)["hardware"]["port"] == "emulator://first_order?missing=21"
+
+
+def _schema_paths(model, prefix: str = "") -> list[str]:
+    """Every field of the schema as a dotted path (``*`` for a mapping key, ``[]`` for list items); ranges
+    ([low, high]) are one field. Written independently of dexspec.schema.overridable on purpose."""
+    import typing
+
+    from pydantic import BaseModel
+
+    from dexspec.schema.models import Range
+
+    def strip(tp):
+        while True:
+            if typing.get_origin(tp) is typing.Annotated:
+                tp = typing.get_args(tp)[0]
+            elif type(None) in typing.get_args(tp):
+                tp = next(a for a in typing.get_args(tp) if a is not type(None))
+            else:
+                return tp
+
+    def is_model(tp) -> bool:
+        return isinstance(tp, type) and issubclass(tp, BaseModel) and not issubclass(tp, Range)
+
+    out = []
+    for name, info in model.model_fields.items():
+        path, tp = f"{prefix}{name}", strip(info.annotation)
+        out.append(path)
+        if is_model(tp):
+            out.remove(path)
+            out += _schema_paths(tp, f"{path}.")
+        elif typing.get_origin(tp) is dict and is_model(strip(typing.get_args(tp)[1])):
+            out += _schema_paths(strip(typing.get_args(tp)[1]), f"{path}.*.")
+        elif typing.get_origin(tp) is list and is_model(strip(typing.get_args(tp)[0])):
+            out += _schema_paths(strip(typing.get_args(tp)[0]), f"{path}[].")
+    return out
+
+
+def test_show_overrides_lists_groups_and_every_schema_field() -> None:
+    import re
+
+    from dexspec.schema.models import Spec
+
+    result = run("show", str(SPECS / "valve_npg.yaml"), "--overrides", "reward=r3", "algorithm.step_size=0.07")
+    assert result.exit_code == 0, result.output
+    text = result.stdout
+    assert "  reward=  door | door_literal | r1 | r2 | *r3 | valve" in text
+    assert "  action=  acceleration | *position | torque | torque_rate | velocity" in text
+    assert "  sim2real=  A | B | C | *none" in text
+    assert re.search(r"hydra/launcher=.*joblib.*slurm", text)
+    rows = {line.split()[0]: line.split() for line in text.split("fields")[1].splitlines()[2:] if line.strip()}
+    shown = {re.sub(r"<\w+>", "*", path) for path in rows}
+    expected = _schema_paths(Spec)
+    assert len(expected) > 60 and [p for p in expected if p not in shown] == []
+    # type, unit, default, current: step_size changed by the override, the goal with its unit
+    assert rows["algorithm.step_size"][1:6] == ["float", ">", "0", "0.05", "0.07"]
+    assert rows["goal.angle"][1:6] == ["angle", "rad", "(or", "deg)", "180deg"]
+    assert rows["evaluation.stop_when_trained"][1:4] == ["bool", "true", "true"]
+    data = json.loads(run("show", str(SPECS / "valve_npg.yaml"), "--overrides", "--json").stdout)
+    assert {g["group"] for g in data["groups"]} >= {"reward", "action", "sim2real", "hydra/launcher"}
+    step = next(f for f in data["fields"] if f["path"] == "algorithm.step_size")
+    assert (step["type"], step["default"], step["current"]) == ("float > 0", "0.05", "0.1")
