@@ -4,6 +4,9 @@
 ``model.build_mjcf`` / ``model.build_model`` assemble the
 MJCF from the robot and object registries (contract in ``robots/base.py`` and ``objects/base.py``). Heavy imports
 happen inside the functions so that importing this package stays cheap.
+
+Importing the package registers the gymnasium id ``dexspec/Spec-v0`` (``gymnasium.make`` / ``make_vec`` with
+``spec=PATH`` and ``overrides=[...]``); gymnasium 1.x has no plugin entry points, so this is where it happens.
 """
 
 from __future__ import annotations
@@ -13,7 +16,25 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from dexspec.schema.models import Spec
 
-__all__ = ["build_mjcf", "build_model", "build_env", "gym_env"]
+__all__ = ["ENV_ID", "build_mjcf", "build_model", "build_env", "gym_env", "gym_vector_env"]
+
+#: The gymnasium id of every spec: ``gymnasium.make(ENV_ID, spec="specs/valve_npg.yaml", overrides=[...])``.
+ENV_ID = "dexspec/Spec-v0"
+
+
+def _register_gymnasium() -> None:
+    import gymnasium
+
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(
+            ENV_ID,
+            entry_point="dexspec.compile.gym_env:_make",
+            vector_entry_point="dexspec.compile.gym_vector:_make_vec",
+            disable_env_checker=False,
+        )
+
+
+_register_gymnasium()
 
 
 def build_mjcf(spec: Spec):
@@ -37,8 +58,15 @@ def build_env(spec: Spec, seed: int | None = None):
     return _build(spec, seed=seed)
 
 
-def gym_env(spec: Spec, render_mode: str | None = None):
-    """The spec's task as a ``gymnasium.Env`` (over ``build_env``)."""
+def gym_env(spec: Spec | str, overrides=(), render_mode: str | None = None):
+    """The spec's task (a Spec, or a spec file path plus overrides) as a ``gymnasium.Env`` (over ``build_env``)."""
     from dexspec.compile.gym_env import gym_env as _gym
 
-    return _gym(spec, render_mode=render_mode)
+    return _gym(spec, overrides, render_mode=render_mode)
+
+
+def gym_vector_env(spec: Spec | str, num_envs: int = 16, overrides=(), **kwargs):
+    """The spec's batched task as a ``gymnasium.vector.VectorEnv`` (over ``SimVectorTask``)."""
+    from dexspec.compile.gym_vector import gym_vector_env as _vec
+
+    return _vec(spec, num_envs, overrides, **kwargs)

@@ -5,10 +5,19 @@
 (the paper's episodes have a fixed length and no terminal states, so ``terminated`` is always False), and ``info``
 with the weighted reward terms every step plus ``success`` (the spec's criterion over the episode) at its end.
 ``reset(seed=s)`` starts the episode exactly like ``SimVectorTask.reset(s)``.
+
+``spec`` is a validated `Spec` or a spec file path plus ``overrides`` (as on the command line), so
+``gymnasium.make("dexspec/Spec-v0", spec="specs/valve_npg.yaml", overrides=["reward=r1"])`` works once
+``dexspec.compile`` is imported (it registers the id; ``gymnasium.make("dexspec.compile:dexspec/Spec-v0", ...)``
+imports it for you). The batched counterpart is ``gym_vector.DexspecVectorEnv``.
 """
 
 from __future__ import annotations
 
+import sys
+import types
+from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -18,14 +27,37 @@ from gymnasium import spaces
 from dexspec.compile.composer_env import build_env
 
 
+def resolve_spec(spec, overrides: Sequence[str] = ()):
+    """A `Spec` as is, or the spec file at ``spec`` loaded with ``overrides`` (SpecError lists its problems)."""
+    from dexspec.schema.models import Spec
+
+    if isinstance(spec, Spec):
+        if overrides:
+            raise TypeError("overrides apply to a spec file path; a Spec object is already resolved")
+        return spec
+    if isinstance(spec, str | Path):
+        from dexspec.schema.loader import load_spec
+
+        return load_spec(spec, list(overrides), require_demos=False)
+    raise TypeError(f"spec must be a dexspec Spec or a spec file path, got {type(spec).__name__}")
+
+
 class DexspecGymEnv(gym.Env):
     """One environment of a spec, gymnasium API (``render_mode="rgb_array"`` renders the front camera)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, spec, render_mode: str | None = None, width: int = 320, height: int = 240):
+    def __init__(
+        self,
+        spec,
+        overrides: Sequence[str] = (),
+        render_mode: str | None = None,
+        width: int = 320,
+        height: int = 240,
+    ):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        spec = resolve_spec(spec, overrides)
         self.spec_ = spec
         self.env = build_env(spec)
         self.task = self.env.task
@@ -86,9 +118,29 @@ class DexspecGymEnv(gym.Env):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-        self.env.close()
+        if self.env is not None:  # gymnasium calls close() more than once (wrappers, the env checker)
+            self.env.close()
+            self.env = None
 
 
-def gym_env(spec, render_mode: str | None = None) -> DexspecGymEnv:
-    """The spec's task as a ``gymnasium.Env``."""
-    return DexspecGymEnv(spec, render_mode=render_mode)
+def gym_env(spec, overrides: Sequence[str] = (), render_mode: str | None = None) -> DexspecGymEnv:
+    """The spec's task (a `Spec`, or a spec file path plus overrides) as a ``gymnasium.Env``."""
+    return DexspecGymEnv(spec, overrides, render_mode=render_mode)
+
+
+def _make(spec: str | Path | None = None, **kwargs: Any) -> DexspecGymEnv:
+    """``gymnasium.make`` entry point: the spec comes as a keyword."""
+    if spec is None:
+        raise gym.error.Error("dexspec/Spec-v0 needs spec=PATH (a spec file) or a Spec, e.g. spec='specs/valve.yaml'")
+    return DexspecGymEnv(spec, **kwargs)
+
+
+class _CallableModule(types.ModuleType):
+    """Python binds an imported submodule over the package attribute of the same name, so after this module is
+    imported ``from dexspec.compile import gym_env`` yields the module, not the function; calling it still works."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> DexspecGymEnv:
+        return gym_env(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

@@ -7,12 +7,13 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import load
+from conftest import REPO, SPECS, load
 from gymnasium.utils.env_checker import check_env
 
 from dexspec.compile import gym_env
 from dexspec.compile.sim_task import SimVectorTask
 from dexspec.demos.scripted import make_scripted_controller
+from dexspec.schema.errors import SpecError
 
 
 @pytest.mark.parametrize("name", ["valve_npg.yaml", "door_npg.yaml"])
@@ -60,3 +61,83 @@ def test_truncated_at_the_horizon_with_success_and_reward_terms():
     with pytest.raises(RuntimeError, match="reset"):
         env.step(env.action_space.sample())
     env.close()
+
+
+SPEC_PATH = str(SPECS / "valve_npg.yaml")
+
+
+def test_gymnasium_make_takes_a_spec_path_and_overrides_and_passes_the_checker():
+    import dexspec.compile
+
+    env = gym.make(dexspec.compile.ENV_ID, spec=SPEC_PATH, overrides=["reward=r1", "algorithm.horizon=12"])
+    assert env.unwrapped.spec_.algorithm.horizon == 12 and list(env.unwrapped.spec_.reward) == ["angle_error"]
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*Box observation space (minimum|maximum).*")
+        check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+    env.close()  # gymnasium's wrappers and checker close more than once
+    # the module:id form imports dexspec.compile itself
+    assert gym.make("dexspec.compile:dexspec/Spec-v0", spec=SPEC_PATH).unwrapped.horizon == 40
+
+
+def test_gym_env_takes_a_path_even_after_its_module_is_imported():
+    import dexspec.compile.gym_env  # noqa: F401 - binds the submodule over the package's function name
+    from dexspec.compile import gym_env as by_name
+
+    env = by_name(SPEC_PATH, ["seed=3"])
+    assert env.spec_.seed == 3 and env.reset(seed=0)[0].shape == env.observation_space.shape
+    with pytest.raises(SpecError, match="did you mean 'step_size'"):
+        by_name(SPEC_PATH, ["algorithm.stepsize=0.1"])
+
+
+def test_vector_env_is_the_batched_task_with_auto_reset_at_the_horizon():
+    from gymnasium.vector import VectorEnv
+
+    spec = load("valve_npg.yaml", "algorithm.horizon=5")
+    env = gym.make_vec("dexspec/Spec-v0", num_envs=3, spec=SPEC_PATH, overrides=["algorithm.horizon=5"])
+    assert isinstance(env.unwrapped, VectorEnv) and env.num_envs == 3
+    assert env.single_action_space.shape == (env.unwrapped.task.action_size,)
+    task = SimVectorTask(spec, 3)
+    obs, _ = env.reset(seed=7)
+    np.testing.assert_allclose(obs, task.reset(7), atol=1e-12)
+    actions = np.random.default_rng(0).uniform(-1, 1, size=(5, 3, task.action_size))
+    signals = []
+    for t in range(5):
+        obs, reward, terminated, truncated, info = env.step(actions[t])
+        expected = task.step(actions[t])
+        signals.append(expected.success_signal)
+        np.testing.assert_allclose(obs, expected.observation, atol=1e-12)
+        np.testing.assert_allclose(reward, expected.reward, atol=1e-12)
+        assert not terminated.any() and truncated.tolist() == [t == 4] * 3
+    np.testing.assert_array_equal(info["success"], task.episode_success(np.array(signals)))
+    # NEXT_STEP (gymnasium's default): the next step starts new episodes and ignores its action
+    obs, reward, _, truncated, _ = env.step(actions[0])
+    assert reward.tolist() == [0.0] * 3 and not truncated.any()
+    assert env.observation_space.contains(obs)
+    env.close()
+
+
+def test_vector_env_same_step_mode_returns_the_final_observation_in_info():
+    from dexspec.compile import gym_vector_env
+
+    env = gym_vector_env(SPEC_PATH, 2, ["algorithm.horizon=3"], autoreset_mode="SameStep")
+    first, _ = env.reset(seed=1)
+    for _ in range(3):
+        obs, _, _, truncated, info = env.step(np.zeros((2, env.unwrapped.task.action_size)))
+    assert truncated.all() and info["_final_obs"].all()
+    assert not np.allclose(info["final_obs"], obs)  # obs is already the next episode's first observation
+    assert obs.shape == first.shape and env.metadata["autoreset_mode"].value == "SameStep"
+    env.close()
+
+
+def test_vector_env_bench_reports_a_ratio():
+    """The speed target (>= 0.8x of the batched task) is a benchmark figure, bench/bench_gym_vector.py; here only
+    that it runs and reports a ratio (timings on a shared machine are not a test)."""
+    import importlib.util
+
+    path = REPO / "bench" / "bench_gym_vector.py"
+    module_spec = importlib.util.spec_from_file_location("bench_gym_vector", path)
+    bench = importlib.util.module_from_spec(module_spec)
+    module_spec.loader.exec_module(bench)
+    result = bench.measure(load("valve_npg.yaml", "algorithm.horizon=4"), envs=4, episodes=2, repeats=1)
+    assert result["ratio"] > 0 and result["task_steps_per_s"] > 0
