@@ -141,3 +141,22 @@ def test_vector_env_bench_reports_a_ratio():
     module_spec.loader.exec_module(bench)
     result = bench.measure(load("valve_npg.yaml", "algorithm.horizon=4"), envs=4, episodes=2, repeats=1)
     assert result["ratio"] > 0 and result["task_steps_per_s"] > 0
+
+
+@pytest.mark.slow
+def test_stable_baselines3_example_trains_on_the_vector_env_and_evaluates(capsys):
+    """docs/examples/sb3_train.py at a tiny budget: SB3's PPO on DexspecVectorEnv, then dexspec's evaluation."""
+    import importlib.util
+    import json
+
+    if importlib.util.find_spec("stable_baselines3") is None:
+        pytest.skip("stable-baselines3 is an optional extra: pip install -e '.[sb3]'")
+    path = REPO / "docs" / "examples" / "sb3_train.py"
+    module_spec = importlib.util.spec_from_file_location("sb3_train", path)
+    example = importlib.util.module_from_spec(module_spec)
+    module_spec.loader.exec_module(example)
+    argv = [SPEC_PATH, "--steps", "128", "--envs", "4", "algorithm.horizon=16", "evaluation.rollouts=3"]
+    assert example.main(argv) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert result["algorithm"] == "PPO" and result["env_steps"] >= 128 and result["rollouts"] == 3
+    assert 0.0 <= result["success_rate"] <= 1.0 and result["trained"] is (result["success_rate"] == 1.0)
