@@ -1,7 +1,7 @@
 """`dexspec run` through Hydra: a spec file is a Hydra primary config, each run a Hydra job.
 
 Why Hydra's own machinery (``Hydra.create_main_hydra2`` + ``run``/``multirun``) rather than our own loop: users get
-the override grammar, config groups, ``-m`` sweeps, launcher plugins (joblib locally, submitit/ray on clusters) and
+the override grammar, config groups, ``-m`` sweeps, launcher plugins (joblib locally, submitit locally or on SLURM) and
 Hydra's run-folder layout with ``.hydra/`` exactly as every other Hydra app, so a sweep that outgrows this machine
 runs unchanged on a cluster.
 
@@ -24,7 +24,7 @@ from dexspec.schema.loader import SpecError, load_spec
 #: Run folders relative to the current directory, in Hydra's layout (the documented default of Hydra >= 1.2).
 RUN_DIR = "outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}"
 SWEEP_DIR = "outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}"
-#: Packaged Hydra configs (launcher presets: hydra/launcher=slurm, ray, local_parallel).
+#: Packaged Hydra configs (launcher presets: hydra/launcher=slurm, local_parallel).
 PACKAGED_CONF = "pkg://dexspec.conf"
 
 
@@ -132,7 +132,7 @@ def spec_from_config(data: dict, spec_dir: Path) -> Spec:
 class TrainTask:
     """Hydra's task function: one job -> one training run in Hydra's output folder.
 
-    A module-level dataclass (not a closure) so launchers that pickle the task (joblib/loky, submitit, ray) can.
+    A module-level dataclass (not a closure) so launchers that pickle the task (joblib/loky, submitit) can.
     """
 
     spec_dir: str

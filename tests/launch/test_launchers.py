@@ -1,15 +1,13 @@
-"""Launcher configs for joblib (local), submitit (SLURM) and ray resolve into what each plugin expects."""
+"""Launcher configs for joblib (local) and submitit (SLURM, local) resolve into what each plugin expects."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import json
 from pathlib import Path
-from typing import Any
 
 import pytest
 import yaml
 from conftest import REPO
-from omegaconf import OmegaConf
 
 CONF = REPO / "dexspec" / "conf" / "hydra" / "launcher"
 
@@ -54,40 +52,46 @@ def test_submitit_slurm_preset_resolves_and_instantiates() -> None:
     cfg = _hydra_cfg(["hydra/launcher=slurm", "hydra.launcher.partition=gpu"])
     launcher_cfg = cfg.hydra.launcher
     assert launcher_cfg._target_ == "hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher"
-    assert launcher_cfg.partition == "gpu" and launcher_cfg.cpus_per_task == 4 and launcher_cfg.timeout_min == 120
+    assert launcher_cfg.partition == "gpu" and launcher_cfg.cpus_per_task == 2 and launcher_cfg.timeout_min == 120
     assert launcher_cfg.submitit_folder.startswith("outputs/multirun/")  # interpolated from our sweep dir
     launcher = instantiate(launcher_cfg)  # builds the launcher; submits nothing until launch()
     assert launcher.params["partition"] == "gpu"
 
 
-# hydra-ray-launcher is not installable here without downgrading cloudpickle (it pins ray's older one), so this
-# mirrors the plugin's RayLauncherConf (hydra_plugins/hydra_ray_launcher/_config.py, plugin 1.2) as a structured
-# schema: merging our preset into it fails on any key or type the plugin would reject.
-@dataclass
-class RayConf:
-    init: dict[str, Any] = field(default_factory=lambda: {"address": None})
-    remote: dict[str, Any] = field(default_factory=dict)
-
-
-@dataclass
-class RayLauncherConf:
-    _target_: str = "hydra_plugins.hydra_ray_launcher.ray_launcher.RayLauncher"
-    ray: RayConf = field(default_factory=RayConf)
-
-
-def test_ray_preset_matches_the_plugin_structure() -> None:
-    preset = yaml.safe_load((CONF / "ray_cluster.yaml").read_text())
-    assert preset.pop("defaults") == ["ray", "_self_"]  # extends the plugin's own hydra/launcher=ray
-    schema = OmegaConf.structured(RayLauncherConf)
-    merged = OmegaConf.merge(schema, preset)
-    assert merged.ray.init.address == "auto"
-    assert merged.ray.remote.num_cpus == 2 and merged.ray.remote.max_calls == 1
-    with pytest.raises(Exception):  # noqa: B017 - a wrong key is rejected by the structure, as the plugin would
-        OmegaConf.merge(schema, {"ray": {"inti": {}}})
-
-
 def test_documented_launcher_commands_exist_in_the_docs() -> None:
     docs = (REPO / "docs" / "ablations.md").read_text()
-    for needle in ("hydra/launcher=joblib", "hydra/launcher=slurm", "hydra/launcher=ray_cluster"):
+    for needle in ("hydra/launcher=joblib", "hydra/launcher=slurm", "hydra/launcher=submitit_local"):
         assert needle in docs
-    assert Path(CONF / "slurm.yaml").is_file()
+    preset = yaml.safe_load((CONF / "slurm.yaml").read_text())
+    for field_name in set(preset) - {"defaults"}:  # every field of the SLURM preset is documented
+        assert f"`{field_name}`" in docs, field_name
+    assert "Ray is not supported" in docs
+
+
+@pytest.mark.slow
+def test_submitit_local_runs_a_two_job_sweep_end_to_end(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A real job engine: submitit's local executor runs each job in its own process (real, tiny trainings);
+    its logs land in the sweep's .submitit/JOBID/ and the run folders are where `dexspec report` reads them."""
+    pytest.importorskip("hydra_plugins.hydra_submitit_launcher", reason="needs the [cluster] extra")
+    from typer.testing import CliRunner
+
+    from dexspec.cli import app
+
+    monkeypatch.chdir(tmp_path)
+    tiny = ["algorithm.iterations=1", "algorithm.trajectories_per_iter=2", "algorithm.horizon=4"]
+    args = ["run", str(REPO / "specs" / "valve_npg.yaml"), "-m", "seed=0,1", "hydra/launcher=submitit_local"]
+    result = CliRunner().invoke(app, [*args, *tiny, "evaluation.rollouts=1", "--quiet"])
+    assert result.exit_code == 0, result.output
+    runs = [Path(line.split(": ", 1)[1]) for line in result.stdout.splitlines() if line.startswith("run folder")]
+    assert [r.name for r in runs] == ["0", "1"]
+    sweep = runs[0].parent
+    for run in runs:
+        assert json.loads((run / "summary.json").read_text())["finished"] is True
+        assert yaml.safe_load((run / ".hydra" / "hydra.yaml").read_text())["hydra"]["launcher"]["_target_"].endswith(
+            "LocalLauncher"
+        )
+    logs = sorted(sweep.glob(".submitit/*/*_log.out"))
+    assert len(logs) == 2 and len(sorted(sweep.glob(".submitit/*/*_result.pkl"))) == 2
+    report = CliRunner().invoke(app, ["report", str(sweep), "--out", str(tmp_path / "report")])
+    assert report.exit_code == 0, report.output
+    assert (tmp_path / "report" / "report.md").is_file()
