@@ -5,6 +5,8 @@ Heavy imports (torch, MuJoCo) happen inside the commands that need them, so `dex
 
 from __future__ import annotations
 
+import inspect
+
 import typer
 
 from dexspec.cli import analysis_cmds, hardware_cmds, run_cmds, runtime_cmds, sim_cmds, spec_cmds
@@ -19,6 +21,28 @@ app = typer.Typer(
 
 for module in (spec_cmds, sim_cmds, run_cmds, runtime_cmds, analysis_cmds, hardware_cmds):
     module.register(app)
+
+
+def _unwrap(text: str) -> str:
+    """Help text with the source's line breaks inside a paragraph joined, so rich wraps it to the terminal instead
+    of breaking mid-sentence (the command list shows the first paragraph with its hard newlines otherwise).
+    Paragraphs that start with Click's ``\\b`` marker (example blocks) keep their lines."""
+    paragraphs = inspect.cleandoc(text).split("\n\n")
+    return "\n\n".join(p if p.startswith("\b") else " ".join(p.split()) for p in paragraphs)
+
+
+def _unwrap_help(typer_app: typer.Typer) -> None:
+    for command in typer_app.registered_commands:
+        text = command.help or inspect.getdoc(command.callback) or ""
+        command.help = _unwrap(text) if text else None
+    for group in typer_app.registered_groups:
+        if group.help:
+            group.help = _unwrap(group.help)
+        if group.typer_instance is not None:
+            _unwrap_help(group.typer_instance)
+
+
+_unwrap_help(app)
 
 
 def main() -> None:
