@@ -20,6 +20,7 @@ Examples:
   dexspec compile specs/door_npg.yaml --mjcf door.xml
   dexspec compile specs/valve_npg.yaml action=torque --mjcf valve_torque.xml --info
   dexspec compile specs/allegro_valve_npg.yaml --info --json
+  dexspec compile specs/valve_hw.yaml --mjcf twin.xml   # a hardware spec: its simulated twin (the emulator's)
 """
 
 RENDER_HELP = """Render a headless video (MP4, H.264) of the spec's task driven by the scripted controller, random
@@ -34,11 +35,24 @@ Examples:
 """
 
 
-def _load_sim_spec(args: list[str], command: str = "compile"):
-    """SPEC [KEY=VALUE...] -> Spec; bad input exits with the spec's problems (1) or a usage error (2)."""
+def _load_sim_spec(args: list[str], command: str = "compile", twin: bool = False):
+    """SPEC [KEY=VALUE...] -> Spec; bad input exits with the spec's problems (1) or a usage error (2).
+
+    ``twin``: a hardware spec becomes its simulated twin, the model the bus emulator (``emulator://mujoco``) steps:
+    the same robot and object, the servos' own position control whatever the spec's action mode.
+    """
     from dexspec.cli.common import load_spec_or_exit, split_spec_args
 
-    return load_spec_or_exit(*split_spec_args(args, command), need_sim=True)
+    spec = load_spec_or_exit(*split_spec_args(args, command), need_sim=not twin)
+    if spec.backend == "hardware":
+        typer.echo(
+            f"note: '{spec.name}' is a hardware spec; this is its simulated twin, the model the bus emulator"
+            " (hardware.port=emulator://mujoco) runs, with position-controlled servos",
+            err=True,
+        )
+        action = spec.action.model_copy(update={"mode": "position"})
+        spec = spec.model_copy(update={"backend": "sim", "action": action})
+    return spec
 
 
 def _info_text(data: dict) -> str:
@@ -60,7 +74,7 @@ def compile_cmd(
     info: bool = typer.Option(False, "--info", help="print observation/action sizes, rates, timestep, frame skip"),
     as_json: bool = typer.Option(False, "--json", help="print the info as one JSON object"),
 ) -> None:
-    spec = _load_sim_spec(args)
+    spec = _load_sim_spec(args, twin=True)
     from dexspec.compile.export import ExportError, export_mjcf, task_info
 
     try:

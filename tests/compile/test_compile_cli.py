@@ -76,3 +76,19 @@ def test_bad_spec_and_missing_file_are_clear_errors(tmp_path: Path):
     missing = runner.invoke(app, ["compile", str(tmp_path / "nope.yaml"), "--info"])
     assert missing.exit_code == 2
     assert "no such spec file" in missing.output
+
+
+def test_a_hardware_spec_exports_the_simulated_twin_the_emulator_runs(tmp_path: Path):
+    from dexspec.hardware.physics import MujocoPlant
+
+    out = tmp_path / "twin.xml"
+    result = runner.invoke(app, ["compile", str(SPECS / "valve_hw.yaml"), "action=velocity", "--mjcf", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "simulated twin" in result.stderr and "emulator" in result.stderr
+    loaded = mujoco.MjModel.from_xml_path(str(out))
+    spec = load("valve_hw.yaml", "action=velocity")
+    plant = MujocoPlant(spec, np.zeros(9)).model  # what the bus emulator (emulator://mujoco) steps
+    assert (loaded.nq, loaded.nv, loaded.nu, loaded.nbody) == (plant.nq, plant.nv, plant.nu, plant.nbody)
+    # the servos' own position control, whatever the spec's action mode
+    np.testing.assert_allclose(loaded.actuator_gainprm, plant.actuator_gainprm)
+    np.testing.assert_allclose(loaded.actuator_biasprm, plant.actuator_biasprm)
