@@ -73,15 +73,20 @@ def test_submitit_local_runs_a_two_job_sweep_end_to_end(tmp_path: Path, monkeypa
     """A real job engine: submitit's local executor runs each job in its own process (real, tiny trainings);
     its logs land in the sweep's .submitit/JOBID/ and the run folders are where `dexspec report` reads them."""
     pytest.importorskip("hydra_plugins.hydra_submitit_launcher", reason="needs the [cluster] extra")
-    from typer.testing import CliRunner
+    import os
+    import subprocess
+    import sys
 
-    from dexspec.cli import app
-
+    # A separate process, as a user runs it: submitit's executor and Hydra's job runner rebind the standard streams,
+    # which must not leak into pytest's capture.
     monkeypatch.chdir(tmp_path)
     tiny = ["algorithm.iterations=1", "algorithm.trajectories_per_iter=2", "algorithm.horizon=4"]
     args = ["run", str(REPO / "specs" / "valve_npg.yaml"), "-m", "seed=0,1", "hydra/launcher=submitit_local"]
-    result = CliRunner().invoke(app, [*args, *tiny, "evaluation.rollouts=1", "--quiet"])
-    assert result.exit_code == 0, result.output
+    cli = [sys.executable, "-c", "from dexspec.cli import main; main()"]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
+    run_args = [*cli, *args, *tiny, "evaluation.rollouts=1", "--quiet"]
+    result = subprocess.run(run_args, capture_output=True, text=True, env=env)
+    assert result.returncode == 0, result.stdout + result.stderr
     runs = [Path(line.split(": ", 1)[1]) for line in result.stdout.splitlines() if line.startswith("run folder")]
     assert [r.name for r in runs] == ["0", "1"]
     sweep = runs[0].parent
@@ -92,6 +97,8 @@ def test_submitit_local_runs_a_two_job_sweep_end_to_end(tmp_path: Path, monkeypa
         )
     logs = sorted(sweep.glob(".submitit/*/*_log.out"))
     assert len(logs) == 2 and len(sorted(sweep.glob(".submitit/*/*_result.pkl"))) == 2
-    report = CliRunner().invoke(app, ["report", str(sweep), "--out", str(tmp_path / "report")])
-    assert report.exit_code == 0, report.output
+    report = subprocess.run(
+        [*cli, "report", str(sweep), "--out", str(tmp_path / "report")], capture_output=True, env=env
+    )
+    assert report.returncode == 0, report.stderr
     assert (tmp_path / "report" / "report.md").is_file()
