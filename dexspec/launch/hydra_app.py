@@ -1,7 +1,7 @@
 """`dexspec run` through Hydra: a spec file is a Hydra primary config, each run a Hydra job.
 
 Why Hydra's own machinery (``Hydra.create_main_hydra2`` + ``run``/``multirun``) rather than our own loop: users get
-the override grammar, config groups, ``-m`` sweeps, launcher plugins (joblib locally, submitit/ray on clusters) and
+the override grammar, config groups, ``-m`` sweeps, launcher plugins (joblib locally, submitit locally or on SLURM) and
 Hydra's run-folder layout with ``.hydra/`` exactly as every other Hydra app, so a sweep that outgrows this machine
 runs unchanged on a cluster.
 
@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from dexspec.schema import Spec
+from dexspec.schema.compose import compose_spec_dict, hydra_form, quote_urls
 from dexspec.schema.errors import Problem
 from dexspec.schema.loader import SpecError, load_spec
 
@@ -31,7 +32,7 @@ from dexspec.schema.loader import SpecError, load_spec
 #: `launch` replaces them with a folder it created (the same name, plus -1, -2, ... if that is taken).
 RUN_DIR = "outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}"
 SWEEP_DIR = "outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}"
-#: Packaged Hydra configs (launcher presets: hydra/launcher=slurm, ray, local_parallel).
+#: Packaged Hydra configs (launcher presets: hydra/launcher=slurm, local_parallel).
 PACKAGED_CONF = "pkg://dexspec.conf"
 
 
@@ -126,8 +127,16 @@ def _describe(exc: Exception) -> str:
 
 
 def job_key(overrides: Sequence[str]) -> tuple[str, ...]:
-    """How a job is recognized, by us before launching and by Hydra's task function: its spec overrides."""
-    return tuple(sorted(overrides))
+    """How a job is recognized, by us before launching and by Hydra's task function: its spec overrides, spelt
+    without the ``+``/``++`` and value quotes that ``compose.hydra_form`` may have added for Hydra."""
+
+    def plain(text: str) -> str:
+        key, eq, value = text.lstrip("+").partition("=")
+        if len(value) >= 2 and value[0] == value[-1] and value[0] in "'\"":
+            value = value[1:-1]
+        return key + eq + value
+
+    return tuple(sorted(plain(o) for o in overrides))
 
 
 @dataclass
@@ -137,7 +146,7 @@ class TrainTask:
     It carries the specs ``validate_jobs`` already composed and validated (demo paths made absolute there), keyed
     by each job's overrides, so a job trains the very spec that was checked: Hydra composes its config again only
     for its own bookkeeping (the run folder, ``.hydra/``). A module-level dataclass (not a closure) so launchers
-    that pickle the task (joblib/loky, submitit, ray) can.
+    that pickle the task (joblib/loky, submitit) can.
     """
 
     specs: dict[tuple[str, ...], Spec]
@@ -226,7 +235,7 @@ def launch(spec_path: Path, overrides: Sequence[str], multirun: bool, quiet: boo
     spec_path = Path(spec_path).resolve()
     if not spec_path.is_file():
         raise SpecError([Problem("no such spec file", file=str(spec_path), line=0)], usage=True)
-    jobs = expand_jobs(overrides, multirun)
+    jobs = expand_jobs(quote_urls(overrides), multirun)
     specs = {job_key(job): spec for job, spec in zip(jobs, validate_jobs(spec_path, jobs), strict=True)}
 
     version.setbase("1.3")
@@ -236,7 +245,9 @@ def launch(spec_path: Path, overrides: Sequence[str], multirun: bool, quiet: boo
     hydra = Hydra.create_main_hydra2(task_name=spec_path.stem, config_search_path=search_path)
     task = TrainTask(specs=specs, quiet=quiet)
     folders = _run_folder(overrides, multirun)
-    args = hydra_overrides(overrides, spec_path.stem, folders)
+    # Schema fields the YAML leaves to their defaults are set as Hydra adds keys (++); see compose.hydra_form.
+    base = compose_spec_dict(spec_path)
+    args = hydra_overrides(hydra_form(overrides, spec_path.parent, base), spec_path.stem, folders)
     try:
         if multirun:
             results = hydra.multirun(config_name=spec_path.stem, task_function=task, overrides=args)
