@@ -167,11 +167,18 @@ def _is_field_path(loc: tuple[str | int, ...]) -> bool:
     """Whether every part of ``loc`` is a declared field of a schema model (no free-form mapping key, no index)."""
     tp: Any = Spec
     for part in loc:
-        tp = unwrap_type(tp)
+        tp = _model_holding(tp, part)
         if not (isinstance(tp, type) and issubclass(tp, BaseModel)) or str(part) not in tp.model_fields:
             return False
         tp = tp.model_fields[str(part)].annotation
     return bool(loc)
+
+
+def _model_holding(tp: Any, part: str | int) -> Any:
+    """``tp`` unwrapped; for a section chosen by ``type`` (robot, object), the member that has the field ``part``."""
+    members = tagged_members(tp)
+    owner = next((m for m in (members or {}).values() if str(part) in m.model_fields), None)
+    return owner if owner is not None else unwrap_type(tp)
 
 
 def parse_overrides(overrides: Sequence[str]) -> list[Any]:
@@ -306,9 +313,7 @@ def _first_unknown(loc: tuple[str | int, ...]) -> tuple[str | int, ...]:
     """``loc`` cut after its first part that is not a field (all of ``loc`` plus a sentinel if every part is)."""
     tp: Any = Spec
     for i, part in enumerate(loc):
-        members = tagged_members(tp)  # robot/object: a field of any of their types
-        owner = next((m for m in (members or {}).values() if str(part) in m.model_fields), None)
-        tp = owner if owner is not None else unwrap_type(tp)
+        tp = _model_holding(tp, part)
         origin = typing.get_origin(tp)
         if isinstance(tp, type) and issubclass(tp, BaseModel):
             if str(part) not in tp.model_fields:

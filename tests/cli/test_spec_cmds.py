@@ -273,3 +273,13 @@ def test_show_overrides_lists_groups_and_every_schema_field() -> None:
     assert {g["group"] for g in data["groups"]} >= {"reward", "action", "sim2real", "hydra/launcher"}
     step = next(f for f in data["fields"] if f["path"] == "algorithm.step_size")
     assert (step["type"], step["default"], step["current"]) == ("float > 0", "0.05", "0.1")
+
+
+def test_valve_fields_on_a_box_are_errors_naming_both_overrides() -> None:
+    result = CliRunner().invoke(
+        app, ["validate", str(SPECS / "box_npg.yaml"), "object.material=foam", "object.spokes=5"]
+    )
+    assert result.exit_code == 1
+    for field in ("object.material", "object.spokes"):
+        assert f"{field}: unknown field" in result.output
+    assert result.output.count("belongs to type valve, this section is type box") == 2
