@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from conftest import REPO
 
 
@@ -31,6 +32,7 @@ def test_the_package_keeps_its_import_contracts() -> None:
     assert "BROKEN" not in result.stdout
 
 
+@pytest.mark.slow
 def test_a_runtime_module_importing_the_simulator_breaks_the_contract(tmp_path: Path) -> None:
     shutil.copytree(REPO / "dexspec", tmp_path / "dexspec", ignore=shutil.ignore_patterns("__pycache__"))
     sampler = tmp_path / "dexspec" / "runtime" / "sampler.py"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
 from conftest import REPO
 from typer.testing import CliRunner
 
@@ -12,6 +13,7 @@ from analysis.conftest import make_sweep
 from dexspec.cli import app
 
 
+@pytest.mark.slow
 def test_diff_cli_formats_and_errors(tmp_path: Path, valve_dump: dict) -> None:
     a, b = str(REPO / "specs" / "valve_npg.yaml"), str(REPO / "specs" / "box_npg.yaml")
     text = CliRunner().invoke(app, ["diff", a, b])
@@ -24,6 +26,7 @@ def test_diff_cli_formats_and_errors(tmp_path: Path, valve_dump: dict) -> None:
     assert fmt.exit_code == 2 and "text, md, json" in fmt.output
 
 
+@pytest.mark.slow
 def test_report_cli_on_a_sweep(tmp_path: Path, valve_dump: dict) -> None:
     sweep = make_sweep(
         tmp_path / "sweep", valve_dump, {"reward=valve": {}}, [0, 1, 2], {"reward=valve": [0.5, 0.6, 0.7]}

@@ -55,6 +55,7 @@ def test_added_reward_term_is_one_change_and_group_swap_shows_weights() -> None:
     assert back[0].path == "reward.velocity_cost" and back[0].new.__class__.__name__ == "_Unset"
 
 
+@pytest.mark.slow
 def test_defaults_resolved_reordered_keys_units_and_comments_are_not_changes(spec_dir: Path) -> None:
     original = spec_dir / "valve_npg.yaml"
     text = original.read_text()
@@ -87,6 +88,7 @@ def _git(repo: Path, *args: str) -> None:
     subprocess.run(["git", *args], cwd=repo, check=True, capture_output=True)
 
 
+@pytest.mark.slow
 def test_spec_at_git_revision_reads_the_committed_folder(spec_dir: Path) -> None:
     repo = spec_dir.parent
     _git(repo, "init", "-q")

@@ -41,6 +41,7 @@ def test_a_file_that_is_not_utf8_is_one_error_naming_it(two_runs, name: str) -> 
     assert str(a / name) in single_error(report)
 
 
+@pytest.mark.slow
 def test_a_metrics_file_cut_mid_row_is_read_to_its_last_complete_row_with_a_warning(two_runs, tmp_path) -> None:
     a, b = two_runs
     text = (a / "metrics.csv").read_text()

@@ -30,6 +30,7 @@ def sweep(tmp_path: Path, valve_dump: dict) -> Path:
     )
 
 
+@pytest.mark.slow
 def test_report_writes_plots_csvs_and_markdown(sweep: Path, tmp_path: Path) -> None:
     out = tmp_path / "report"
     report = build_report([sweep], out)
@@ -40,6 +41,7 @@ def test_report_writes_plots_csvs_and_markdown(sweep: Path, tmp_path: Path) -> N
     assert "| reward=valve | 2/2 |" in report.read_text()
 
 
+@pytest.mark.slow
 def test_learning_curve_series_are_normalized_per_reward(sweep: Path, tmp_path: Path) -> None:
     out = tmp_path / "report"
     build_report([sweep], out)
@@ -59,6 +61,7 @@ def test_learning_curve_series_are_normalized_per_reward(sweep: Path, tmp_path: 
     assert float(first["return_mean"]) == pytest.approx(-20 + ((20 + 20) / 6 + (40 + 20) / 6) / 2)
 
 
+@pytest.mark.slow
 def test_success_and_reward_term_series(sweep: Path, tmp_path: Path) -> None:
     out = tmp_path / "report"
     build_report([sweep], out)
@@ -76,6 +79,7 @@ def test_success_and_reward_term_series(sweep: Path, tmp_path: Path) -> None:
     assert {r["group"] for r in terms if r["term"] == "angle_error"} == {"reward=valve", "reward=r1"}
 
 
+@pytest.mark.slow
 def test_training_time_table_median_and_spread(sweep: Path, tmp_path: Path) -> None:
     out = tmp_path / "report"
     build_report([sweep], out)
@@ -96,6 +100,7 @@ def test_report_on_a_folder_without_runs_fails_clearly(tmp_path: Path) -> None:
     assert "no run folders" in exc.value.errors[0]
 
 
+@pytest.mark.slow
 def test_each_run_is_zeroed_on_its_own_random_policy(tmp_path: Path, valve_dump: dict) -> None:
     from analysis.fakerun import write_run
 

@@ -55,6 +55,7 @@ def loosen_success(data: dict) -> None:
     data["success"]["threshold"] = 3.14
 
 
+@pytest.mark.slow
 def test_eval_of_the_untouched_run_works(run: Path) -> None:
     result = CliRunner().invoke(app, ["eval", str(run)])
     assert result.exit_code == 0, result.output

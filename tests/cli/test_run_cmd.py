@@ -67,6 +67,7 @@ def test_single_run_goes_to_hydra_outputs_layout(fake: list, tmp_path: Path) -> 
     assert yaml.safe_load((run_dir / ".hydra" / "overrides.yaml").read_text())[0] == "algorithm.iterations=3"
 
 
+@pytest.mark.slow
 def test_multirun_two_values_two_complete_folders(fake: list, tmp_path: Path) -> None:
     result = CliRunner().invoke(app, ["run", VALVE, "-m", "reward=r1,r2", "algorithm.iterations=3"])
     assert result.exit_code == 0, result.output
@@ -79,6 +80,7 @@ def test_multirun_two_values_two_complete_folders(fake: list, tmp_path: Path) ->
     assert (dirs[0].parent / "multirun.yaml").is_file()
 
 
+@pytest.mark.slow
 def test_joblib_launcher_runs_the_sweep(fake: list) -> None:
     # n_jobs=1 keeps joblib in this process so the stand-in trainer is used; the real sweep runs in bench/.
     result = CliRunner().invoke(
@@ -117,6 +119,7 @@ def test_resume_reloads_the_run_folder(fake: list) -> None:
     assert bad.exit_code == 2 and "spec.yaml" in bad.output  # a usage error: no such run folder
 
 
+@pytest.mark.slow
 def test_multirun_flag_after_the_overrides(fake: list) -> None:
     result = CliRunner().invoke(app, ["run", VALVE, "seed=0,1", "algorithm.iterations=2", "-m"])
     assert result.exit_code == 0, result.output
@@ -137,6 +140,7 @@ def test_run_folder_refused_by_the_runtime_is_a_clean_error(monkeypatch: pytest.
     assert result.exception is None or isinstance(result.exception, SystemExit)
 
 
+@pytest.mark.slow
 def test_real_short_run_then_a_robot_stop_is_one_clear_message(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     """The real trainer through the CLI: a 2-iteration sim run completes; a hardware stop ends without traceback."""
     monkeypatch.chdir(tmp_path)
@@ -174,6 +178,7 @@ def test_real_short_run_then_a_robot_stop_is_one_clear_message(monkeypatch: pyte
     assert "Traceback" not in stopped.output
 
 
+@pytest.mark.slow
 def test_schema_field_absent_from_the_yaml_needs_no_plus_in_run_and_multirun(fake: list) -> None:
     """`evaluation.stop_when_trained` is a schema field with a default that valve_npg.yaml does not spell out."""
     single = CliRunner().invoke(app, ["run", VALVE, "evaluation.stop_when_trained=false", "algorithm.iterations=2"])

@@ -40,6 +40,7 @@ class FrozenClock(datetime):
         return cls(2026, 12, 16, 12, 0, 0)
 
 
+@pytest.mark.slow
 def test_two_runs_started_in_the_same_second_get_their_own_folders(fake, monkeypatch) -> None:
     from dexspec.launch import hydra_app
 
@@ -68,6 +69,7 @@ def test_a_named_run_folder_that_holds_a_run_is_refused_before_anything_is_writt
     assert (Path("mine") / ".hydra" / "overrides.yaml").read_text() == overrides
 
 
+@pytest.mark.slow
 def test_ctrl_c_in_a_sweep_exits_130_and_starts_no_further_job(fake, monkeypatch) -> None:
     from dexspec.runtime import trainer
     from dexspec.runtime.run_folder import RunInterrupted
@@ -108,6 +110,7 @@ def toy_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     return tmp_path / "toy"
 
 
+@pytest.mark.slow
 def test_resume_of_a_folder_another_process_writes_is_one_line(toy_run: Path) -> None:
     from dexspec.runtime.run_folder import RunFolder
 

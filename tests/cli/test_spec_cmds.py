@@ -42,6 +42,7 @@ def bad_spec(scratch: Path) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_validate_all_shipped_specs_exit_0() -> None:
     shipped = sorted(str(p) for p in SPECS.glob("*.yaml"))
     result = run("validate", *shipped)
@@ -145,6 +146,7 @@ def test_help_has_examples() -> None:
         assert result.exit_code == 0 and "Examples:" in result.stdout and "dexspec " + command in result.stdout
 
 
+@pytest.mark.slow
 def test_validate_subprocess_imports_neither_torch_nor_mujoco() -> None:
     code = (
         "import sys\n"

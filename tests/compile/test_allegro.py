@@ -69,6 +69,7 @@ def test_palm_faces_down_and_flexion_curls_the_fingers_towards_the_valve(compile
     assert d.site_xpos[tip][2] < before[2] - 0.05
 
 
+@pytest.mark.slow
 def test_thousand_random_steps_without_nan_or_warnings(allegro_spec):
     task = SimVectorTask(allegro_spec, 2)
     task.reset(0)

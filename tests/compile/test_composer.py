@@ -22,6 +22,7 @@ CASES = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", CASES, ids=lambda c: " ".join(c))
 def test_same_observations_and_rewards_as_the_batched_task(case):
     spec = load(*case)
@@ -55,6 +56,7 @@ def test_same_observations_and_rewards_as_the_batched_task(case):
     assert np.ptp(rewards_c) > 0  # the actions did something
 
 
+@pytest.mark.slow
 def test_assembles_the_same_mjcf_as_the_batched_task():
     for name in ("valve_npg.yaml", "door_npg.yaml", "allegro_valve_npg.yaml", "foam_valve_npg.yaml"):
         spec = load(name)
@@ -76,6 +78,7 @@ def test_episode_lasts_the_horizon_and_ends_truncated():
     assert env.action_spec().minimum.min() == -1 and env.action_spec().maximum.max() == 1
 
 
+@pytest.mark.slow
 def test_resets_do_not_recompile_and_redraw_the_initial_angle():
     spec = load("valve_dapg_wide.yaml")
     env = build_env(spec)

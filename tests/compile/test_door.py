@@ -147,6 +147,7 @@ def test_door_angle_is_the_opening_and_the_frame_stops_it_at_closed(door_spec):
     assert d.site_xpos[handle][0] < closed_x - 0.1  # opening brings the handle towards the robot (-x)
 
 
+@pytest.mark.slow
 def test_thousand_random_steps_without_nan_or_warnings(door_spec):
     task = SimVectorTask(door_spec, 2)
     task.reset(1)

@@ -16,6 +16,7 @@ from dexspec.demos.scripted import make_scripted_controller
 from dexspec.schema.errors import SpecError
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["valve_npg.yaml", "door_npg.yaml"])
 def test_gymnasium_env_checker_passes(name):
     env = gym_env(load(name))
@@ -38,6 +39,7 @@ def test_reset_with_a_seed_matches_the_batched_task():
         assert env.observation_space.contains(obs)
 
 
+@pytest.mark.slow
 def test_truncated_at_the_horizon_with_success_and_reward_terms():
     spec = load("door_npg.yaml")
     env = gym_env(spec)
@@ -66,6 +68,7 @@ def test_truncated_at_the_horizon_with_success_and_reward_terms():
 SPEC_PATH = str(SPECS / "valve_npg.yaml")
 
 
+@pytest.mark.slow
 def test_gymnasium_make_takes_a_spec_path_and_overrides_and_passes_the_checker():
     import dexspec.compile
 

@@ -44,6 +44,7 @@ def _dexspec(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-c", code, *args], env=ENV, capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_render_cli_writes_a_video_of_the_right_frame_count(tmp_path: Path):
     out = tmp_path / "door.mp4"
     result = _dexspec(
@@ -57,6 +58,7 @@ def test_render_cli_writes_a_video_of_the_right_frame_count(tmp_path: Path):
     assert change > 0.5  # the arm moved between the first and last frame
 
 
+@pytest.mark.slow
 def test_random_policy_over_two_episodes(tmp_path: Path):
     out = tmp_path / "valve.mp4"
     result = _dexspec(
@@ -79,6 +81,7 @@ def test_random_policy_over_two_episodes(tmp_path: Path):
     assert _frames(out)[0] == 10
 
 
+@pytest.mark.slow
 def test_render_episode_takes_a_policy_callable(tmp_path: Path):
     out = tmp_path / "policy.mp4"
     code = f"""
@@ -99,6 +102,7 @@ print("ok", r.seconds_per_frame)
     assert _frames(out)[0] == 8
 
 
+@pytest.mark.slow
 def test_bad_options_are_usage_errors(tmp_path: Path):
     result = _dexspec("render", str(SPECS / "door_npg.yaml"), "--out", str(tmp_path / "x.mp4"), "--policy", "smart")
     assert result.returncode == 2 and "--policy" in result.stderr
@@ -106,6 +110,7 @@ def test_bad_options_are_usage_errors(tmp_path: Path):
     assert result.returncode == 2 and "multiples of 16" in result.stderr
 
 
+@pytest.mark.slow
 def test_gym_env_renders_rgb_arrays():
     code = f"""
 from dexspec.schema.loader import load_spec
@@ -121,6 +126,7 @@ print("ok")
     assert result.returncode == 0, result.stderr
 
 
+@pytest.mark.slow
 def test_render_cli_plays_a_trained_run(tmp_path):
     """`--policy RUN_DIR`: the run's deterministic policy drives the composer environment of its own spec."""
     from dexspec.launch.tasks import make_task

@@ -27,6 +27,7 @@ OWNED = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "overrides"), OWNED)
 def test_1000_random_steps_without_nan_or_warnings(name, overrides):
     spec = load(name, *overrides)
@@ -75,6 +76,7 @@ def test_reset_does_not_recompile_and_restores_the_start_state():
     np.testing.assert_array_equal(task._qvel, 0.0)
 
 
+@pytest.mark.slow
 def test_init_angle_overrides_the_initial_distribution():
     spec = load("valve_dapg_wide.yaml")
     task = SimVectorTask(spec, 5)

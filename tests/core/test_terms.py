@@ -92,6 +92,7 @@ def test_joint_speed_penalty_counts_only_speed_above_the_limit():
     np.testing.assert_allclose(cost, [1.0 + 0.5, 0.0])
 
 
+@pytest.mark.slow
 def test_a_spec_override_trains_with_the_joint_speed_penalty(tmp_path):
     from dexspec.launch.tasks import make_task
     from dexspec.runtime.trainer import train

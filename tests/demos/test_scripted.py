@@ -26,6 +26,7 @@ def _run(spec, n: int = 2, seed: int = 3, init_angle: float | None = None):
     return task, start, result.info["object_angle"], task.episode_success(np.array(signals))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["valve_npg.yaml", "foam_valve_npg.yaml"])
 def test_finger_gait_turns_the_valve_to_the_goal(name):
     spec = load(name)
@@ -35,6 +36,7 @@ def test_finger_gait_turns_the_valve_to_the_goal(name):
     assert task.warnings == 0
 
 
+@pytest.mark.slow
 def test_finger_gait_works_from_the_wide_initial_range():
     spec = load("valve_dapg_wide.yaml")
     for angle in (-math.pi / 4, math.pi / 4):
@@ -54,6 +56,7 @@ def test_box_is_rolled_past_90_degrees():
     assert np.all(success)
 
 
+@pytest.mark.slow
 def test_box_roll_survives_execution_noise():
     """Demos are generated with noise on the executed action (DART-style): a controller that only works on the
     nominal trajectory yields few, one-sided demos. The closed loop must re-plan from where the tip and box are:

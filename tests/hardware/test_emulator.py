@@ -107,6 +107,7 @@ def test_crc_fault_makes_sdk_report_corrupt(emulator):
     port.closePort()
 
 
+@pytest.mark.slow
 def test_lockstep_physics_advances_one_control_tick_per_state_read():
     from dexspec.hardware.task import HardwareTask
 

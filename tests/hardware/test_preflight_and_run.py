@@ -53,6 +53,7 @@ def test_robot_time_estimate_scales_with_the_run():
     assert estimate_robot_time_s(long) - estimate_robot_time_s(short) == pytest.approx(10 * 160 * (4.0 + reset))
 
 
+@pytest.mark.slow
 def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_sim(tmp_path, monkeypatch):
     from dexspec.launch.tasks import make_task
     from dexspec.runtime.trainer import train
@@ -101,6 +102,7 @@ def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_si
     assert json.loads((tmp_path / "hw" / "summary.json").read_text())["spec_name"] == "valve_npg"
 
 
+@pytest.mark.slow
 def test_a_fault_mid_run_keeps_finished_iterations_and_the_run_resumes(tmp_path):
     from dexspec.hardware.safety import SafetyStop
     from dexspec.launch.tasks import make_task
@@ -142,6 +144,7 @@ def test_a_fault_mid_run_keeps_finished_iterations_and_the_run_resumes(tmp_path)
     assert [r["iteration"] for r in rows2] == ["1", "2"] and rows2[0] == rows[0]
 
 
+@pytest.mark.slow
 def test_object_servo_resets_the_valve_then_lets_it_spin():
     from dexspec.hardware.task import HardwareTask
 
@@ -161,6 +164,7 @@ def test_object_servo_resets_the_valve_then_lets_it_spin():
         task.close()
 
 
+@pytest.mark.slow
 def test_box_station_resets_with_a_finger_resting_on_the_box_and_steps():
     from dexspec.launch.tasks import make_task
 

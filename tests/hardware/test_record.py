@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 
 import numpy as np
+import pytest
 
 from dexspec.demos.format import read_demos
 from dexspec.hardware.record import KeyboardOperator, ScriptedOperator, record_demos
@@ -27,6 +28,7 @@ def _person(emu, start: np.ndarray):
     return move
 
 
+@pytest.mark.slow
 def test_recorded_demo_file_is_valid_and_matches_what_the_person_did(tmp_path):
     spec = hw_spec()  # 10 Hz: a 100 ms watchdog tolerates a loaded CI host
     task = HardwareTask(spec)
@@ -65,6 +67,7 @@ def test_keyboard_operator_start_stop_quit():
     assert op.wait_start(1, 2) is False
 
 
+@pytest.mark.slow
 def test_reset_that_cannot_reach_its_pose_stops_and_asks_a_person():
     from dexspec.hardware.reset import ResetFailed
 
@@ -86,6 +89,7 @@ def test_reset_that_cannot_reach_its_pose_stops_and_asks_a_person():
         task.close()
 
 
+@pytest.mark.slow
 def test_demos_record_cli_with_keyboard_input(tmp_path):
     from typer.testing import CliRunner
 

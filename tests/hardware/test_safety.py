@@ -18,6 +18,7 @@ LIMITS = limits_of(SPEC)
 floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
 
 
+@pytest.mark.slow
 def test_spec_can_only_narrow_the_physical_range():
     from dexspec.schema.models import AngleRange
 
@@ -28,6 +29,7 @@ def test_spec_can_only_narrow_the_physical_range():
     assert (LIMITS.low[1], LIMITS.high[1]) == (-1.0, 0.5)
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(arrays(float, (20, 9), elements=floats))
 def test_no_command_exceeds_position_or_velocity_limits(targets):
@@ -69,6 +71,7 @@ def _assert_log_within_limits(emu, limits, period: float) -> None:
     "faults",
     ["drop=0.15", "crc=0.02", "late=0.2:0.004", "late=0.1:0.02", "reboot=21", ""],
 )
+@pytest.mark.slow
 def test_faults_never_let_a_command_outside_limits_through(faults):
     reboot = faults.startswith("reboot")
     task = _task(f"emulator://first_order?{'' if reboot else faults}")
@@ -93,6 +96,7 @@ def test_faults_never_let_a_command_outside_limits_through(faults):
     _assert_log_within_limits(emu, task.safety.limits, task.control_period)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fault,needle", [("overload", "overload"), ("overheat", "overheating")])
 def test_hardware_error_is_a_safe_stop(fault, needle):
     task = _task("emulator://first_order")
@@ -108,6 +112,7 @@ def test_hardware_error_is_a_safe_stop(fault, needle):
         task.close()
 
 
+@pytest.mark.slow
 def test_watchdog_cuts_torque_within_one_control_period():
     from dexspec.hardware.task import HardwareTask
 
@@ -189,6 +194,7 @@ def test_temperature_over_threshold_stops_at_once():
     assert bus.stopped == 1
 
 
+@pytest.mark.slow
 def test_a_reading_outside_the_physical_range_is_a_safe_stop():
     task = _task("emulator://first_order")
     try:

@@ -11,6 +11,7 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 from conftest import SPECS
 
 from dexspec.core.mcap_io import read_messages
@@ -49,6 +50,7 @@ def episode_messages(run: Path) -> list[tuple[str, dict]]:
     return list(read_messages(run / "episodes.mcap"))
 
 
+@pytest.mark.slow
 def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path):
     spec = load_spec(SPEC, OVERRIDES)
     reference = tmp_path / "reference"
@@ -83,6 +85,7 @@ def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path):
 CLI = "import sys; from dexspec.cli import main; sys.argv = ['dexspec', *sys.argv[1:]]; main()"
 
 
+@pytest.mark.slow
 def test_ctrl_c_finishes_the_iteration_and_exits_130(tmp_path):
     """`dexspec run` stopped by Ctrl-C: the iteration finishes and is saved, one line says how to resume, and the exit
     code is 130 (not 0), so a script or a launcher knows the run did not finish."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 import torch
 
 from dexspec.runtime import npg
@@ -95,6 +96,7 @@ def test_demo_term_pulls_the_policy_towards_demo_actions():
     assert after < 0.5 * before
 
 
+@pytest.mark.slow
 def test_behaviour_cloning_drives_the_policy_onto_demo_actions():
     torch.manual_seed(0)
     obs = torch.randn(256, 3, dtype=F64)

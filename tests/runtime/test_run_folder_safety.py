@@ -80,6 +80,7 @@ def test_a_second_writer_is_refused_while_the_first_holds_the_folder(tmp_path, t
     assert summary["finished"]
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="finds the file behind an fd through /proc")
 def test_disk_full_is_one_line_and_the_folder_resumes_to_identical_metrics(tmp_path, toy_spec, monkeypatch):
     reference = tmp_path / "reference"
@@ -107,6 +108,7 @@ def test_disk_full_is_one_line_and_the_folder_resumes_to_identical_metrics(tmp_p
     assert summary["finished"] and rows(run) == rows(reference)
 
 
+@pytest.mark.slow
 def test_random_bytes_episode_log_is_recovered_and_reported(tmp_path, toy_spec, capsys):
     run = tmp_path / "run"
     train(toy_spec, run, toy_factory, quiet=True)
@@ -124,6 +126,7 @@ def test_random_bytes_episode_log_is_recovered_and_reported(tmp_path, toy_spec, 
     assert list(read_messages(run / "episodes.mcap")) == []  # a valid (empty) log again
 
 
+@pytest.mark.slow
 def test_truncated_episode_log_says_what_was_recovered_and_lost(tmp_path, toy_spec, capsys):
     full = tmp_path / "full"
     train(toy_spec, full, toy_factory, quiet=True)

@@ -24,6 +24,7 @@ def without_time(rows: list[dict[str, str]]) -> list[dict[str, str]]:
     return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
 
 
+@pytest.mark.slow
 def test_npg_improves_return_in_a_few_iterations(tmp_path, toy_spec):
     summary = train(toy_spec, tmp_path / "run", (lambda s, n, t=PointReachTask(64): t), quiet=True)
     rows = metrics(tmp_path / "run")
@@ -34,6 +35,7 @@ def test_npg_improves_return_in_a_few_iterations(tmp_path, toy_spec):
     assert summary["env_steps_to_trained"] == summary["iteration_trained"] * 64 * 10
 
 
+@pytest.mark.slow
 def test_run_folder_has_every_promised_file(tmp_path, toy_spec):
     run = tmp_path / "run"
     train(toy_spec, run, (lambda s, n, t=PointReachTask(64): t), quiet=True)
@@ -61,6 +63,7 @@ def test_run_folder_has_every_promised_file(tmp_path, toy_spec):
     assert len(evals) == 7 * 4  # 7 evaluations (every 2 of 14 iterations) x 4 rollouts
 
 
+@pytest.mark.slow
 def test_same_seed_same_metrics(tmp_path, toy_spec):
     train(toy_spec, tmp_path / "a", (lambda s, n, t=PointReachTask(64): t), quiet=True)
     train(toy_spec, tmp_path / "b", (lambda s, n, t=PointReachTask(64): t), quiet=True)
@@ -81,6 +84,7 @@ class FailingAfter(PointReachTask):
         return super().step(action)
 
 
+@pytest.mark.slow
 def test_resume_continues_to_identical_metrics(tmp_path, toy_spec):
     full = tmp_path / "full"
     train(toy_spec, full, (lambda s, n, t=PointReachTask(64): t), quiet=True)
@@ -96,6 +100,7 @@ def test_resume_continues_to_identical_metrics(tmp_path, toy_spec):
     assert without_time(metrics(part)) == without_time(metrics(full))
 
 
+@pytest.mark.slow
 def test_resume_under_a_changed_spec_is_refused(tmp_path, toy_spec):
     run = tmp_path / "run"
     short = toy_spec.algorithm.model_copy(update={"iterations": 3})
@@ -104,12 +109,14 @@ def test_resume_under_a_changed_spec_is_refused(tmp_path, toy_spec):
         train(toy_spec, run, (lambda s, n, t=PointReachTask(64): t), resume=True, quiet=True)
 
 
+@pytest.mark.slow
 def test_existing_run_is_not_overwritten(tmp_path, toy_spec):
     train(toy_spec, tmp_path / "run", (lambda s, n, t=PointReachTask(64): t), quiet=True)
     with pytest.raises(RunFolderError, match="--resume"):
         train(toy_spec, tmp_path / "run", (lambda s, n, t=PointReachTask(64): t), quiet=True)
 
 
+@pytest.mark.slow
 def test_corrupted_checkpoint_gives_a_clear_error(tmp_path, toy_spec):
     run = tmp_path / "run"
     train(toy_spec, run, (lambda s, n, t=PointReachTask(64): t), quiet=True)

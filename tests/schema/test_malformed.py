@@ -315,6 +315,7 @@ CASES = [
 @pytest.mark.parametrize(
     ("body", "overrides", "where", "path", "fragment", "count"), [c[1:] for c in CASES], ids=[c[0] for c in CASES]
 )
+@pytest.mark.slow
 def test_rejected_at_line_and_path(spec_dir, body, overrides, where, path, fragment, count) -> None:
     spec_dir.write("bad.yaml", HEAD + body)
     errors = [p for p in spec_dir.problems("bad.yaml", overrides) if p.severity == "error"]
@@ -393,6 +394,7 @@ def test_defaults_entry_with_unknown_spec(spec_dir) -> None:
     assert "no spec named 'valve_nпg'; did you mean 'valve_npg'?" in errors[0].message
 
 
+@pytest.mark.slow
 def test_demo_dimensions_must_match(spec_dir) -> None:
     (spec_dir.root / "demos").mkdir()
     # valve_npg observes joint_angles (9) + object_angle (1) + goal_distance (1) + last_action (9) = 20; acts on 9.
@@ -424,6 +426,7 @@ def test_missing_demos_are_a_warning_when_not_required(spec_dir) -> None:
     assert [(p.severity, p.line) for p in problems] == [("warning", 8)]
 
 
+@pytest.mark.slow
 def test_bus_limit_matches_the_catalogue(spec_dir) -> None:
     limit = max_bus_rate_hz(1_000_000, 10)
     ok, too_fast = int(limit) - 1, int(limit) + 5

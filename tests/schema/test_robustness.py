@@ -6,6 +6,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+import pytest
 from conftest import SPECS
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -22,6 +23,7 @@ EDIT = st.tuples(st.integers(0, len(BASE) - 1), st.sampled_from(["delete", "inse
     edits=st.lists(EDIT, min_size=1, max_size=5),
     override=st.sampled_from([None, "reward=r3", "algorithm.step_size=[1]", "seed=null", "+x=1", "~name"]),
 )
+@pytest.mark.slow
 def test_random_edits_are_reported_not_raised(edits, override) -> None:
     text = list(BASE)
     for pos, op, char in edits:

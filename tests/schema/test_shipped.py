@@ -41,6 +41,7 @@ def test_shipped_spec_validates(path) -> None:
     assert result.spec is not None and result.spec.name == path.stem
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("group", ["reward", "action", "sim2real"])
 def test_every_config_group_option_composes(group) -> None:
     for option in sorted((SPECS / group).glob("*.yaml")):
@@ -87,6 +88,7 @@ def test_observation_and_action_sizes() -> None:
     assert observation_size(b) == 11 and observation_size(c) == 10 + 9
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("editor", [False, True])
 def test_json_schema_is_valid_and_accepts_every_shipped_spec(editor) -> None:
     schema = spec_json_schema(editor=editor)
