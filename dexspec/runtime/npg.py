@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import torch
 from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
+from dexspec.runtime.adam import FlatAdam
 from dexspec.runtime.policy import GaussianMLPPolicy
 
 
@@ -192,7 +193,7 @@ def behaviour_clone(
     keeps the initial std instead, for demos that leave some joints still (the box: one finger does the work).
     Returns the final mean squared error.
     """
-    optimizer = torch.optim.Adam(policy.mean_net.parameters(), lr=lr)
+    optimizer = FlatAdam(list(policy.mean_net.parameters()), lr=lr)
     n = demos.obs.shape[0]
     for _ in range(epochs):
         order = torch.randperm(n, generator=generator)

@@ -12,6 +12,8 @@ import math
 import torch
 from torch import nn
 
+from dexspec.runtime.adam import FlatAdam
+
 DTYPE = torch.float64  # CG and the Fisher products are better conditioned in double; the nets are tiny
 
 
@@ -75,7 +77,7 @@ class ValueBaseline(nn.Module):
         super().__init__()
         self.net = mlp([obs_dim + 1, *hidden_sizes, 1])
         self.horizon = horizon
-        self.optimizer = torch.optim.Adam(self.net.parameters(), lr=lr)
+        self.optimizer = FlatAdam(list(self.net.parameters()), lr=lr)  # torch's Adam, bit for bit, cheaper
         # Returns are regressed at unit scale; the scale is fixed at the first fit so the weights keep their meaning.
         self.register_buffer("return_scale", torch.zeros((), dtype=DTYPE))
 
