@@ -133,8 +133,15 @@ def npg_update(
     cg_damping: float,
     demos: Demos | None = None,
     demo_weight: float = 0.0,
+    fvp_subsample: float = 1.0,
+    generator: torch.Generator | None = None,
 ) -> UpdateStats:
-    """One TNPG (or DAPG, when demos are given) step on the policy's parameters, in place."""
+    """One TNPG (or DAPG, when demos are given) step on the policy's parameters, in place.
+
+    ``fvp_subsample < 1`` estimates the Fisher matrix of (2) on that fraction of the on-policy states, drawn without
+    replacement from ``generator`` (TRPO's reference code uses 10%): the CG products cost that fraction, while the
+    gradient, the step normalization's KL and the reported statistics still use the whole batch.
+    """
     params = list(policy.parameters())
     with torch.no_grad():
         old_mean, old_log_std = policy(batch.obs)
@@ -157,7 +164,12 @@ def npg_update(
     g = flat_grad(objective, params)
 
     # Natural gradient direction by CG on the on-policy Fisher (2, 3), normalized step (4).
-    fvp = fisher_vector_product(policy, batch.obs, cg_damping)
+    fisher_obs = batch.obs
+    if fvp_subsample < 1.0:
+        n = batch.obs.shape[0]
+        keep = max(1, round(n * fvp_subsample))
+        fisher_obs = batch.obs[torch.randperm(n, generator=generator)[:keep]]
+    fvp = fisher_vector_product(policy, fisher_obs, cg_damping)
     direction = conjugate_gradient(fvp, g, cg_iters)
     gFg = float(g @ direction)
     alpha = (step_size / max(abs(gFg), 1e-20)) ** 0.5

@@ -234,7 +234,15 @@ def _npg_iteration(
     if alg.name == "dapg" and demos is not None:
         weight = npg.dapg_weight(k - 1, float(adv.max()), alg.dapg.lambda0, alg.dapg.lambda1, alg.dapg.weight)
     stats = npg.npg_update(
-        policy, batch, alg.step_size, alg.cg_iters, alg.cg_damping, demos if alg.name == "dapg" else None, weight
+        policy,
+        batch,
+        alg.step_size,
+        alg.cg_iters,
+        alg.cg_damping,
+        demos if alg.name == "dapg" else None,
+        weight,
+        fvp_subsample=alg.fvp_subsample,
+        generator=generator,
     )
     value_loss = baseline.fit(obs, t_index, returns.reshape(-1), alg.value.epochs, alg.value.batch_size, generator)
     episode_returns = ro.returns

@@ -287,6 +287,11 @@ class Dapg(StrictModel):
     )
 
 
+#: Measured default (docs/speed.md): the NPG step from 10% of the states is within 9 deg (cosine >= 0.988)
+#: of the full batch's on valve, box and door, at a tenth of the CG cost (TRPO's reference choice).
+FVP_SUBSAMPLE = 0.1
+
+
 class Algorithm(StrictModel):
     name: Literal["npg", "dapg", "bc"] = "npg"
     policy: PolicyNet = Field(default_factory=PolicyNet)
@@ -296,6 +301,9 @@ class Algorithm(StrictModel):
     step_size: PositiveFloat = Field(0.05, description="normalized NPG step: KL budget delta")
     cg_iters: int = Field(10, ge=1, description="conjugate-gradient iterations of the natural gradient")
     cg_damping: float = Field(1e-4, ge=0, description="damping added to the Fisher matrix in CG")
+    fvp_subsample: float = Field(
+        FVP_SUBSAMPLE, gt=0, le=1, description="fraction of the batch's states the CG Fisher products use (1: all)"
+    )
     trajectories_per_iter: int = Field(150, ge=1, description="episodes sampled per NPG iteration")
     horizon: int = Field(40, ge=1, description="control steps per episode")
     iterations: int = Field(100, ge=0, description="NPG/DAPG iterations")

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import copy
+
+import pytest
 import torch
+from torch.nn.utils import parameters_to_vector
 
 from dexspec.runtime import npg
 from dexspec.runtime.policy import GaussianMLPPolicy
@@ -115,3 +119,40 @@ def test_gae_with_lambda_one_is_return_minus_value():
     adv, ret = npg.gae(rewards, values, gamma=1.0, lam=1.0)
     assert torch.allclose(ret[:, 0], torch.tensor([6.0, 5.0, 3.0], dtype=F64))
     assert torch.allclose(adv[:, 0], torch.tensor([5.5, 4.5, 2.5], dtype=F64))
+
+
+@pytest.mark.slow
+def test_fvp_subsample_keeps_the_step_within_tolerance_of_the_full_batch():
+    """algorithm.fvp_subsample=0.1 (the default) on a real valve batch (150 x 40 steps, the 64x64 policy): the NPG
+    step from 10% of the states is within 10 deg of the full batch's (cosine > 0.985; measured >= 0.988 on valve,
+    box and door, docs/speed.md), of the same length within 5%, and spends the same KL budget."""
+    from conftest import SPECS
+
+    from dexspec.launch.tasks import make_task
+    from dexspec.runtime.sampler import collect
+    from dexspec.schema.loader import load_spec
+
+    spec = load_spec(SPECS / "valve_npg.yaml", [])
+    task = make_task(spec, 150)
+    torch.manual_seed(0)
+    policy = GaussianMLPPolicy(task.observation_size, task.action_size, [64, 64], -0.5)
+    ro = collect(task, policy, 150, 40, seed=1, deterministic=False, generator=torch.Generator().manual_seed(0))
+    task.close()
+    adv, _ = npg.gae(torch.from_numpy(ro.reward), torch.zeros(ro.reward.shape, dtype=F64), 0.995, 0.97)
+    adv = (adv.reshape(-1) - adv.mean()) / adv.std()
+    batch = npg.Batch(torch.from_numpy(ro.obs.reshape(6000, -1)), torch.from_numpy(ro.act.reshape(6000, -1)), adv)
+    start = copy.deepcopy(policy)
+
+    def step(fraction: float, seed: int) -> tuple[torch.Tensor, float]:
+        moved = copy.deepcopy(start)
+        stats = npg.npg_update(
+            moved, batch, 0.1, 10, 1e-4, fvp_subsample=fraction, generator=torch.Generator().manual_seed(seed)
+        )
+        return (parameters_to_vector(moved.parameters()) - parameters_to_vector(start.parameters())).detach(), stats.kl
+
+    full, full_kl = step(1.0, 0)
+    for seed in range(3):
+        sub, kl = step(0.1, seed)
+        assert float(sub @ full / (sub.norm() * full.norm())) > 0.985
+        assert abs(float(sub.norm() / full.norm()) - 1) < 0.05
+        assert abs(kl / full_kl - 1) < 0.1
