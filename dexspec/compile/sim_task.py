@@ -14,6 +14,7 @@ import numpy as np
 from dexspec.compile.model import ModelInfo, build, compile_model, joint_dof_index, joint_qpos_index, task_core
 from dexspec.compile.randomize import Randomizer
 from dexspec.core.actions import PD_MODES, configure_actuators
+from dexspec.core.resources import available_cores
 from dexspec.core.task import StepResult
 
 
@@ -22,7 +23,7 @@ class SimVectorTask:
 
     reset_duration = 0.0
 
-    def __init__(self, spec, num_envs: int, num_threads: int = 2, info: ModelInfo | None = None):
+    def __init__(self, spec, num_envs: int, num_threads: int | None = None, info: ModelInfo | None = None):
         import mujoco
         import mujoco.batch
 
@@ -43,7 +44,10 @@ class SimVectorTask:
         self.mode = spec.action.mode
         configure_actuators(m, self.act_ids, self.mode, parts.ctrl_range, parts.kp, parts.kd, parts.max_torque)
         self.core = task_core(spec, self.info, num_envs)
-        self.batch = mujoco.batch.Batch(m, num_envs, num_threads)
+        # Threads: the caller's, else the spec's sim.threads, else every core this process may run on. Each env is
+        # stepped by one thread alone, so the count changes speed, never results.
+        self.num_threads = num_threads or spec.sim.threads or available_cores()
+        self.batch = mujoco.batch.Batch(m, num_envs, self.num_threads)
         self._qpos, self._qvel, self._ctrl = self.batch.bind("qpos"), self.batch.bind("qvel"), self.batch.bind("ctrl")
         self.randomizer = Randomizer(spec, m, self.batch, self.act_ids, self.mode in PD_MODES)
         roles = self.core.terms.require_sites(self.info.sites)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -134,6 +135,7 @@ class TrainTask:
 
     specs: dict[tuple[str, ...], Spec]
     quiet: bool = False
+    threads: int | None = None  # simulation threads of a job whose spec leaves sim.threads unset (a sweep's share)
 
     def __call__(self, cfg: Any) -> dict:
         from hydra.core.hydra_config import HydraConfig
@@ -146,7 +148,8 @@ class TrainTask:
         key = job_key([o for o in hydra_cfg.overrides.task if not o.lstrip("+~").startswith("hydra")])
         if key not in self.specs:
             raise RuntimeError(f"Hydra launched a job that was not validated: overrides {list(key)}")
-        return trainer.train(self.specs[key], run_dir, make_task, resume=False, quiet=self.quiet)
+        factory = make_task if self.threads is None else partial(make_task, threads=self.threads)
+        return trainer.train(self.specs[key], run_dir, factory, resume=False, quiet=self.quiet)
 
 
 def hydra_overrides(user: Sequence[str], spec_name: str) -> list[str]:
@@ -164,6 +167,27 @@ def hydra_overrides(user: Sequence[str], spec_name: str) -> list[str]:
         "hydra/hydra_logging": "none",
     }
     return [f"{k}={v}" for k, v in ours.items() if k not in keys] + list(user)
+
+
+#: Launcher configs that run jobs in parallel processes on this machine (joblib/loky).
+LOCAL_PARALLEL = ("joblib", "local_parallel")
+
+
+def sweep_resources(overrides: Sequence[str], specs: Sequence[Spec]) -> tuple[int | None, list[str]]:
+    """(simulation threads per job, Hydra overrides) so that a local parallel sweep never runs more simulation threads
+    than this process's cores: ``hydra.launcher.n_jobs`` and ``sim.threads`` left unset by the user are chosen by
+    ``dexspec.core.resources.sweep_plan``. Launchers that run elsewhere (SLURM, Ray) or one job at a time are left
+    alone."""
+    from dexspec.core.resources import available_cores, sweep_plan
+
+    values = {o.split("=", 1)[0].lstrip("+~"): o.split("=", 1)[1] for o in overrides if "=" in o}
+    if values.get("hydra/launcher") not in LOCAL_PARALLEL:
+        return None, []
+    user_jobs = int(values["hydra.launcher.n_jobs"]) if "hydra.launcher.n_jobs" in values else None
+    fixed = {s.sim.threads for s in specs}
+    spec_threads = fixed.pop() if len(fixed) == 1 else max((t for t in fixed if t), default=None)
+    n_jobs, threads = sweep_plan(len(specs), available_cores(), user_jobs, spec_threads)
+    return threads, ([] if user_jobs is not None else [f"hydra.launcher.n_jobs={n_jobs}"])
 
 
 def launch(spec_path: Path, overrides: Sequence[str], multirun: bool, quiet: bool = False) -> list[Path]:
@@ -185,8 +209,9 @@ def launch(spec_path: Path, overrides: Sequence[str], multirun: bool, quiet: boo
     search_path.append(provider="dexspec", path=PACKAGED_CONF, anchor=SearchPathQuery(provider="main"))
     GlobalHydra.instance().clear()
     hydra = Hydra.create_main_hydra2(task_name=spec_path.stem, config_search_path=search_path)
-    task = TrainTask(specs=specs, quiet=quiet)
-    args = hydra_overrides(overrides, spec_path.stem)
+    threads, resources = sweep_resources(overrides, list(specs.values())) if multirun else (None, [])
+    task = TrainTask(specs=specs, quiet=quiet, threads=threads)
+    args = resources + hydra_overrides(overrides, spec_path.stem)
     try:
         if multirun:
             results = hydra.multirun(config_name=spec_path.stem, task_function=task, overrides=args)

@@ -10,11 +10,12 @@ from dexspec.core.task import VectorTask
 from dexspec.schema.models import Spec
 
 
-def make_task(spec: Spec, num_envs: int) -> VectorTask:
+def make_task(spec: Spec, num_envs: int, threads: int | None = None) -> VectorTask:
     """The spec's task with ``num_envs`` episodes in lock-step.
 
     On hardware there is one robot: the task always has ``num_envs == 1`` whatever is asked, and callers batch by
-    running ``ceil(n / task.num_envs)`` rounds (as the runtime's sampler does).
+    running ``ceil(n / task.num_envs)`` rounds (as the runtime's sampler does). ``threads`` (simulation threads)
+    overrides the spec's ``sim.threads``; a sweep passes its share of the cores.
     """
     if spec.backend == "hardware":
         from dexspec.hardware import build_hardware_task
@@ -22,4 +23,4 @@ def make_task(spec: Spec, num_envs: int) -> VectorTask:
         return build_hardware_task(spec)
     from dexspec.compile.sim_task import SimVectorTask
 
-    return SimVectorTask(spec, num_envs=num_envs)
+    return SimVectorTask(spec, num_envs=num_envs, num_threads=spec.sim.threads or threads)

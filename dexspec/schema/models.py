@@ -355,6 +355,14 @@ class Hardware(StrictModel):
     safety: Safety = Field(default_factory=Safety)
 
 
+class Sim(StrictModel):
+    threads: int | None = Field(
+        None,
+        ge=1,
+        description="simulation threads; null: every core this process may use (a sweep divides them among its jobs)",
+    )
+
+
 class Logging(StrictModel):
     mcap: bool = True
     train_episodes_per_iter: int = Field(1, ge=0, description="training episodes sampled into episodes.mcap")
@@ -382,6 +390,7 @@ class Spec(StrictModel):
     randomization: Randomization = Field(default_factory=Randomization)
     hardware: Hardware | None = None
     logging: Logging = Field(default_factory=Logging)
+    sim: Sim = Field(default_factory=Sim, description="simulation resources (no effect on results)")
 
     @property
     def control_period(self) -> float:
