@@ -18,6 +18,11 @@ Examples:
   dexspec bench specs/valve_npg.yaml
   dexspec bench specs/valve_npg.yaml --envs 150 --steps 40 --json
   dexspec bench specs/foam_valve_npg.yaml action=velocity
+  dexspec bench specs/valve_npg.yaml --train --iterations 5 --json
+
+With --train it runs full TNPG/DAPG iterations of the spec (temporary run folder, never stopping early) and prints
+where the time goes (physics, policy inference, GAE, NPG update, baseline fit, evaluation, logging, checkpoint,
+start-up) and the end-to-end env steps/s against `mujoco.rollout` of the same model, batch and threads.
 """
 
 
@@ -45,19 +50,47 @@ def _mlp_factory(hidden: tuple[int, ...] = (64, 64)):
     return factory
 
 
+def _bench_train(spec, iterations: int, threads: int | None, repeats: int, as_json: bool) -> None:
+    from dexspec.launch.bench_train import run
+
+    result = run(spec, iterations, threads, repeats)
+    if as_json:
+        typer.echo(json.dumps(result, indent=2))
+        return
+    typer.echo(
+        f"{result['spec']}: {result['iterations']} training iterations of {result['envs']} x {result['horizon']}"
+        f" steps, {result['threads']} threads; start-up {result['startup_s']:.2f} s, loop {result['loop_s']:.2f} s"
+    )
+    for name, seconds in result["phases_s"].items():
+        typer.echo(f"  {name:18s} {seconds:8.3f} s  {100 * result['phases_share'][name]:5.1f} %")
+    typer.echo(f"  training, end to end      {result['train_env_steps_per_s']:10.0f} env steps/s")
+    typer.echo(f"  mujoco.rollout baseline   {result['rollout_steps_per_s']:10.0f} control steps/s")
+    typer.echo(f"  ratio {result['train_ratio']:.2f} (physics inside training: {result['physics_ratio']:.2f})")
+
+
 def bench(
     args: list[str] = typer.Argument(..., metavar="SPEC [KEY=VALUE...]", help="one spec file, then overrides"),
     envs: int = typer.Option(150, "--envs", min=1, help="parallel environments (the NPG batch: 150 trajectories)"),
     steps: int = typer.Option(40, "--steps", min=1, help="control steps per environment (one episode: 40)"),
-    threads: int = typer.Option(2, "--threads", min=1, help="simulation threads (and rollout baseline threads)"),
+    threads: int = typer.Option(
+        0, "--threads", min=0, help="simulation (and rollout baseline) threads; 0: sim.threads or every core"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
     no_policy: bool = typer.Option(False, "--no-policy", help="skip the torch MLP measurement"),
     repeats: int = typer.Option(3, "--repeats", min=1, help="interleaved repetitions; each path keeps its best"),
+    train: bool = typer.Option(False, "--train", help="profile full training iterations instead (see above)"),
+    iterations: int = typer.Option(3, "--iterations", min=1, help="training iterations for --train"),
 ) -> None:
     from dexspec.cli.common import load_spec_or_exit, split_spec_args
 
     spec = load_spec_or_exit(*split_spec_args(args, "bench"), need_sim=True)
+    if train:
+        _bench_train(spec, iterations, threads or None, repeats, as_json)
+        return
     from dexspec.compile.bench import run
+    from dexspec.core.resources import available_cores
+
+    threads = threads or spec.sim.threads or available_cores()
 
     result = run(spec, envs, steps, threads, None if no_policy else _mlp_factory(), repeats)
     if as_json:

@@ -28,3 +28,32 @@ def test_bench_of_a_missing_spec_is_a_usage_error():
     result = runner.invoke(app, ["bench", "no/such/spec.yaml"])
     assert result.exit_code == 2
     assert "Traceback" not in result.output
+
+
+def test_bench_train_json_splits_the_iteration_time_and_reports_the_ratio():
+    result = runner.invoke(
+        app,
+        [
+            "bench",
+            str(SPECS / "valve_npg.yaml"),
+            "algorithm.trajectories_per_iter=6",
+            "algorithm.horizon=5",
+            "evaluation.rollouts=2",
+            "--train",
+            "--iterations",
+            "2",
+            "--repeats",
+            "1",
+            "--threads",
+            "1",
+            "--json",
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output[result.output.index("{") : result.output.rindex("}") + 1])
+    assert data["iterations"] == 2 and data["env_steps"] == 2 * 6 * 5 and data["threads"] == 1
+    for phase in ("physics", "policy_inference", "advantage_gae", "npg_update", "baseline_fit", "evaluation"):
+        assert data["phases_s"][phase] > 0, phase
+    assert {"logging_mcap", "checkpoint", "metrics_summary", "other"} <= set(data["phases_s"])
+    assert sum(data["phases_s"].values()) <= data["loop_s"] * 1.001 and data["startup_s"] > 0
+    assert data["train_ratio"] == data["train_env_steps_per_s"] / data["rollout_steps_per_s"]
