@@ -17,6 +17,7 @@ from typing import Any
 from pydantic import BaseModel
 
 from dexspec.schema.errors import Problem, SpecError, suggest, unknown_field_message, unwrap_type
+from dexspec.schema.limits import InputLimitError
 from dexspec.schema.models import Spec
 from dexspec.schema.provenance import display_name, parse_file
 
@@ -64,6 +65,7 @@ def compose_with_defaults(path: Path, overrides: Sequence[str]) -> tuple[dict, l
         with warnings.catch_warnings(), _hydra_dir(path):
             warnings.simplefilter("ignore")  # Hydra's upgrade notes (missing _self_, ...) are not spec errors
             captured = _capture_defaults(GlobalHydra.instance().config_loader())
+            _bound_file_sources(GlobalHydra.instance().config_loader())
             cfg = compose(config_name=path.stem, overrides=list(overrides))
         try:
             data = OmegaConf.to_container(cfg, resolve=True)
@@ -73,14 +75,51 @@ def compose_with_defaults(path: Path, overrides: Sequence[str]) -> tuple[dict, l
             raise ValueAtKeyError(tuple(key_parts(key)), f"cannot resolve the interpolation: {msg}") from None
     except ValueAtKeyError:
         raise
-    except (HydraException, OmegaConfBaseException) as exc:
-        raise SpecError(_compose_problems(exc, path, parsed)) from None
+    except (HydraException, OmegaConfBaseException, InputLimitError) as exc:
+        raise SpecError(_limit_problems(exc) or _compose_problems(exc, path, parsed)) from None
+    except RecursionError:  # limits.py bounds nesting; the last line of defence (a deep override value)
+        raise SpecError([Problem("nested too deeply to compose", file=display_name(path), line=1, col=1)]) from None
     except Exception as exc:  # noqa: BLE001 - Hydra raises plain ValueErrors etc. for malformed defaults lists
-        raise SpecError(_compose_problems(exc, path, parsed)) from None
+        raise SpecError(_limit_problems(exc) or _compose_problems(exc, path, parsed)) from None
     if not isinstance(data, dict):
         raise SpecError([Problem("the spec must be a mapping of fields", file=display_name(path), line=1, col=1)])
     data.pop("hydra", None)
     return data, (captured[-1] if captured else None)
+
+
+def _bound_file_sources(loader: Any) -> None:
+    """Check every file Hydra loads from the spec's folder against ``limits.py`` before OmegaConf expands it:
+    the files the loader parsed itself are only the ones it could find statically, Hydra may load more (a group
+    file's own defaults). The wrapper lives on this loader's source instances, discarded with their GlobalHydra."""
+    from dexspec.schema.limits import file_limit_problem
+
+    repository = getattr(loader, "repository", None)
+    for source in repository.get_sources() if repository is not None else []:
+        if source.scheme() != "file" or not hasattr(source, "load_config"):
+            continue
+        original = source.load_config
+
+        def load_config(config_path: str, _original: Any = original, _root: str = source.path) -> Any:
+            name = config_path if config_path.endswith(".yaml") else f"{config_path}.yaml"
+            file = Path(_root) / name
+            problem = file_limit_problem(file, display_name(file))
+            if problem is not None:
+                raise InputLimitError(problem)
+            return _original(config_path)
+
+        source.load_config = load_config
+
+
+def _limit_problems(exc: BaseException) -> list[Problem]:
+    """The limits problem a config source raised, however Hydra wrapped it (``__cause__``/``__context__``)."""
+    seen: set[int] = set()
+    current: BaseException | None = exc
+    while current is not None and id(current) not in seen:
+        if isinstance(current, InputLimitError):
+            return [current.problem]
+        seen.add(id(current))
+        current = current.__cause__ or current.__context__
+    return []
 
 
 class ValueAtKeyError(Exception):
@@ -111,9 +150,15 @@ def parse_overrides(overrides: Sequence[str]) -> list[Any]:
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.errors import HydraException
 
+    from dexspec.schema.limits import override_limit_problem
+
     parser = OverridesParser.create()
     out, problems = [], []
     for text in overrides:
+        too_much = override_limit_problem(text)
+        if too_much is not None:
+            problems.append(too_much)
+            continue
         try:
             out.extend(parser.parse_overrides([text]))
         except HydraException as exc:

@@ -62,13 +62,20 @@ def _cached_parse(key: tuple[str, int, int, str], path: Path) -> tuple[yaml.Node
 
 
 def _parse_file(path: Path) -> tuple[yaml.Node | None, list[Problem]]:
+    from dexspec.schema.limits import file_limit_problem
+
     name = display_name(path)
+    too_much = file_limit_problem(path, name)  # before building any tree: see limits.py
+    if too_much is not None:
+        return None, [too_much]
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         return None, [Problem(f"cannot read the file: {exc}", file=name, line=1, col=1)]
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
+    except RecursionError:  # limits.py bounds the depth; this is the last line of defence
+        return None, [Problem("invalid YAML: nested too deeply", file=name, line=1, col=1)]
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         what = exc.problem or "invalid YAML"
@@ -81,7 +88,7 @@ def _parse_file(path: Path) -> tuple[yaml.Node | None, list[Problem]]:
         return None, [Problem(f"invalid YAML: {exc}", file=name, line=1, col=1)]
     problems: list[Problem] = []
     if node is not None:
-        _duplicates(node, (), name, problems)
+        _duplicates(node, (), name, problems, set())
         if not isinstance(node, yaml.MappingNode):
             problems.append(
                 Problem(
@@ -94,9 +101,14 @@ def _parse_file(path: Path) -> tuple[yaml.Node | None, list[Problem]]:
     return node, problems
 
 
-def _duplicates(node: yaml.Node, at: Path_, name: str, problems: list[Problem]) -> None:
+def _duplicates(node: yaml.Node, at: Path_, name: str, problems: list[Problem], seen_nodes: set[int]) -> None:
+    """Duplicate keys below ``node``. A node reached again through an alias was checked where its anchor is:
+    ``seen_nodes`` keeps the walk linear in the file, not in the alias-expanded tree."""
     from dexspec.schema.errors import dotted
 
+    if id(node) in seen_nodes:
+        return
+    seen_nodes.add(id(node))
     if isinstance(node, yaml.MappingNode):
         seen: dict[str, int] = {}
         for key, value in node.value:
@@ -112,10 +124,10 @@ def _duplicates(node: yaml.Node, at: Path_, name: str, problems: list[Problem]) 
                     )
                 )
             seen.setdefault(k, key.start_mark.line + 1)
-            _duplicates(value, at + (k,), name, problems)
+            _duplicates(value, at + (k,), name, problems, seen_nodes)
     elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
-            _duplicates(item, at + (i,), name, problems)
+            _duplicates(item, at + (i,), name, problems, seen_nodes)
 
 
 def _kind(node: yaml.Node) -> str:
