@@ -184,6 +184,8 @@ def describe(err: dict[str, Any], root: type[BaseModel]) -> str:
         if not isinstance(value, str):
             return f"expected one of: {', '.join(allowed)}; got {show(value)}"
         return f"unknown value {show(value)}{suggest(value, allowed)} (expected one of: {', '.join(allowed)})"
+    if kind == "int_parsing_size":
+        return f"is far too large, got {show(value)}{_about(root, loc)}"
     if kind in _EXPECTED:
         return f"expected {_EXPECTED[kind]}, got {show(value)}"
     for key, sym in _BOUNDS.items():

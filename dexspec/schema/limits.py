@@ -143,9 +143,7 @@ def override_limit_problem(text: str) -> Problem | None:
     nesting level, so ``+x=[[[[...]]]]`` a few thousand deep would end in a RecursionError traceback."""
     shown = text if len(text) <= 60 else text[:57] + "..."
     if len(text) > MAX_OVERRIDE_CHARS:
-        return Problem(
-            f"the override is {len(text)} characters; expected at most {MAX_OVERRIDE_CHARS}", override=text[:60]
-        )
+        return Problem(f"the override is {len(text)} characters; expected at most {MAX_OVERRIDE_CHARS}", override=shown)
     depth = deepest = 0
     for char in text:
         if char in "[{(":
@@ -154,7 +152,5 @@ def override_limit_problem(text: str) -> Problem | None:
         elif char in "]})":
             depth -= 1
     if deepest > MAX_DEPTH:
-        return Problem(
-            f"nesting is deeper than {MAX_DEPTH} levels; expected a value such as [1, 2]", override=text[:60]
-        )
+        return Problem(f"nesting is deeper than {MAX_DEPTH} levels; expected a value such as [1, 2]", override=shown)
     return None

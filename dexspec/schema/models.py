@@ -7,6 +7,7 @@ that needs an observation the spec does not produce, DAPG without demos, ...) li
 
 from __future__ import annotations
 
+import re
 from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import (
@@ -25,11 +26,14 @@ from dexspec.schema.catalog import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGN
 from dexspec.schema.units import _ANGLE_SCHEMA, Angle, Duration, Frequency
 
 PositiveFloat = Annotated[float, Field(gt=0)]
+MAX_SEED = 2**32 - 1  # what every generator accepts (numpy's legacy seeding, torch.manual_seed, derived seeds)
+_NAME = re.compile(r"[A-Za-z0-9_.+-]{1,100}")
 UnitInterval = Annotated[float, Field(ge=0, le=1)]
 
 
 class StrictModel(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_default=True)
+    # allow_inf_nan=False: a NaN weight, step size or friction range trains a NaN policy that exits 0.
+    model_config = ConfigDict(extra="forbid", validate_default=True, allow_inf_nan=False)
 
 
 class Range(StrictModel):
@@ -294,7 +298,7 @@ class Logging(StrictModel):
 
 class Spec(StrictModel):
     name: str = Field(min_length=1, description="experiment name, used for run folders and logs")
-    seed: int = Field(0, ge=0, description="same spec + seed -> same result")
+    seed: int = Field(0, ge=0, le=MAX_SEED, description="same spec + seed -> same result")
     backend: Literal["sim", "hardware"] = Field("sim", description="sim (MuJoCo) or hardware (Dynamixel)")
     description: str = ""
     robot: Robot = Field(default_factory=Robot)
@@ -313,6 +317,21 @@ class Spec(StrictModel):
     @property
     def control_period(self) -> float:
         return 1.0 / self.robot.control_rate
+
+    @field_validator("name")
+    @classmethod
+    def _safe_name(cls, name: str) -> str:
+        # The name becomes Hydra's job name (an override: ',' would start a sweep), the MuJoCo model name (XML: a
+        # NUL is an error) and log prefixes.
+        if name and not _NAME.fullmatch(name):
+            bad = sorted({c for c in name if not _NAME.fullmatch(c)})
+            shown = ", ".join(repr(c) for c in bad[:5])
+            raise ValueError(
+                f"may hold only letters, digits and _ - . + (at most 100), got {len(name)} characters with {shown}"
+                if bad
+                else f"may be at most 100 characters, got {len(name)}"
+            )
+        return name
 
 
 def _check_name(name: str, known: dict[str, object], what: str) -> str:

@@ -31,7 +31,7 @@ class Issue:
 def check(spec: Spec, spec_dir: Path, *, require_demos: bool = True) -> list[Issue]:
     """Every semantic problem of ``spec``; demo paths are relative to ``spec_dir``."""
     issues: list[Issue] = []
-    for rule in (_observations, _terms, _success, _algorithm, _joint_limits, _hardware):
+    for rule in (_observations, _terms, _success, _algorithm, _memory, _joint_limits, _hardware):
         issues.extend(rule(spec))
     issues.extend(_demos(spec, spec_dir, require_demos))
     return issues
@@ -133,6 +133,34 @@ def _algorithm(spec: Spec) -> Iterator[Issue]:
         )
     if spec.evaluation.rollouts < 1:  # also a Field constraint; kept for specs built in code with model_construct
         yield Issue(("evaluation", "rollouts"), "must be >= 1: success is measured on evaluation rollouts")
+
+
+def _memory(spec: Spec) -> Iterator[Issue]:
+    """Refuse a run that cannot fit in this machine's memory (see resources.py for what the estimate counts)."""
+    from dexspec.schema.resources import available_memory, estimate_memory, format_bytes
+
+    need = estimate_memory(spec)
+    have = available_memory()
+    if need.total <= have:
+        return
+    alg = spec.algorithm
+    # Point at the knob furthest from the shipped specs' size (150 x 40 steps, two 64-unit layers per net).
+    batch_factor = alg.trajectories_per_iter * alg.horizon / 6000
+    width_factor = max(sum(alg.policy.hidden_sizes), sum(alg.value.hidden_sizes)) / 128
+    if width_factor > batch_factor:
+        policy_wider = sum(alg.policy.hidden_sizes) >= sum(alg.value.hidden_sizes)
+        loc: Loc = ("algorithm", "policy" if policy_wider else "value", "hidden_sizes")
+        advice = f"use smaller {'.'.join(str(p) for p in loc)}"
+    else:
+        loc = ("algorithm", "trajectories_per_iter" if alg.trajectories_per_iter >= alg.horizon else "horizon")
+        advice = "lower algorithm.trajectories_per_iter or algorithm.horizon"
+    yield Issue(
+        loc,
+        f"a run needs about {format_bytes(need.total)} of memory (rollouts {format_bytes(need.rollouts)}: "
+        f"{alg.trajectories_per_iter} trajectories x {alg.horizon} steps; networks {format_bytes(need.networks)}: "
+        f"{need.parameters} weights and their activations; simulator {format_bytes(need.simulator)}) but this "
+        f"machine has {format_bytes(have)} available; {advice}",
+    )
 
 
 def _joint_limits(spec: Spec) -> Iterator[Issue]:

@@ -26,14 +26,17 @@ def _parse(value: Any, units: dict[str, float], kind: str, examples: str) -> flo
         raise ValueError(f"expected {kind} ({examples}), got a boolean")
     if isinstance(value, (int, float)):
         if not math.isfinite(value):
-            raise ValueError(f"expected a finite {kind}, got {value}")
+            raise ValueError(f"expected {kind} with a finite value, got {value}")
         return float(value)
     if isinstance(value, str):
         match = _QUANTITY.match(value)
         if match:
             number, unit = match.group(1), match.group(2).lower()
             if unit in units:
-                return float(number) * units[unit]
+                result = float(number) * units[unit]
+                if not math.isfinite(result):  # 1e999deg: the text is a number, its value is not
+                    raise ValueError(f"expected {kind} with a finite value, got {value!r}")
+                return result
             known = ", ".join(u for u in units if u)
             raise ValueError(f"unknown unit '{match.group(2)}' for {kind}; expected one of: {known} ({examples})")
     raise ValueError(f"expected {kind} ({examples}), got {value!r}")
