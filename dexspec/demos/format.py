@@ -14,6 +14,7 @@ import numpy as np
 
 from dexspec.core.mcap_io import META_SCHEMA, STEP_SCHEMA, SUMMARY_SCHEMA, JsonMcapWriter, read_messages
 from dexspec.schema import Spec
+from dexspec.schema.demo_meta import ACTION_TOLERANCE
 
 
 @dataclass
@@ -26,7 +27,7 @@ class DemoEpisode:
 
 
 class DemoFileError(Exception):
-    pass
+    """A demo file that cannot be used; the message names the file and what was expected, never its bytes."""
 
 
 def write_demos(path: Path, spec: Spec, episodes: list[DemoEpisode], source: str) -> None:
@@ -86,7 +87,8 @@ def write_demos(path: Path, spec: Spec, episodes: list[DemoEpisode], source: str
     writer.close()
 
 
-def read_demos(path: Path) -> tuple[dict[str, Any], list[DemoEpisode]]:
+def read_demos(path: Path, *, check: bool = True) -> tuple[dict[str, Any], list[DemoEpisode]]:
+    """The header and episodes of a demo file; with ``check`` (what training needs) also `check_demos`."""
     if not Path(path).exists():
         raise DemoFileError(f"{path}: demo file does not exist")
     meta: dict[str, Any] | None = None
@@ -101,18 +103,31 @@ def read_demos(path: Path) -> tuple[dict[str, Any], list[DemoEpisode]]:
             elif topic == "/demo/summary":
                 summaries[message["episode"]] = message
     except Exception as error:  # noqa: BLE001
-        raise DemoFileError(f"{path}: not a readable MCAP demo file ({error})") from None
+        # Not the error text: mcap's InvalidMagic quotes the file's first bytes (a password file, a key).
+        from dexspec.schema.demo_meta import EXPECTED_FILE, unreadable_reason
+
+        raise DemoFileError(
+            f"{path}: not a readable MCAP demo file ({unreadable_reason(error)}); {EXPECTED_FILE}"
+        ) from None
     if meta is None:
         raise DemoFileError(f"{path}: no /demo/meta message; not a dexspec demo file")
     episodes = []
-    for e in sorted(steps):
+    for e in sorted(steps, key=str):
         rows = sorted(steps[e], key=lambda m: m["t"])
         summary = summaries.get(e, {})
+        try:
+            observations = np.array([r["observation"] for r in rows], dtype=np.float64)
+            actions = np.array([r["action"] for r in rows], dtype=np.float64)
+            rewards = np.array([r.get("reward", 0.0) for r in rows], dtype=np.float64)
+        except (KeyError, TypeError, ValueError):
+            raise DemoFileError(
+                f"{path}: episode {e} has steps without equal-length numeric observation and action lists"
+            ) from None
         episodes.append(
             DemoEpisode(
-                observations=np.array([r["observation"] for r in rows], dtype=np.float64),
-                actions=np.array([r["action"] for r in rows], dtype=np.float64),
-                rewards=np.array([r.get("reward", 0.0) for r in rows], dtype=np.float64),
+                observations=observations,
+                actions=actions,
+                rewards=rewards,
                 success=bool(summary.get("success", True)),
                 info={
                     k: v
@@ -121,4 +136,50 @@ def read_demos(path: Path) -> tuple[dict[str, Any], list[DemoEpisode]]:
                 },
             )
         )
+    if check:
+        check_demos(path, meta, episodes)
     return meta, episodes
+
+
+def check_demos(
+    path: Path | str,
+    meta: dict[str, Any],
+    episodes: list[DemoEpisode],
+    observation_size: int | None = None,
+    action_size: int | None = None,
+) -> None:
+    """Raise `DemoFileError` for demos training must not start from: none at all, wrong vector sizes (the
+    header's, or the task's when given), NaN/Inf anywhere, actions outside [-1, 1], no successful episode.
+
+    The same rules `dexspec validate` applies (``schema.demo_meta.scan_demo_contents``), on the loaded arrays.
+    """
+    obs_dim = int(observation_size if observation_size is not None else meta.get("observation_size", -1))
+    act_dim = int(action_size if action_size is not None else meta.get("action_size", -1))
+    if not episodes:
+        raise DemoFileError(f"{path}: holds a header but no demo steps; expected the demos (`dexspec demos generate`)")
+    for e, ep in enumerate(episodes):
+        if ep.observations.ndim != 2 or ep.observations.shape[1] != obs_dim:
+            raise DemoFileError(
+                f"{path}: episode {e} has observations of shape {ep.observations.shape}, expected (steps, {obs_dim})"
+            )
+        if ep.actions.ndim != 2 or ep.actions.shape[1] != act_dim:
+            raise DemoFileError(
+                f"{path}: episode {e} has actions of shape {ep.actions.shape}, expected (steps, {act_dim})"
+            )
+        for what, values in (("observations", ep.observations), ("actions", ep.actions)):
+            bad = ~np.isfinite(values).all(axis=1)
+            if bad.any():
+                raise DemoFileError(
+                    f"{path}: episode {e} has non-finite {what} (NaN or Inf) at {int(bad.sum())} step(s), first "
+                    f"step {int(np.argmax(bad))}; expected finite values"
+                )
+        outside = (np.abs(ep.actions) > 1 + ACTION_TOLERANCE).any(axis=1)
+        if outside.any():
+            raise DemoFileError(
+                f"{path}: episode {e} has actions outside [-1, 1] at {int(outside.sum())} step(s), first step "
+                f"{int(np.argmax(outside))}; expected normalized actions"
+            )
+    if not any(ep.success for ep in episodes):
+        raise DemoFileError(
+            f"{path}: none of the {len(episodes)} demos succeeded; expected demonstrations that reach the goal"
+        )

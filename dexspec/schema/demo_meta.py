@@ -1,17 +1,24 @@
-"""Read the header of a demo file without loading the demos (and without torch).
+"""Read a demo file's header, and check its contents, without loading the demos into arrays (no numpy, no torch).
 
 The runtime writes demonstrations as MCAP with one JSON message on the ``/demo/meta`` topic:
-``{"observation_size": int, "action_size": int, "spec_name": str, ...}``. `dexspec validate` reads only that
-message to check a DAPG spec's demos against its observation and action spaces before any training starts.
+``{"observation_size": int, "action_size": int, "spec_name": str, "object": str, ...}``, then one ``/demo/step``
+message per step and a ``/demo/summary`` per episode. `dexspec validate` reads the header to check a DAPG spec's demos
+against its task and spaces, and streams the steps (`scan_demo_contents`) so that a file a run would choke on
+(header only, NaN/Inf values, actions outside [-1, 1], no successful episode) is refused before any training starts.
+Messages name the file and what was expected; they never quote the file's bytes (it may be any file on the disk).
 """
 
 from __future__ import annotations
 
 import json
+import math
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 META_TOPIC = "/demo/meta"
+STEP_TOPIC = "/demo/step"
+SUMMARY_TOPIC = "/demo/summary"
 
 
 class DemoMetaError(ValueError):
@@ -34,13 +41,123 @@ def read_demo_meta(path: str | Path) -> dict[str, Any]:
     except DemoMetaError:
         raise
     except (McapError, OSError, ValueError, EOFError, KeyError) as exc:  # json errors are ValueErrors
-        raise DemoMetaError(f"not a readable MCAP demo file ({type(exc).__name__}: {exc})") from None
+        # Not the exception text: mcap's InvalidMagic quotes the file's first bytes (a password file, a key).
+        raise DemoMetaError(f"not a readable MCAP demo file ({unreadable_reason(exc)}); {EXPECTED_FILE}") from None
     if not isinstance(meta, dict):
         raise DemoMetaError(f"the '{META_TOPIC}' message is not a JSON object")
     for key in ("observation_size", "action_size"):
         if not isinstance(meta.get(key), int) or isinstance(meta.get(key), bool):
             raise DemoMetaError(f"the '{META_TOPIC}' message lacks an integer '{key}'")
     return meta
+
+
+EXPECTED_FILE = "expected an MCAP file written by `dexspec demos generate` or `dexspec demos record`"
+ACTION_TOLERANCE = 1e-6  # normalized actions lie in [-1, 1]; float rounding aside
+
+
+def unreadable_reason(exc: BaseException) -> str:
+    from mcap.exceptions import InvalidMagic
+
+    if isinstance(exc, InvalidMagic):
+        return "it does not start with the MCAP magic bytes"
+    if isinstance(exc, (OSError, EOFError)):
+        return "it cannot be read to its end" if isinstance(exc, EOFError) else "it cannot be opened"
+    return f"malformed {type(exc).__name__}"
+
+
+@dataclass
+class DemoContents:
+    """What `scan_demo_contents` found: counts, and one line per kind of defect (with its first occurrence)."""
+
+    episodes: int = 0
+    steps: int = 0
+    summaries: int = 0
+    successes: int = 0
+    defects: list[str] = field(default_factory=list)
+
+
+class _Defect:
+    """Counts one kind of defect and remembers where it first happened."""
+
+    def __init__(self, what: str):
+        self.what, self.count, self.first = what, 0, ""
+
+    def hit(self, where: str) -> None:
+        self.count += 1
+        self.first = self.first or where
+
+    def line(self, steps: int) -> str | None:
+        return f"{self.count} of {steps} steps have {self.what} (first: {self.first})" if self.count else None
+
+
+def scan_demo_contents(path: str | Path, observation_size: int, action_size: int) -> DemoContents:
+    """Stream every step of a demo file and check it: vector sizes, finite values, actions in [-1, 1].
+
+    Pure Python on the JSON messages (a 20-demo file takes milliseconds), so `validate` can afford it.
+    `DemoMetaError` if the file cannot be read at all.
+    """
+    from mcap.exceptions import EndOfFile, McapError
+    from mcap.records import Channel, Message
+    from mcap.stream_reader import StreamReader
+
+    out = DemoContents()
+    episodes: set[object] = set()
+    bad_obs_size = _Defect(f"an observation that is not {observation_size} numbers")
+    bad_act_size = _Defect(f"an action that is not {action_size} numbers")
+    nonfinite_obs = _Defect("non-finite observations (NaN or Inf)")
+    nonfinite_act = _Defect("non-finite actions (NaN or Inf)")
+    out_of_range = _Defect("actions outside the normalized range [-1, 1]")
+    channels: dict[int, str] = {}
+    try:
+        with open(path, "rb") as stream:
+            for record in StreamReader(stream).records:
+                if isinstance(record, Channel):
+                    channels[record.id] = record.topic
+                if not isinstance(record, Message):
+                    continue
+                topic = channels.get(record.channel_id)
+                if topic not in (STEP_TOPIC, SUMMARY_TOPIC):
+                    continue
+                message = json.loads(record.data)
+                if not isinstance(message, dict):
+                    continue
+                if topic == SUMMARY_TOPIC:
+                    out.summaries += 1
+                    out.successes += message.get("success") is True
+                    continue
+                out.steps += 1
+                episodes.add(message.get("episode"))
+                where = f"episode {message.get('episode')}, step {message.get('t')}"
+                obs, act = message.get("observation"), message.get("action")
+                if not _numbers(obs, observation_size):
+                    bad_obs_size.hit(where)
+                elif not all(math.isfinite(v) for v in obs):
+                    nonfinite_obs.hit(where)
+                if not _numbers(act, action_size):
+                    bad_act_size.hit(where)
+                elif not all(math.isfinite(v) for v in act):
+                    nonfinite_act.hit(where)
+                elif any(abs(v) > 1 + ACTION_TOLERANCE for v in act):
+                    out_of_range.hit(where)
+    except EndOfFile:  # a torn tail after a kill: the runtime reads everything before it, so does this
+        pass
+    except (McapError, OSError, ValueError, EOFError, KeyError) as exc:
+        raise DemoMetaError(f"not a readable MCAP demo file ({unreadable_reason(exc)}); {EXPECTED_FILE}") from None
+    out.episodes = len(episodes)
+    for defect in (bad_obs_size, bad_act_size, nonfinite_obs, nonfinite_act, out_of_range):
+        line = defect.line(out.steps)
+        if line:
+            out.defects.append(line)
+    return out
+
+
+def _numbers(values: object, size: int) -> bool:
+    """A list of ``size`` JSON numbers (Python's json reads NaN and Infinity as floats: checked separately)."""
+    return (
+        isinstance(values, list)
+        and len(values) == size
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+    )
 
 
 def write_demo_meta_only(path: str | Path, meta: dict[str, Any]) -> None:

@@ -250,13 +250,15 @@ def _demos(spec: Spec, spec_dir: Path, require: bool) -> Iterator[Issue]:
             severity="error" if require else "warning",
         )
         return
-    from dexspec.schema.demo_meta import DemoMetaError, read_demo_meta
+    from dexspec.schema.demo_meta import DemoMetaError, read_demo_meta, scan_demo_contents
 
+    shown = display_name(file)
     try:
         meta = read_demo_meta(file)
     except DemoMetaError as exc:
-        yield Issue(loc, f"{file}: {exc}")
+        yield Issue(loc, f"{shown}: {exc}")
         return
+    yield from _demo_header(spec, meta, loc, shown)
     want_obs, want_act = observation_size(spec), action_size(spec)
     if meta["observation_size"] != want_obs:
         yield Issue(
@@ -270,4 +272,48 @@ def _demos(spec: Spec, spec_dir: Path, require: bool) -> Iterator[Issue]:
             loc,
             f"the demos have actions of size {meta['action_size']} but {spec.robot.type} takes "
             f"{want_act}; record the demos with this robot",
+        )
+    if meta["observation_size"] != want_obs or meta["action_size"] != want_act:
+        return  # every step would be reported again below
+    try:
+        contents = scan_demo_contents(file, want_obs, want_act)
+    except DemoMetaError as exc:
+        yield Issue(loc, f"{shown}: {exc}")
+        return
+    if contents.steps == 0:
+        yield Issue(loc, f"{shown} holds a header but no demo steps; expected the demos (`dexspec demos generate`)")
+        return
+    for defect in contents.defects:
+        yield Issue(loc, f"{shown}: {defect}; expected finite observations and actions in [-1, 1]")
+    if contents.summaries and contents.successes == 0:
+        yield Issue(
+            loc,
+            f"none of the {contents.summaries} demos in {shown} succeeded; DAPG would imitate failures, "
+            "expected demonstrations that reach the goal",
+        )
+    elif contents.successes < contents.summaries:
+        yield Issue(
+            loc,
+            f"{contents.summaries - contents.successes} of the {contents.summaries} demos in {shown} did not "
+            "succeed; DAPG imitates them too",
+            severity="warning",
+        )
+
+
+def _demo_header(spec: Spec, meta: dict, loc: Loc, shown: str) -> Iterator[Issue]:
+    """The task the demos were recorded for, where the header says it (files of older versions may not)."""
+    for key, want in (("robot", spec.robot.type), ("object", spec.object.type)):
+        got = meta.get(key)
+        if got is not None and got != want:
+            yield Issue(
+                loc,
+                f"the demos in {shown} were recorded with {key} '{got}' but this spec's {key}.type is '{want}'; "
+                f"expected demos of this task",
+            )
+    terms = meta.get("observation_terms")
+    if isinstance(terms, list) and terms != list(spec.observation.names):
+        yield Issue(
+            loc,
+            f"the demos in {shown} observe {_names(terms)} but this spec observes "
+            f"{_names(spec.observation.names)}; expected the same terms in the same order",
         )
