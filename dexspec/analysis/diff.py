@@ -75,7 +75,7 @@ def resolve(arg: str, where: tuple[str, ...] = ()) -> Side:
             raise folder_error(arg, f"no runs below it with overrides {' '.join(where)}")
         return Side(label=f"{arg} [{' '.join(where)}]", specs=[r.spec for r in runs], runs=runs)
     if not path.exists() and "@" in arg:
-        file_part, rev = arg.rsplit("@", 1)
+        file_part, rev = split_spec_rev(arg)
         return Side(label=arg, specs=[spec_at_revision(Path(file_part), rev)])
     if path.is_file():
         (spec,) = validate_jobs(path, [[]], require_demos=False)
@@ -84,6 +84,42 @@ def resolve(arg: str, where: tuple[str, ...] = ()) -> Side:
         runs = find_runs(path)
         return Side(label=arg, specs=[r.spec for r in runs], runs=runs)
     raise folder_error(arg, "no such spec file, run folder or sweep folder (or SPEC@GITREV)")
+
+
+def split_spec_rev(arg: str) -> tuple[str, str]:
+    """``SPEC@REV`` -> (SPEC, REV), split at the '@' that ends the spec's file name, not the last one: git
+    revisions contain '@' themselves (``HEAD@{1}``, ``main@{yesterday}``, ``@{u}``). The first split whose left
+    part is an existing file wins, else the first whose left part ends in .yaml, else the first '@'."""
+    splits = [i for i, c in enumerate(arg) if c == "@" and 0 < i < len(arg) - 1]
+    for i in splits:
+        if Path(arg[:i]).is_file():
+            return arg[:i], arg[i + 1 :]
+    for i in splits:
+        if arg[:i].endswith((".yaml", ".yml")):
+            return arg[:i], arg[i + 1 :]
+    i = splits[0] if splits else arg.index("@")
+    return arg[:i], arg[i + 1 :]
+
+
+def _commit_of(cwd: Path, spec: str, rev: str) -> str:
+    """The commit id ``rev`` names. Checked first so that nothing the user typed after '@' reaches git as an
+    option (``@-z``, ``@--output=FILE``): every later git command gets this hexadecimal id instead."""
+    if not rev or rev.startswith("-") or any(c.isspace() or c == "\0" for c in rev):
+        raise folder_error(
+            f"{spec}@{rev}", f"'{rev}' is not a git revision; expected e.g. HEAD, HEAD~1, a tag or a commit id"
+        )
+    result = subprocess.run(
+        ["git", "rev-parse", "--verify", "--quiet", "--end-of-options", f"{rev}^{{commit}}"],
+        cwd=cwd,
+        capture_output=True,
+    )
+    commit = result.stdout.decode(errors="replace").strip()
+    if result.returncode != 0 or not commit:
+        raise folder_error(
+            f"{spec}@{rev}",
+            f"no commit '{rev}' in this git repository; expected e.g. HEAD, HEAD~1, a tag or a commit id",
+        )
+    return commit
 
 
 def _git(cwd: Path, *args: str) -> bytes:
@@ -102,8 +138,9 @@ def spec_at_revision(path: Path, rev: str) -> dict:
     if not path.parent.is_dir():
         raise folder_error(path.parent, f"no such folder (for {path.name}@{rev})")
     top = Path(_git(path.parent, "rev-parse", "--show-toplevel").decode().strip())
+    commit = _commit_of(top, path.name, rev)
     rel_dir = path.parent.relative_to(top).as_posix()
-    listing = _git(top, "ls-tree", "-r", "--name-only", rev, "--", rel_dir if rel_dir != "." else ".")
+    listing = _git(top, "ls-tree", "-r", "--name-only", commit, "--", rel_dir if rel_dir != "." else ".")
     files = [line for line in listing.decode().splitlines() if line]
     rel_spec = (path.parent.relative_to(top) / path.name).as_posix()
     if rel_spec not in files:
@@ -112,7 +149,7 @@ def spec_at_revision(path: Path, rev: str) -> dict:
         for name in files:
             target = Path(tmp) / name
             target.parent.mkdir(parents=True, exist_ok=True)
-            target.write_bytes(_git(top, "show", f"{rev}:{name}"))
+            target.write_bytes(_git(top, "show", f"{commit}:{name}"))
         try:
             (spec,) = validate_jobs(Path(tmp) / rel_spec, [[]], require_demos=False)
         except SpecError as exc:  # point at the committed files, not the temp copy
