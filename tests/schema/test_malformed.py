@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import pytest
+from conftest import SPECS
 
 from dexspec.schema.catalog import max_bus_rate_hz
 from dexspec.schema.demo_meta import write_demo_meta_only
@@ -396,7 +398,7 @@ def test_defaults_entry_with_unknown_spec(spec_dir) -> None:
 def test_demo_dimensions_must_match(spec_dir) -> None:
     (spec_dir.root / "demos").mkdir()
     # valve_npg observes joint_angles (9) + object_angle (1) + goal_distance (1) + last_action (9) = 20; acts on 9.
-    write_demo_meta_only(spec_dir.root / "demos/ok.mcap", {"observation_size": 20, "action_size": 9})
+    shutil.copy(SPECS / "demos/valve_20.mcap", spec_dir.root / "demos/ok.mcap")  # demos of valve_npg's task
     write_demo_meta_only(spec_dir.root / "demos/obs.mcap", {"observation_size": 11, "action_size": 9})
     write_demo_meta_only(spec_dir.root / "demos/act.mcap", {"observation_size": 20, "action_size": 16})
     (spec_dir.root / "demos/junk.mcap").write_bytes(b"not an mcap file at all")
