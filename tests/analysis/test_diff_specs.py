@@ -115,3 +115,33 @@ def test_markdown_and_json_formats(valve_dump: dict) -> None:
     import json
 
     assert json.loads(render(result, "json"))["spec_changes"] == result["spec_changes"]
+
+
+def _two_commits(spec_dir: Path) -> Path:
+    """specs/ committed twice (step_size 0.1, then 0.2); the working tree has 0.3."""
+    repo = spec_dir.parent
+    user = ("-c", "user.email=t@t", "-c", "user.name=t")
+    _git(repo, "init", "-q")
+    _git(repo, *user, "add", "specs")
+    _git(repo, *user, "commit", "-q", "-m", "base")
+    spec = spec_dir / "valve_npg.yaml"
+    spec.write_text(spec.read_text().replace("step_size: 0.1", "step_size: 0.2"))
+    _git(repo, *user, "commit", "-q", "-am", "second")
+    spec.write_text(spec.read_text().replace("step_size: 0.2", "step_size: 0.3"))
+    return spec
+
+
+def test_revision_with_an_at_sign_is_split_after_the_spec(spec_dir: Path) -> None:
+    spec = _two_commits(spec_dir)
+    changes = diff(f"{spec}@HEAD@{{1}}", str(spec))["spec_changes"]  # the reflog: the commit before HEAD
+    assert {c["path"]: (c["old"], c["new"]) for c in changes} == {"algorithm.step_size": (0.1, 0.3)}
+
+
+@pytest.mark.parametrize("rev", ["-z", "--full-tree", "--output=x"])
+def test_a_revision_is_never_passed_to_git_as_an_option(spec_dir: Path, rev: str) -> None:
+    spec = _two_commits(spec_dir)
+    with pytest.raises(SpecError) as exc:
+        diff(f"{spec}@{rev}", str(spec))
+    (error,) = exc.value.errors
+    assert f"'{rev}' is not a git revision; expected e.g. HEAD" in error
+    assert not (spec_dir.parent / "x").exists()
