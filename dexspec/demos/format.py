@@ -87,8 +87,9 @@ def write_demos(path: Path, spec: Spec, episodes: list[DemoEpisode], source: str
     writer.close()
 
 
-def read_demos(path: Path, *, check: bool = True) -> tuple[dict[str, Any], list[DemoEpisode]]:
-    """The header and episodes of a demo file; with ``check`` (what training needs) also `check_demos`."""
+def read_demos(path: Path, *, check: bool = False) -> tuple[dict[str, Any], list[DemoEpisode]]:
+    """The header and episodes of a demo file, as written. ``check=True`` (what training needs) also applies
+    `check_demos`; the default reads any well-formed file back (inspection, round trips of short recordings)."""
     if not Path(path).exists():
         raise DemoFileError(f"{path}: demo file does not exist")
     meta: dict[str, Any] | None = None

@@ -1,7 +1,8 @@
 """Demo files are checked against the spec before training: task, sizes, finite values, action range, success.
 
-`dexspec validate` does it on the JSON messages (no numpy, ``schema.demo_meta``); `read_demos`, which the trainer
-calls, applies the same rules to the arrays. A problem names the file and what was expected, never its bytes.
+`dexspec validate` does it on the JSON messages (no numpy, ``schema.demo_meta``); ``read_demos(check=True)``
+(``check_demos``, for the trainer) applies the same rules to the arrays. A problem names the file and what was
+expected, never its bytes.
 """
 
 from __future__ import annotations
@@ -56,7 +57,7 @@ def write(folder: Path, name: str, eps: list[DemoEpisode]) -> Path:
 def test_good_demos_pass(folder: Path) -> None:
     write(folder, "good.mcap", episodes())
     assert problems(folder, "good.mcap") == []
-    meta, eps = read_demos(folder / "demos/good.mcap")
+    meta, eps = read_demos(folder / "demos/good.mcap", check=True)
     assert len(eps) == 20 and meta["object"] == "valve"
 
 
@@ -80,7 +81,7 @@ def test_a_header_only_file_is_rejected(folder: Path) -> None:
         "demos/empty.mcap holds a header but no demo steps; expected the demos (`dexspec demos generate`)"
     ]
     with pytest.raises(DemoFileError, match="no demo steps"):
-        read_demos(folder / "demos/empty.mcap")
+        read_demos(folder / "demos/empty.mcap", check=True)
 
 
 def _nan_actions(eps: list[DemoEpisode]) -> None:
@@ -117,7 +118,7 @@ def test_non_finite_or_out_of_range_values_are_rejected(folder: Path, spoil, fra
     (message,) = problems(folder, "bad.mcap")
     assert fragment in message
     with pytest.raises(DemoFileError, match=read_fragment):
-        read_demos(folder / "demos/bad.mcap")
+        read_demos(folder / "demos/bad.mcap", check=True)
 
 
 def test_demos_that_never_succeed_are_rejected(folder: Path) -> None:
@@ -125,7 +126,7 @@ def test_demos_that_never_succeed_are_rejected(folder: Path) -> None:
     (message,) = problems(folder, "fail.mcap")
     assert message.startswith("none of the 20 demos in demos/fail.mcap succeeded")
     with pytest.raises(DemoFileError, match="none of the 20 demos succeeded"):
-        read_demos(folder / "demos/fail.mcap")
+        read_demos(folder / "demos/fail.mcap", check=True)
 
 
 def test_some_failed_demos_are_a_warning(folder: Path) -> None:
@@ -149,5 +150,5 @@ def test_a_file_that_is_not_a_demo_file_is_named_not_quoted(folder: Path) -> Non
 
 def test_shipped_demos_pass_the_checks() -> None:
     for name in ("valve_20.mcap", "valve_wide_20.mcap", "box_20.mcap"):
-        meta, eps = read_demos(SPECS / "demos" / name)
+        meta, eps = read_demos(SPECS / "demos" / name, check=True)
         assert len(eps) == meta["n_demos"] == 20
