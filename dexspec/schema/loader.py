@@ -124,8 +124,12 @@ def _group_file_of(path: Path) -> Path | None:
     """A spec one folder up whose defaults list names ``path``'s folder as a config group (``- reward: ...``),
     i.e. ``path`` is a group option such as specs/reward/r1.yaml rather than a spec."""
     group = path.parent.name
+    from dexspec.schema.limits import MAX_FILE_BYTES
+
     for candidate in sorted(path.parent.parent.glob("*.yaml")):
         try:
+            if candidate.stat().st_size > MAX_FILE_BYTES:
+                continue  # not a spec (and not worth reading)
             text = candidate.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError):
             continue
