@@ -88,12 +88,14 @@ def compose_with_defaults(path: Path, overrides: Sequence[str]) -> tuple[dict, l
 
 
 def _bound_file_sources(loader: Any) -> None:
-    """Check every file Hydra loads from the spec's folder against ``limits.py`` before OmegaConf expands it:
-    the files the loader parsed itself are only the ones it could find statically, Hydra may load more (a group
-    file's own defaults). The wrapper lives on this loader's source instances, discarded with their GlobalHydra."""
-    from dexspec.schema.limits import file_limit_problem
+    """Check every file Hydra loads from the spec's folder against ``limits.py`` before OmegaConf expands it, and
+    the values of all of them together: the loader parsed only the files it could find statically, Hydra may load
+    more (a group file's own defaults, a long defaults chain). The wrapper lives on this loader's source
+    instances, discarded with their GlobalHydra."""
+    from dexspec.schema.limits import MAX_TOTAL_NODES, file_limits
 
     repository = getattr(loader, "repository", None)
+    counted: dict[Path, int] = {}
     for source in repository.get_sources() if repository is not None else []:
         if source.scheme() != "file" or not hasattr(source, "load_config"):
             continue
@@ -102,7 +104,15 @@ def _bound_file_sources(loader: Any) -> None:
         def load_config(config_path: str, _original: Any = original, _root: str = source.path) -> Any:
             name = config_path if config_path.endswith(".yaml") else f"{config_path}.yaml"
             file = Path(_root) / name
-            problem = file_limit_problem(file, display_name(file))
+            problem, values = file_limits(file, display_name(file))
+            counted[file] = values
+            if problem is None and sum(counted.values()) > MAX_TOTAL_NODES:
+                problem = Problem(
+                    f"the spec and the {len(counted)} files it composes hold more than {MAX_TOTAL_NODES} keys and "
+                    f"values; expected at most {MAX_TOTAL_NODES}",
+                    file=display_name(file),
+                    line=0,
+                )
             if problem is not None:
                 raise InputLimitError(problem)
             return _original(config_path)

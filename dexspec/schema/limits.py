@@ -20,7 +20,10 @@ from dexspec.schema.errors import Problem
 
 MAX_FILE_BYTES = 1 << 20  # 1 MiB: about 700x the largest shipped spec
 MAX_DEPTH = 32  # nested mappings/lists; the shipped specs use 6
-MAX_NODES = 20_000  # values after alias expansion; the shipped specs have ~150
+# Values after alias expansion. OmegaConf and Hydra's merges cost ~0.3 ms of CPU per value, so these bounds are
+# what keeps `validate` near a second; the shipped specs have ~150 values in all.
+MAX_NODES = 1000  # keys and values in one file
+MAX_TOTAL_NODES = 2000  # in all the files one spec composes (its defaults chain)
 
 
 class InputLimitError(Exception):
@@ -33,30 +36,37 @@ class InputLimitError(Exception):
 
 def file_limit_problem(path: Path, name: str) -> Problem | None:
     """The first bound ``path`` exceeds (size, then depth and expanded size), or None. Cached per file version."""
+    return file_limits(path, name)[0]
+
+
+def file_limits(path: Path, name: str) -> tuple[Problem | None, int]:
+    """`file_limit_problem` and the number of values the file expands to (for the bound on a whole spec)."""
     try:
         stat = path.stat()
     except OSError:
-        return None  # a missing or unreadable file is reported by whoever reads it
-    return _cached_limit_problem(str(path.resolve()), stat.st_mtime_ns, stat.st_size, name)
+        return None, 0  # a missing or unreadable file is reported by whoever reads it
+    return _cached_limits(str(path.resolve()), stat.st_mtime_ns, stat.st_size, name)
 
 
 @functools.lru_cache(maxsize=256)
-def _cached_limit_problem(path: str, _mtime_ns: int, size: int, name: str) -> Problem | None:
+def _cached_limits(path: str, _mtime_ns: int, size: int, name: str) -> tuple[Problem | None, int]:
     if size > MAX_FILE_BYTES:
-        return Problem(
-            f"the file is {size / 2**20:.1f} MiB; spec files are at most {MAX_FILE_BYTES // 2**20} MiB",
-            file=name,
-            line=0,
-        )
+        message = f"the file is {size / 2**20:.1f} MiB; spec files are at most {MAX_FILE_BYTES // 2**20} MiB"
+        return Problem(message, file=name, line=0), 0
     try:
         with open(path, "rb") as stream:
             data = stream.read(MAX_FILE_BYTES + 1)
     except OSError:
-        return None
-    return text_limit_problem(data, name)
+        return None, 0
+    return text_limits(data, name)
 
 
 def text_limit_problem(text: str | bytes, name: str) -> Problem | None:
+    """The first bound a YAML text exceeds, or None (see `text_limits`)."""
+    return text_limits(text, name)[0]
+
+
+def text_limits(text: str | bytes, name: str) -> tuple[Problem | None, int]:
     """Depth and alias-expanded size of a YAML text, measured on its event stream (linear time, no recursion).
 
     Each node's expanded size is known when it ends; an anchor remembers it, and an alias adds it again, so
@@ -64,9 +74,8 @@ def text_limit_problem(text: str | bytes, name: str) -> Problem | None:
     which reports them with their position.
     """
     if len(text) > MAX_FILE_BYTES:
-        return Problem(
-            f"the text is over {MAX_FILE_BYTES // 2**20} MiB; spec files are at most that", file=name, line=0
-        )
+        message = f"the text is over {MAX_FILE_BYTES // 2**20} MiB; spec files are at most that"
+        return Problem(message, file=name, line=0), 0
     anchors: dict[str, tuple[int, int]] = {}  # anchor -> (expanded size, height) of the node it names
     stack: list[list] = []  # [expanded size so far, height so far, anchor] of each open collection
     total = 0
@@ -83,8 +92,8 @@ def text_limit_problem(text: str | bytes, name: str) -> Problem | None:
         total += new
         if total > MAX_NODES:
             return _at(
-                f"the file expands to more than {MAX_NODES} values (YAML aliases '*name' repeat what an anchor "
-                "'&name' holds); expected a spec without alias chains",
+                f"the file expands to more than {MAX_NODES} keys and values (counting what each YAML alias "
+                f"'*name' repeats); expected a spec of at most {MAX_NODES}",
                 name,
                 mark,
             )
@@ -101,7 +110,7 @@ def text_limit_problem(text: str | bytes, name: str) -> Problem | None:
             mark, problem = event.start_mark, None
             if isinstance(event, yaml.CollectionStartEvent):
                 if len(stack) >= MAX_DEPTH:
-                    return _deep(name, mark)
+                    return _deep(name, mark), total
                 stack.append([1, 1, event.anchor])
             elif isinstance(event, yaml.CollectionEndEvent):
                 size, height, anchor = stack.pop()
@@ -116,10 +125,10 @@ def text_limit_problem(text: str | bytes, name: str) -> Problem | None:
                 size, height = anchors.get(event.anchor, (1, 0))
                 problem = add(size, size, height, mark)
             if problem is not None:
-                return problem
+                return problem, total
     except yaml.YAMLError:
-        return None
-    return None
+        return None, total
+    return None, total
 
 
 def _deep(name: str, mark: yaml.Mark | None) -> Problem:

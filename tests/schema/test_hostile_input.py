@@ -33,7 +33,15 @@ def errors_of(spec_dir, name: str, overrides: tuple[str, ...] = ()) -> list[str]
 def test_alias_bomb_is_refused_at_once(spec_dir) -> None:
     spec_dir.write("bad.yaml", HEAD + bomb())
     (error,) = errors_of(spec_dir, "bad.yaml")
-    assert error.startswith("bad.yaml:") and "expands to more than 20000 values" in error
+    assert error.startswith("bad.yaml:") and "expands to more than 1000 keys and values" in error
+
+
+def test_a_long_defaults_chain_is_bounded_as_a_whole(spec_dir) -> None:
+    for i in range(4):  # each file within the bound of one file, together over the bound of a spec
+        parent = f"chain{i + 1}" if i < 3 else "valve_npg"
+        spec_dir.write(f"chain{i}.yaml", f"defaults:\n  - {parent}\n  - _self_\nx{i}: [{', '.join(['1'] * 600)}]\n")
+    (error,) = errors_of(spec_dir, "chain0.yaml")
+    assert "files it composes hold more than 2000 keys and values" in error
 
 
 def test_alias_bomb_in_a_file_only_hydra_finds_is_refused(spec_dir) -> None:
