@@ -15,6 +15,7 @@ import tempfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from dexspec.analysis.revisions import commit_of, split_spec_rev
 from dexspec.analysis.runs import SUMMARY_METRICS, Run, RunFolderError, find_runs, flatten, folder_error, spec_dump
 from dexspec.analysis.stats import Estimate, estimate, intervals_overlap
 from dexspec.schema.loader import SpecError
@@ -86,42 +87,6 @@ def resolve(arg: str, where: tuple[str, ...] = ()) -> Side:
     raise folder_error(arg, "no such spec file, run folder or sweep folder (or SPEC@GITREV)")
 
 
-def split_spec_rev(arg: str) -> tuple[str, str]:
-    """``SPEC@REV`` -> (SPEC, REV), split at the '@' that ends the spec's file name, not the last one: git
-    revisions contain '@' themselves (``HEAD@{1}``, ``main@{yesterday}``, ``@{u}``). The first split whose left
-    part is an existing file wins, else the first whose left part ends in .yaml, else the first '@'."""
-    splits = [i for i, c in enumerate(arg) if c == "@" and 0 < i < len(arg) - 1]
-    for i in splits:
-        if Path(arg[:i]).is_file():
-            return arg[:i], arg[i + 1 :]
-    for i in splits:
-        if arg[:i].endswith((".yaml", ".yml")):
-            return arg[:i], arg[i + 1 :]
-    i = splits[0] if splits else arg.index("@")
-    return arg[:i], arg[i + 1 :]
-
-
-def _commit_of(cwd: Path, spec: str, rev: str) -> str:
-    """The commit id ``rev`` names. Checked first so that nothing the user typed after '@' reaches git as an
-    option (``@-z``, ``@--output=FILE``): every later git command gets this hexadecimal id instead."""
-    if not rev or rev.startswith("-") or any(c.isspace() or c == "\0" for c in rev):
-        raise folder_error(
-            f"{spec}@{rev}", f"'{rev}' is not a git revision; expected e.g. HEAD, HEAD~1, a tag or a commit id"
-        )
-    result = subprocess.run(
-        ["git", "rev-parse", "--verify", "--quiet", "--end-of-options", f"{rev}^{{commit}}"],
-        cwd=cwd,
-        capture_output=True,
-    )
-    commit = result.stdout.decode(errors="replace").strip()
-    if result.returncode != 0 or not commit:
-        raise folder_error(
-            f"{spec}@{rev}",
-            f"no commit '{rev}' in this git repository; expected e.g. HEAD, HEAD~1, a tag or a commit id",
-        )
-    return commit
-
-
 def _git(cwd: Path, *args: str) -> bytes:
     result = subprocess.run(["git", *args], cwd=cwd, capture_output=True)
     if result.returncode != 0:
@@ -138,7 +103,7 @@ def spec_at_revision(path: Path, rev: str) -> dict:
     if not path.parent.is_dir():
         raise folder_error(path.parent, f"no such folder (for {path.name}@{rev})")
     top = Path(_git(path.parent, "rev-parse", "--show-toplevel").decode().strip())
-    commit = _commit_of(top, path.name, rev)
+    commit = commit_of(top, path.name, rev)
     rel_dir = path.parent.relative_to(top).as_posix()
     listing = _git(top, "ls-tree", "-r", "--name-only", commit, "--", rel_dir if rel_dir != "." else ".")
     files = [line for line in listing.decode().splitlines() if line]
