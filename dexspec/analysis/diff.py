@@ -15,6 +15,7 @@ import tempfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from dexspec.analysis.revisions import commit_of, split_spec_rev
 from dexspec.analysis.runs import SUMMARY_METRICS, Run, RunDataError, find_runs, flatten, folder_error, spec_dump
 from dexspec.analysis.stats import Estimate, estimate, intervals_overlap
 from dexspec.schema.loader import SpecError
@@ -75,7 +76,7 @@ def resolve(arg: str, where: tuple[str, ...] = ()) -> Side:
             raise folder_error(arg, f"no runs below it with overrides {' '.join(where)}")
         return Side(label=f"{arg} [{' '.join(where)}]", specs=[r.spec for r in runs], runs=runs)
     if not path.exists() and "@" in arg:
-        file_part, rev = arg.rsplit("@", 1)
+        file_part, rev = split_spec_rev(arg)
         return Side(label=arg, specs=[spec_at_revision(Path(file_part), rev)])
     if path.is_file():
         (spec,) = validate_jobs(path, [[]], require_demos=False)
@@ -102,8 +103,9 @@ def spec_at_revision(path: Path, rev: str) -> dict:
     if not path.parent.is_dir():
         raise folder_error(path.parent, f"no such folder (for {path.name}@{rev})")
     top = Path(_git(path.parent, "rev-parse", "--show-toplevel").decode().strip())
+    commit = commit_of(top, path.name, rev)
     rel_dir = path.parent.relative_to(top).as_posix()
-    listing = _git(top, "ls-tree", "-r", "--name-only", rev, "--", rel_dir if rel_dir != "." else ".")
+    listing = _git(top, "ls-tree", "-r", "--name-only", commit, "--", rel_dir if rel_dir != "." else ".")
     files = [line for line in listing.decode().splitlines() if line]
     rel_spec = (path.parent.relative_to(top) / path.name).as_posix()
     if rel_spec not in files:
@@ -112,7 +114,7 @@ def spec_at_revision(path: Path, rev: str) -> dict:
         for name in files:
             target = Path(tmp) / name
             target.parent.mkdir(parents=True, exist_ok=True)
-            target.write_bytes(_git(top, "show", f"{rev}:{name}"))
+            target.write_bytes(_git(top, "show", f"{commit}:{name}"))
         try:
             (spec,) = validate_jobs(Path(tmp) / rel_spec, [[]], require_demos=False)
         except SpecError as exc:  # point at the committed files, not the temp copy

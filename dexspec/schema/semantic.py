@@ -31,7 +31,7 @@ class Issue:
 def check(spec: Spec, spec_dir: Path, *, require_demos: bool = True) -> list[Issue]:
     """Every semantic problem of ``spec``; demo paths are relative to ``spec_dir``."""
     issues: list[Issue] = []
-    for rule in (_observations, _terms, _success, _algorithm, _joint_limits, _hardware):
+    for rule in (_observations, _terms, _success, _algorithm, _memory, _joint_limits, _hardware):
         issues.extend(rule(spec))
     issues.extend(_demos(spec, spec_dir, require_demos))
     return issues
@@ -135,6 +135,34 @@ def _algorithm(spec: Spec) -> Iterator[Issue]:
         yield Issue(("evaluation", "rollouts"), "must be >= 1: success is measured on evaluation rollouts")
 
 
+def _memory(spec: Spec) -> Iterator[Issue]:
+    """Refuse a run that cannot fit in this machine's memory (see resources.py for what the estimate counts)."""
+    from dexspec.schema.resources import available_memory, estimate_memory, format_bytes
+
+    need = estimate_memory(spec)
+    have = available_memory()
+    if need.total <= have:
+        return
+    alg = spec.algorithm
+    # Point at the knob furthest from the shipped specs' size (150 x 40 steps, two 64-unit layers per net).
+    batch_factor = alg.trajectories_per_iter * alg.horizon / 6000
+    width_factor = max(sum(alg.policy.hidden_sizes), sum(alg.value.hidden_sizes)) / 128
+    if width_factor > batch_factor:
+        policy_wider = sum(alg.policy.hidden_sizes) >= sum(alg.value.hidden_sizes)
+        loc: Loc = ("algorithm", "policy" if policy_wider else "value", "hidden_sizes")
+        advice = f"use smaller {'.'.join(str(p) for p in loc)}"
+    else:
+        loc = ("algorithm", "trajectories_per_iter" if alg.trajectories_per_iter >= alg.horizon else "horizon")
+        advice = "lower algorithm.trajectories_per_iter or algorithm.horizon"
+    yield Issue(
+        loc,
+        f"a run needs about {format_bytes(need.total)} of memory (rollouts {format_bytes(need.rollouts)}: "
+        f"{alg.trajectories_per_iter} trajectories x {alg.horizon} steps; networks {format_bytes(need.networks)}: "
+        f"{need.parameters} weights and their activations; simulator {format_bytes(need.simulator)}) but this "
+        f"machine has {format_bytes(have)} available; {advice}",
+    )
+
+
 def _joint_limits(spec: Spec) -> Iterator[Issue]:
     robot = catalog.ROBOTS[spec.robot.type]
     joints = {j.name: j for j in robot.joints}
@@ -222,13 +250,15 @@ def _demos(spec: Spec, spec_dir: Path, require: bool) -> Iterator[Issue]:
             severity="error" if require else "warning",
         )
         return
-    from dexspec.schema.demo_meta import DemoMetaError, read_demo_meta
+    from dexspec.schema.demo_meta import DemoMetaError, read_demo_meta, scan_demo_contents
 
+    shown = display_name(file)
     try:
         meta = read_demo_meta(file)
     except DemoMetaError as exc:
-        yield Issue(loc, f"{file}: {exc}")
+        yield Issue(loc, f"{shown}: {exc}")
         return
+    yield from _demo_header(spec, meta, loc, shown)
     want_obs, want_act = observation_size(spec), action_size(spec)
     if meta["observation_size"] != want_obs:
         yield Issue(
@@ -242,4 +272,48 @@ def _demos(spec: Spec, spec_dir: Path, require: bool) -> Iterator[Issue]:
             loc,
             f"the demos have actions of size {meta['action_size']} but {spec.robot.type} takes "
             f"{want_act}; record the demos with this robot",
+        )
+    if meta["observation_size"] != want_obs or meta["action_size"] != want_act:
+        return  # every step would be reported again below
+    try:
+        contents = scan_demo_contents(file, want_obs, want_act)
+    except DemoMetaError as exc:
+        yield Issue(loc, f"{shown}: {exc}")
+        return
+    if contents.steps == 0:
+        yield Issue(loc, f"{shown} holds a header but no demo steps; expected the demos (`dexspec demos generate`)")
+        return
+    for defect in contents.defects:
+        yield Issue(loc, f"{shown}: {defect}; expected finite observations and actions in [-1, 1]")
+    if contents.summaries and contents.successes == 0:
+        yield Issue(
+            loc,
+            f"none of the {contents.summaries} demos in {shown} succeeded; DAPG would imitate failures, "
+            "expected demonstrations that reach the goal",
+        )
+    elif contents.successes < contents.summaries:
+        yield Issue(
+            loc,
+            f"{contents.summaries - contents.successes} of the {contents.summaries} demos in {shown} did not "
+            "succeed; DAPG imitates them too",
+            severity="warning",
+        )
+
+
+def _demo_header(spec: Spec, meta: dict, loc: Loc, shown: str) -> Iterator[Issue]:
+    """The task the demos were recorded for, where the header says it (files of older versions may not)."""
+    for key, want in (("robot", spec.robot.type), ("object", spec.object.type)):
+        got = meta.get(key)
+        if got is not None and got != want:
+            yield Issue(
+                loc,
+                f"the demos in {shown} were recorded with {key} '{got}' but this spec's {key}.type is '{want}'; "
+                f"expected demos of this task",
+            )
+    terms = meta.get("observation_terms")
+    if isinstance(terms, list) and terms != list(spec.observation.names):
+        yield Issue(
+            loc,
+            f"the demos in {shown} observe {_names(terms)} but this spec observes "
+            f"{_names(spec.observation.names)}; expected the same terms in the same order",
         )
