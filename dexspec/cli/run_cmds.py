@@ -21,7 +21,11 @@ def run(
         None, help="Hydra overrides: reward=r1 algorithm.step_size=0.05 +randomization.friction=[0.8,1.2] ..."
     ),
     multirun: bool = typer.Option(False, "-m", "--multirun", help="sweep: reward=r1,r2,r3 seed=0,1,2"),
-    resume: Path = typer.Option(None, "--resume", help="continue the run in this folder (its spec.yaml)"),
+    resume: Path = typer.Option(
+        None,
+        "--resume",
+        help="continue the run in this folder (its spec.yaml), or finish the sweep in this sweep folder",
+    ),
     quiet: bool = typer.Option(False, "--quiet", help="no per-iteration console output"),
 ) -> None:
     """Train SPEC with Hydra overrides; run folders go to outputs/ (sweeps to outputs/multirun/) in Hydra's layout.
@@ -32,7 +36,13 @@ def run(
 
     overrides = list(overrides or [])
     if resume is not None:
-        if spec is not None or overrides or multirun:
+        from dexspec.launch.sweep import is_sweep_folder
+
+        given = ([spec] if spec is not None else []) + overrides
+        if is_sweep_folder(resume):
+            _resume_sweep(resume, given, quiet)
+            return
+        if given or multirun:
             fail(["--resume takes only the run folder: its spec.yaml is the spec (no SPEC, overrides or -m)"], 2)
         _resume(resume, quiet)
         return
@@ -76,6 +86,26 @@ def _resume(run_dir: Path, quiet: bool) -> None:
         _fail_on_run_folder(exc)
         raise
     typer.echo(f"run folder: {run_dir}")
+
+
+def _resume_sweep(sweep_dir: Path, overrides: list[str], quiet: bool) -> None:
+    """Finish a sweep: skip its finished jobs, resume interrupted ones, run failed or never-started ones."""
+    from dexspec.launch.sweep import resume_sweep
+    from dexspec.launch.tasks import make_task
+    from dexspec.runtime import trainer
+    from dexspec.schema.loader import SpecError
+
+    try:
+        done = resume_sweep(sweep_dir, overrides, trainer.train, make_task, quiet=quiet)
+    except SpecError as exc:
+        fail(exc.errors, 2 if exc.usage else 1)
+    except KeyboardInterrupt as exc:
+        _interrupted(exc, sweep_dir)
+    except Exception as exc:
+        _fail_on_run_folder(exc)
+        raise
+    for number, what in done:
+        typer.echo(f"job {number}: {what} ({sweep_dir / str(number)})")
 
 
 def _interrupted(exc: KeyboardInterrupt, run_dir: Path | None = None) -> None:

@@ -24,6 +24,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
+from dexspec.launch.sweep import write_manifest
 from dexspec.schema import Spec
 from dexspec.schema.compose import compose_spec_dict, hydra_form, quote_urls
 from dexspec.schema.errors import Problem
@@ -270,6 +271,10 @@ def launch(spec_path: Path, overrides: Sequence[str], multirun: bool, quiet: boo
     threads, resources = sweep_resources(overrides, list(specs.values())) if multirun else (None, [])
     task = TrainTask(specs=specs, quiet=quiet, threads=threads)
     folders = _run_folder(overrides, multirun)
+    if multirun:  # what `dexspec run --resume SWEEP` needs to finish this sweep (dexspec.launch.sweep)
+        sweep_dir = folders.get("hydra.sweep.dir") or _user_value(overrides, "hydra.sweep.dir") or ""
+        if "${" not in sweep_dir:
+            write_manifest(Path(sweep_dir.strip("'")), spec_path, overrides, jobs, list(specs.values()))
     # Schema fields the YAML leaves to their defaults are set as Hydra adds keys (++); see compose.hydra_form.
     base = compose_spec_dict(spec_path)
     args = resources + hydra_overrides(hydra_form(overrides, spec_path.parent, base), spec_path.stem, folders)

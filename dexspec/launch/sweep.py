@@ -1,0 +1,162 @@
+"""Resuming a sweep: `dexspec run --resume outputs/multirun/DATE/TIME` finishes what a killed or failed sweep left.
+
+Hydra cannot resume a multirun (its job numbers restart and folders are overwritten), so `launch` records what a
+sweep is in ``SWEEP/sweep.json`` before its first job starts: the spec file, the user's overrides, every job's
+overrides and resolved spec, and the code version. A resume composes and validates the jobs again from the same
+spec file and overrides, refuses (naming the difference) when a spec, an override or the code version no longer
+matches the record, and then, job by job in order and in the job's own folder ``SWEEP/N``: skips a finished job,
+resumes an interrupted one from its checkpoint, and runs a job that failed before its first checkpoint or never
+started. Jobs run one after another in this process, so the resumed jobs end with the metrics an uninterrupted
+sweep would have (same spec, same seed, same machine).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from dexspec import __version__
+from dexspec.schema import Spec
+from dexspec.schema.errors import Problem
+from dexspec.schema.loader import SpecError
+
+MANIFEST = "sweep.json"
+
+
+def code_version() -> dict[str, Any]:
+    """The package version, plus the git commit and whether the checkout has uncommitted changes when dexspec runs
+    from a git checkout (what a result can be traced back to)."""
+    root = Path(__file__).resolve().parents[2]
+    info: dict[str, Any] = {"version": __version__, "commit": None, "dirty": None}
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
+        if commit.returncode == 0:
+            status = subprocess.run(
+                ["git", "status", "--porcelain", "--untracked-files=no"],
+                cwd=root,
+                capture_output=True,
+                text=True,
+                timeout=10,
+            )
+            info.update(commit=commit.stdout.strip(), dirty=bool(status.stdout.strip()))
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return info
+
+
+def write_manifest(
+    sweep_dir: Path, spec_path: Path, overrides: Sequence[str], jobs: Sequence[Sequence[str]], specs: Sequence[Spec]
+) -> None:
+    """``SWEEP/sweep.json``: what a resume needs to finish the sweep and to refuse a different one."""
+    record = {
+        "spec": str(spec_path),
+        "overrides": list(overrides),
+        "jobs": [
+            {"overrides": list(job), "spec": spec.model_dump(mode="json")}
+            for job, spec in zip(jobs, specs, strict=True)
+        ],
+        "code": code_version(),
+    }
+    sweep_dir.mkdir(parents=True, exist_ok=True)
+    (sweep_dir / MANIFEST).write_text(json.dumps(record, indent=2) + "\n")
+
+
+def is_sweep_folder(path: Path) -> bool:
+    return (Path(path) / MANIFEST).is_file()
+
+
+def _changed_fields(old: Any, new: Any, prefix: str = "") -> list[str]:
+    if isinstance(old, dict) and isinstance(new, dict):
+        out: list[str] = []
+        for key in sorted(set(old) | set(new), key=str):
+            out += _changed_fields(old.get(key), new.get(key), f"{prefix}.{key}" if prefix else str(key))
+        return out
+    return [] if old == new else [f"{prefix or '(spec)'}: {old!r} -> {new!r}"]
+
+
+def check_resumable(sweep_dir: Path, overrides: Sequence[str]) -> tuple[dict[str, Any], list[Spec]]:
+    """The sweep's record and its jobs' specs, validated again; `SpecError` naming what no longer matches."""
+    from dexspec.launch.hydra_app import validate_jobs
+
+    try:
+        record = json.loads((sweep_dir / MANIFEST).read_text())
+        jobs = [job["overrides"] for job in record["jobs"]]
+        spec_path = Path(record["spec"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        problem = Problem(f"not a readable sweep record ({exc})", file=str(sweep_dir / MANIFEST), line=0)
+        raise SpecError([problem]) from None
+    where = str(sweep_dir / MANIFEST)
+    problems: list[Problem] = []
+    if overrides and list(overrides) != record["overrides"]:
+        added = [o for o in overrides if o not in record["overrides"]]
+        missing = [o for o in record["overrides"] if o not in overrides]
+        what = "; ".join([f"new override '{o}'" for o in added] + [f"override '{o}' left out" for o in missing])
+        problems.append(Problem(f"this sweep was started with {record['overrides']}: {what}", file=where, line=0))
+    code = code_version()
+    recorded = record.get("code", {})
+    if (recorded.get("version"), recorded.get("commit")) != (code["version"], code["commit"]):
+        problems.append(
+            Problem(
+                f"the code changed since the sweep started: version {recorded.get('version')} commit "
+                f"{recorded.get('commit')} -> version {code['version']} commit {code['commit']}",
+                file=where,
+                line=0,
+            )
+        )
+    if problems:
+        raise SpecError(problems)
+    specs = validate_jobs(spec_path, jobs)
+    for number, (job, spec) in enumerate(zip(record["jobs"], specs, strict=True)):
+        changes = _changed_fields(job["spec"], spec.model_dump(mode="json"))
+        if changes:
+            problems.append(
+                Problem(
+                    f"job {number} ({' '.join(job['overrides']) or 'no overrides'}): {spec_path} now resolves "
+                    f"differently: {'; '.join(changes[:5])}",
+                    file=where,
+                    line=0,
+                )
+            )
+    if problems:
+        raise SpecError(problems)
+    return record, specs
+
+
+def resume_sweep(
+    sweep_dir: Path, overrides: Sequence[str], train: Callable[..., dict], make_task: Callable, quiet: bool = False
+) -> list[tuple[int, str]]:
+    """Finish the sweep in ``sweep_dir``; returns (job number, what was done) for every job."""
+    record, specs = check_resumable(sweep_dir, overrides)
+    done: list[tuple[int, str]] = []
+    for number, (job, spec) in enumerate(zip(record["jobs"], specs, strict=True)):
+        folder = sweep_dir / str(number)
+        summary = folder / "summary.json"
+        if summary.is_file() and _finished(summary):
+            done.append((number, "finished already"))
+            continue
+        resume = (folder / "checkpoints" / "latest.pt").is_file()
+        _write_job_overrides(folder, job["overrides"])
+        train(spec, folder.resolve(), make_task, resume=resume, quiet=quiet)
+        done.append((number, "resumed from its checkpoint" if resume else "run"))
+    return done
+
+
+def _finished(summary: Path) -> bool:
+    try:
+        return bool(json.loads(summary.read_text()).get("finished"))
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def _write_job_overrides(folder: Path, overrides: list[str]) -> None:
+    """A job Hydra never started gets the ``.hydra/overrides.yaml`` Hydra would have written (diff and report
+    label and group a sweep's runs by it)."""
+    path = folder / ".hydra" / "overrides.yaml"
+    if not path.is_file():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(yaml.safe_dump(overrides))
