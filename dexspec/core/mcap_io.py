@@ -43,8 +43,10 @@ SUMMARY_SCHEMA = {
         "return": {"type": "number"},
         "success": {"type": "boolean"},
         "length": {"type": "integer"},
+        "metrics": {"type": "object", "additionalProperties": {"type": ["number", "null"]}},
     },
 }
+CONFIRMATION_SCHEMA = {"type": "object", "title": "dexspec.Confirmation"}
 META_SCHEMA = {"type": "object", "title": "dexspec.Meta"}
 
 

@@ -20,6 +20,7 @@ from collections.abc import Callable
 import numpy as np
 
 from dexspec.core.actions import ActionMapper
+from dexspec.core.metrics import joint_limit_margin
 from dexspec.core.task import StepResult
 from dexspec.core.terms import BatchState, TermContext
 from dexspec.core.terms.wiring import SpecTerms
@@ -78,7 +79,7 @@ class TaskCore:
     def begin_episode(
         self,
         seed: int,
-        init_angle: float | None = None,
+        init_angle: float | np.ndarray | None = None,
         randomize: Callable[[np.random.Generator], object] | None = None,
     ) -> np.ndarray:
         """Reseed, let the backend draw its physics randomization, draw the start angles: (N,) radians.
@@ -91,7 +92,8 @@ class TaskCore:
             randomize(self.rng)
         start = self.spec.object.initial_angle
         if init_angle is not None:
-            angle = np.full(self.num_envs, float(init_angle))
+            # one angle for every env, or one per env (a robustness sweep gives each rollout its own start)
+            angle = np.broadcast_to(np.asarray(init_angle, dtype=float), (self.num_envs,)).copy()
         else:
             angle = self.rng.uniform(start.low, start.high, size=self.num_envs)
         self.initial = angle.copy()
@@ -150,6 +152,10 @@ class TaskCore:
             info={
                 "object_angle": state.object_angle.copy(),
                 "object_opening": state.object_angle - self.initial,
+                # for the per-rollout metrics (dexspec.core.metrics): joint speeds and the nearest joint limit
+                "qpos": state.qpos,
+                "qvel": state.qvel,
+                "joint_limit_margin": joint_limit_margin(state.qpos, self.ctx.joint_range),
                 **(info or {}),
             },
         )

@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from dexspec.core.mcap_io import STEP_SCHEMA, SUMMARY_SCHEMA, JsonMcapWriter, read_messages
+from dexspec.core.mcap_io import CONFIRMATION_SCHEMA, STEP_SCHEMA, SUMMARY_SCHEMA, JsonMcapWriter, read_messages
 from dexspec.runtime.sampler import Rollouts
 
-TOPICS = {"/episode/step": STEP_SCHEMA, "/episode/summary": SUMMARY_SCHEMA}
+TOPICS = {"/episode/step": STEP_SCHEMA, "/episode/summary": SUMMARY_SCHEMA, "/confirmation": CONFIRMATION_SCHEMA}
 
 
 class EpisodeLog:
@@ -80,7 +80,16 @@ class EpisodeLog:
             "success": bool(ro.success[i]),
             "length": T,
         }
+        if ro.metrics:
+            summary["metrics"] = {k: _finite(v[i]) for k, v in ro.metrics.items()}
         self._writer.write("/episode/summary", summary, log_time_ns=_log_time(summary) + T)
+
+    def write_confirmation(self, record: dict) -> None:
+        """One confirmation run's rates, intervals and mean metrics (its rollouts are too many to log each)."""
+        if self._writer is None:
+            return
+        message = {"episode": self._episode, **record}
+        self._writer.write("/confirmation", message, log_time_ns=_log_time(message) + 10**8)
 
     def flush(self) -> None:
         if self._writer is not None:
@@ -90,6 +99,11 @@ class EpisodeLog:
         if self._writer is not None:
             self._writer.close()
             self._writer = None
+
+
+def _finite(value: float) -> float | None:
+    value = float(value)
+    return value if np.isfinite(value) else None
 
 
 def _log_time(message: dict) -> int:

@@ -8,13 +8,17 @@ a resumed run identical to an uninterrupted one.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
 
+from dexspec.core.metrics import MetricConfig, episode_metrics
 from dexspec.core.task import VectorTask
 from dexspec.runtime.policy import GaussianMLPPolicy
+
+# the per-step info arrays the metrics read (dexspec.core.metrics), stacked over an episode
+METRIC_INFO = ("object_angle", "object_opening", "qvel", "joint_limit_margin")
 
 
 @dataclass
@@ -27,6 +31,7 @@ class Rollouts:
     success: np.ndarray  # (M,) bool
     env_steps: int
     resets: int
+    metrics: dict[str, np.ndarray] = field(default_factory=dict)  # {name: (M,)} per-episode task metrics
 
     @property
     def returns(self) -> np.ndarray:
@@ -41,15 +46,25 @@ def collect(
     seed: int,
     deterministic: bool,
     generator: torch.Generator | None,
-    init_angle: float | None = None,
+    init_angle: float | np.ndarray | None = None,
     rng: np.random.Generator | None = None,
+    metrics: MetricConfig | None = None,
 ) -> Rollouts:
-    """Run ``n_traj`` episodes of ``horizon`` steps. ``policy=None`` samples uniform random actions from ``rng``."""
+    """Run ``n_traj`` episodes of ``horizon`` steps. ``policy=None`` samples uniform random actions from ``rng``.
+
+    ``init_angle`` is one start angle for all episodes or one per episode (``(n_traj,)``); with ``metrics`` every
+    episode's task metrics are computed (`Rollouts.metrics`).
+    """
     rounds = -(-n_traj // task.num_envs)
     parts: list[Rollouts] = []
     for r in range(rounds):
-        obs = task.reset(seed=seed * 1000 + r, init_angle=init_angle)
+        N = task.num_envs
+        start = init_angle
+        if init_angle is not None and np.ndim(init_angle) > 0:
+            start = np.resize(np.asarray(init_angle, dtype=float)[r * N : (r + 1) * N], N)  # a short last round
+        obs = task.reset(seed=seed * 1000 + r, init_angle=start)
         N = obs.shape[0]
+        infos: dict[str, list[np.ndarray]] = {}
         obs_buf = np.empty((horizon, N, task.observation_size))
         act_buf = np.empty((horizon, N, task.action_size))
         rew_buf = np.empty((horizon, N))
@@ -66,9 +81,14 @@ def collect(
             step = task.step(np.clip(action, -1.0, 1.0))
             obs = step.observation
             rew_buf[t], terms_buf[t], sig_buf[t] = step.reward, step.reward_terms, step.success_signal
-        parts.append(
-            Rollouts(obs_buf, act_buf, rew_buf, terms_buf, sig_buf, task.episode_success(sig_buf), horizon * N, 1)
-        )
+            for key in METRIC_INFO if metrics is not None else ():
+                if key in step.info:
+                    infos.setdefault(key, []).append(np.array(step.info[key], dtype=float))
+        success = task.episode_success(sig_buf)
+        part = Rollouts(obs_buf, act_buf, rew_buf, terms_buf, sig_buf, success, horizon * N, 1)
+        if metrics is not None:
+            part.metrics = episode_metrics(sig_buf, success, metrics, {k: np.stack(v) for k, v in infos.items()})
+        parts.append(part)
     keep = n_traj
 
     def cat(name: str, axis: int) -> np.ndarray:
@@ -83,4 +103,5 @@ def collect(
         success=cat("success", 0),
         env_steps=horizon * keep,
         resets=keep,
+        metrics={k: np.concatenate([p.metrics[k] for p in parts])[:keep] for k in parts[0].metrics},
     )

@@ -19,8 +19,9 @@ import numpy as np
 import torch
 
 from dexspec import __version__
+from dexspec.core.metrics import MetricConfig, mean_metrics
 from dexspec.core.task import TaskFactory, VectorTask
-from dexspec.runtime import npg
+from dexspec.runtime import confirm, npg, provenance
 from dexspec.runtime.episodes import EpisodeLog
 from dexspec.runtime.policy import GaussianMLPPolicy, ValueBaseline
 from dexspec.runtime.progress import Progress
@@ -85,26 +86,22 @@ def _run(
     episodes = EpisodeLog(run_dir / "episodes.mcap", list(spec.reward), enabled=spec.logging.mcap)
     rows: list[dict[str, Any]] = []
     if state is None:
-        setup_start = time.perf_counter()  # the random baseline and behaviour cloning count towards wall time
+        setup_start = time.perf_counter()  # the chance level and behaviour cloning count towards wall time
+        episodes.start_fresh()
         counters = {
             "iteration": 0,
             "env_steps": 0,
             "wall_s": 0.0,
             "robot_s": 0.0,
+            "paper_criterion_at": None,
             "trained_at": None,
+            "hold_at": None,
+            "confirmations": [],
             "best_return": -math.inf,
         }
-        random_ro = collect(
-            train_task,
-            None,
-            min(n_traj, 50),
-            alg.horizon,
-            seed=spec.seed * 100_003 + 999_999,
-            deterministic=False,
-            generator=None,
-            rng=np.random.default_rng(spec.seed),
-        )
-        counters["random_return"] = float(random_ro.returns.mean())
+        counters["code_version"] = provenance.code_version()
+        counters["demo_files"] = provenance.demo_files(spec)
+        _chance_level(spec, train_task, policy, counters, episodes)
         if demos is not None and alg.dapg.bc_epochs > 0:
             bc_mse = npg.behaviour_clone(
                 policy,
@@ -116,7 +113,6 @@ def _run(
                 alg.dapg.bc_log_std,
             )
             folder.log_line(f"behaviour cloning: {alg.dapg.bc_epochs} epochs, action mse {bc_mse:.4g}")
-        episodes.start_fresh()
         counters["wall_s"] = time.perf_counter() - setup_start
     else:
         policy.load_state_dict(state["policy"])
@@ -146,7 +142,7 @@ def _run(
                         policy,
                         n_traj,
                         alg.horizon,
-                        seed=spec.seed * 100_003 + k,
+                        seed=confirm.train_base(spec.seed, k),
                         deterministic=False,
                         generator=generator,
                     )
@@ -163,23 +159,19 @@ def _run(
                         policy,
                         spec.evaluation.rollouts,
                         alg.horizon,
-                        seed=spec.seed * 100_003 + 500_000 + k,
+                        seed=confirm.eval_base(spec.seed, k),
                         deterministic=spec.evaluation.deterministic,
                         generator=generator,
+                        metrics=MetricConfig.from_spec(spec),
                     )
                     counters["robot_s"] += (
                         ev.env_steps * eval_task.control_period + ev.resets * eval_task.reset_duration
                     )
                     row["eval_success"] = float(ev.success.mean())
                     row["eval_return"] = float(ev.returns.mean())
+                    row.update({f"eval_{name}": v for name, v in mean_metrics(ev.metrics).items() if name != "success"})
                     episodes.write_eval(k, ev)
-                    if ev.success.all() and counters["trained_at"] is None:
-                        counters["trained_at"] = {
-                            "iteration": k,
-                            "env_steps": counters["env_steps"],
-                            "wall_s": counters["wall_s"] + time.perf_counter() - start,
-                            "robot_s": counters["robot_s"],
-                        }
+                    _confirm_on_pass(spec, train_task, policy, ev, k, counters, row, episodes, start)
                 counters["wall_s"] += time.perf_counter() - start
                 row.update(env_steps=counters["env_steps"], wall_s=counters["wall_s"], robot_s=counters["robot_s"])
                 if row.get("return_mean") is not None:
@@ -256,6 +248,75 @@ def _npg_iteration(
     return row
 
 
+# ---------------------------------------------------------------- chance level and confirmation (runtime/confirm.py)
+
+
+def _chance_level(
+    spec: Spec, task: VectorTask, policy: GaussianMLPPolicy, counters: dict[str, Any], episodes: EpisodeLog
+) -> None:
+    """Before training: what the random-action and the initial policy achieve under the confirmation protocol.
+
+    Their robot time is kept apart (``chance_robot_s``): it is the price of knowing chance, not of learning."""
+    chance, random_ro, initial_ro = confirm.chance_level(task, policy, spec)
+    counters["chance"] = chance
+    counters["random_return"] = chance["random"]["return_mean"]
+    counters["chance_robot_s"] = sum(
+        ro.env_steps * task.control_period + ro.resets * task.reset_duration for ro in (random_ro, initial_ro)
+    )
+    for name, record in chance.items():
+        episodes.write_confirmation({"kind": f"chance.{name}", **record})
+
+
+def _confirm_on_pass(
+    spec: Spec,
+    task: VectorTask,
+    policy: GaussianMLPPolicy,
+    ev: Rollouts,
+    k: int,
+    counters: dict[str, Any],
+    row: dict[str, Any],
+    episodes: EpisodeLog,
+    start: float,
+) -> None:
+    """At a full pass of the evaluation (the paper's 10/10, or every rollout holding) that is not confirmed yet, run
+    the confirmation protocol; the run is trained (or holds) when its Wilson lower bound reaches
+    ``evaluation.confirm``. A failed confirmation only costs its robot time: training goes on."""
+    paper_pass = bool(ev.success.all())
+    hold_pass = bool(np.all(ev.metrics.get("hold", np.zeros(1)) > 0.5))
+    if paper_pass and counters.get("paper_criterion_at") is None:
+        counters["paper_criterion_at"] = _point(counters, k, start)
+    want_trained = paper_pass and counters["trained_at"] is None
+    want_hold = hold_pass and counters.get("hold_at") is None
+    if not (want_trained or want_hold):
+        return
+    result, ro = confirm.run_confirmation(task, policy, spec, k, spec.evaluation.deterministic)
+    counters["robot_s"] += ro.env_steps * task.control_period + ro.resets * task.reset_duration
+    record = result.to_dict()
+    counters.setdefault("confirmations", []).append(record)
+    episodes.write_confirmation({"kind": "confirmation", **record})
+    row.update(
+        confirm_success=result.success,
+        confirm_low=result.success_low,
+        confirm_hold=result.hold,
+        confirm_hold_low=result.hold_low,
+    )
+    threshold = spec.evaluation.confirm
+    if want_trained and result.passes(threshold):
+        counters["trained_at"] = _point(counters, k, start)
+    if want_hold and result.passes(threshold, "hold"):
+        counters["hold_at"] = _point(counters, k, start)
+
+
+def _point(counters: dict[str, Any], k: int, start: float) -> dict[str, Any]:
+    """Where the run stands now: iteration, env steps (training samples only), wall and robot seconds."""
+    return {
+        "iteration": k,
+        "env_steps": counters["env_steps"],
+        "wall_s": counters["wall_s"] + time.perf_counter() - start,
+        "robot_s": counters["robot_s"],
+    }
+
+
 def _load_demos(spec: Spec, obs_dim: int, act_dim: int) -> npg.Demos:
     from dexspec.demos.format import read_demos
 
@@ -309,15 +370,22 @@ def _summary(
     spec: Spec, counters: dict[str, Any], rows: list[dict[str, Any]], spec_sha: str, finished: bool
 ) -> dict[str, Any]:
     trained = counters.get("trained_at")
-    evals = [r["eval_success"] for r in rows if r.get("eval_success") is not None]
+    evals = [r for r in rows if r.get("eval_success") is not None]
     returns = [r["return_mean"] for r in rows if r.get("return_mean") is not None]
     return {
+        # "trained": confirmed (runtime/confirm.py); the paper's first 10/10 is paper_criterion_at
         "trained": trained is not None,
         "iteration_trained": trained["iteration"] if trained else None,
         "env_steps_to_trained": trained["env_steps"] if trained else None,
         "wall_s_to_trained": trained["wall_s"] if trained else None,
         "robot_hours_to_trained": trained["robot_s"] / 3600 if trained else None,
-        "final_eval_success": evals[-1] if evals else None,
+        "paper_criterion_at": _point_summary(counters.get("paper_criterion_at")),
+        "hold_at": _point_summary(counters.get("hold_at")),
+        "confirmations": counters.get("confirmations", []),
+        "confirmation_protocol": _protocol(spec),
+        "chance": counters.get("chance"),
+        "final_eval_success": evals[-1]["eval_success"] if evals else None,
+        "final_eval": {k[5:]: v for k, v in evals[-1].items() if k.startswith("eval_")} if evals else None,
         "final_return": returns[-1] if returns else None,
         "best_return": max(returns) if returns else None,
         "random_return": counters.get("random_return"),
@@ -325,13 +393,36 @@ def _summary(
         "env_steps": counters["env_steps"],
         "wall_s": counters["wall_s"],
         "robot_hours": counters["robot_s"] / 3600,
+        "chance_robot_hours": counters.get("chance_robot_s", 0.0) / 3600,
         "spec_name": spec.name,
         "algorithm": spec.algorithm.name,
         "seed": spec.seed,
         "spec_sha256": spec_sha,
         "dexspec_version": __version__,
+        "code_version": counters.get("code_version"),
+        "demo_files": counters.get("demo_files", {}),
         "finished": finished,
         "reward_terms": list(spec.reward),
+    }
+
+
+def _point_summary(point: dict[str, Any] | None) -> dict[str, Any] | None:
+    if point is None:
+        return None
+    return {**{k: v for k, v in point.items() if k != "robot_s"}, "robot_hours": point["robot_s"] / 3600}
+
+
+def _protocol(spec: Spec) -> dict[str, Any]:
+    ev = spec.evaluation
+    return {
+        "rollouts": ev.confirm_rollouts,
+        "threshold": ev.confirm,
+        "bound": "wilson 95% lower",
+        "deterministic": ev.deterministic,
+        "hold_threshold": MetricConfig.from_spec(spec).hold_threshold,
+        "hold_fraction": ev.hold.fraction,
+        "seeds": f"after iteration k: reset seeds ({confirm.CONFIRM_BASE} + seed*{confirm.STRIDE} + k)*1000 + round",
+        "trigger": f"every full pass of the {ev.rollouts}-rollout evaluation not yet confirmed",
     }
 
 
@@ -340,10 +431,11 @@ def _iteration_budget(spec: Spec) -> int:
 
 
 def _done(spec: Spec, counters: dict[str, Any]) -> bool:
-    trained = counters.get("trained_at")
-    if trained is None or not spec.evaluation.stop_when_trained:
+    """Stop at the confirmed point (``evaluation.stop_on``: trained or hold) plus ``evaluation.patience``."""
+    point = counters.get("trained_at" if spec.evaluation.stop_on == "trained" else "hold_at")
+    if point is None or not spec.evaluation.stop_when_trained:
         return False
-    return counters["iteration"] >= trained["iteration"] + spec.evaluation.patience
+    return counters["iteration"] >= point["iteration"] + spec.evaluation.patience
 
 
 def _install_sigint():

@@ -237,12 +237,47 @@ class Algorithm(StrictModel):
     dapg: Dapg = Field(default_factory=Dapg)
 
 
+class Hold(StrictModel):
+    threshold: Angle | None = Field(
+        None,
+        description="goal tolerance held at the end: |d_theta| below it (default 0.1 rad, ROBEL's), or for an "
+        "any_above criterion the opening above it (default: the success threshold)",
+    )
+    fraction: UnitInterval = Field(0.2, description="share of the episode, at its end, the hold is judged over")
+
+
+WILSON_Z = 1.959963984540054  # the 95% normal quantile of the confirmation's Wilson interval
+
+
 class Evaluation(StrictModel):
     rollouts: int = Field(10, ge=1, description="evaluation episodes each time; the success rate is measured on them")
     every: int = Field(1, ge=1, description="evaluate every N iterations")
     deterministic: bool = True
     patience: int = Field(0, ge=0, description="iterations to keep training after 'trained'")
     stop_when_trained: bool = True
+    hold: Hold = Field(default_factory=Hold)
+    confirm: UnitInterval = Field(
+        0.9, description="'trained' = Wilson 95% lower bound of the confirmation success rate reaches this"
+    )
+    confirm_rollouts: int = Field(
+        100, ge=1, description="fresh rollouts of the confirmation run at each pass of the evaluation (robot time)"
+    )
+    stop_on: Literal["trained", "hold"] = Field(
+        "trained", description="stop_when_trained stops at the confirmed paper criterion, or at the confirmed hold"
+    )
+
+    @model_validator(mode="after")
+    def _confirmable(self) -> Evaluation:
+        # With n successes out of n the Wilson lower bound is n / (n + z^2): below the threshold, no run can be trained.
+        n, z2 = self.confirm_rollouts, WILSON_Z**2
+        if self.confirm > 0 and n / (n + z2) < self.confirm:
+            need = int(-(-self.confirm * z2 // (1 - self.confirm))) if self.confirm < 1 else None
+            hint = f"at least {need}" if need else "a confirm below 1"
+            raise ValueError(
+                f"confirm_rollouts: {n} rollouts can never confirm a success rate of {self.confirm} "
+                f"(Wilson 95% lower bound at {n}/{n} is {n / (n + z2):.3f}); expected {hint}"
+            )
+        return self
 
 
 class Randomization(StrictModel):

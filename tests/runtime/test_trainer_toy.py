@@ -29,8 +29,13 @@ def test_npg_improves_return_in_a_few_iterations(tmp_path, toy_spec):
     assert len(rows) == 14 and summary["iterations"] == 14
     first, last = float(rows[0]["return_mean"]), float(rows[-1]["return_mean"])
     assert last > first + 0.3 * abs(first)  # the point learns to move towards the goal
-    assert summary["trained"]  # some evaluation had every deterministic rollout succeed
-    assert summary["env_steps_to_trained"] == summary["iteration_trained"] * 64 * 10
+    # some evaluation had every deterministic rollout succeed: the paper's criterion, kept as its own field
+    paper = summary["paper_criterion_at"]
+    assert paper is not None and paper["env_steps"] == paper["iteration"] * 64 * 10
+    # ... but that 4/4 was luck: the 100 fresh confirmation rollouts do not bear it out, so the run is not trained
+    assert summary["confirmations"] and summary["confirmations"][0]["iteration"] == paper["iteration"]
+    assert all(c["success_low"] < 0.9 for c in summary["confirmations"])
+    assert not summary["trained"] and summary["env_steps_to_trained"] is None
 
 
 def test_run_folder_has_every_promised_file(tmp_path, toy_spec):

@@ -1,0 +1,141 @@
+"""The confirmation protocol: when is a run "trained", and what does chance already achieve.
+
+The paper's "trained" is the first 10/10 of a 10-rollout test. A policy with a true success rate of 70% passes
+such a test with probability 0.7^10 = 3% at each iteration, so over a hundred iterations a mediocre policy is
+"trained" by luck. Here the first 10/10 is only the *paper criterion* (`paper_criterion_at`); at every such pass
+the policy runs ``evaluation.confirm_rollouts`` fresh rollouts from the spec's start distribution, on seeds that no
+training or evaluation rollout uses, and the run is ``trained`` only when the Wilson 95% lower bound of their success
+rate reaches ``evaluation.confirm``. The stricter "hold" target (`dexspec.core.metrics`) is confirmed the same way.
+
+Chance level: the random-action policy and the initial policy run the same protocol before training starts, so
+every run says how much of its success is the task's and how much the policy's.
+
+Seeds: `sampler.collect` resets round ``r`` of a call with seed ``base * 1000 + r``. Training and the 10-rollout test
+use bases below ``CONFIRM_BASE`` (see `training_bases`); confirmations use ``CONFIRM_BASE + spec_seed * 100_003 + k``,
+so their reset seeds are disjoint from every training and evaluation seed of any run with a seed below 10^7.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+import torch
+from scipy.stats import binomtest
+
+from dexspec.core.metrics import MetricConfig, mean_metrics
+from dexspec.core.task import VectorTask
+from dexspec.runtime.policy import GaussianMLPPolicy
+from dexspec.runtime.sampler import Rollouts, collect
+
+CONFIRM_BASE = 1 << 40  # far above every training / evaluation seed base (at most ~1e12 for seeds < 1e7)
+STRIDE = 100_003  # spacing of one spec seed's seed bases (> any iteration count)
+
+
+def train_base(spec_seed: int, k: int) -> int:
+    """Seed base of iteration ``k``'s training batch."""
+    return spec_seed * STRIDE + k
+
+
+def eval_base(spec_seed: int, k: int) -> int:
+    """Seed base of the 10-rollout evaluation after iteration ``k``."""
+    return spec_seed * STRIDE + 500_000 + k
+
+
+def random_baseline_base(spec_seed: int) -> int:
+    """Seed base of the random-action return baseline the trainer logs (``random_return``)."""
+    return spec_seed * STRIDE + 999_999
+
+
+def confirm_base(spec_seed: int, k: int) -> int:
+    """Seed base of the confirmation after iteration ``k`` (k = 0: the chance-level evaluations before training)."""
+    return CONFIRM_BASE + spec_seed * STRIDE + k
+
+
+def reset_seeds(base: int, n_traj: int, num_envs: int) -> set[int]:
+    """The task reset seeds `collect(..., seed=base)` uses for ``n_traj`` episodes on ``num_envs`` envs."""
+    return {base * 1000 + r for r in range(-(-n_traj // num_envs))}
+
+
+def wilson(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a success rate (scipy's ``binomtest(...).proportion_ci``)."""
+    if n <= 0:
+        return float("nan"), float("nan")
+    ci = binomtest(int(successes), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
+    return float(ci.low), float(ci.high)
+
+
+@dataclass
+class Confirmation:
+    """One confirmation run: the success and hold rates with their Wilson intervals, and the mean metrics."""
+
+    iteration: int
+    rollouts: int
+    deterministic: bool
+    success: float
+    success_low: float
+    success_high: float
+    hold: float
+    hold_low: float
+    hold_high: float
+    metrics: dict[str, float | None] = field(default_factory=dict)
+
+    def passes(self, threshold: float, target: str = "success") -> bool:
+        return (self.success_low if target == "success" else self.hold_low) >= threshold
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def summarize(ro: Rollouts, iteration: int, deterministic: bool) -> Confirmation:
+    n = int(ro.success.size)
+    k_success = int(np.sum(ro.success))
+    k_hold = int(np.sum(ro.metrics.get("hold", np.zeros(n)) > 0.5))
+    s_low, s_high = wilson(k_success, n)
+    h_low, h_high = wilson(k_hold, n)
+    return Confirmation(
+        iteration, n, deterministic, k_success / n, s_low, s_high, k_hold / n, h_low, h_high, mean_metrics(ro.metrics)
+    )
+
+
+def run_confirmation(
+    task: VectorTask,
+    policy: GaussianMLPPolicy | None,
+    spec,
+    iteration: int,
+    deterministic: bool,
+    rollouts: int | None = None,
+    seed_offset: int = 0,
+) -> tuple[Confirmation, Rollouts]:
+    """``rollouts`` (default ``evaluation.confirm_rollouts``) fresh episodes from the spec's starts on confirmation
+    seeds. ``policy=None`` is the uniform random-action policy. Its own generators: the training streams (and so a
+    resumed run) are untouched by whether a confirmation ran."""
+    n = rollouts or spec.evaluation.confirm_rollouts
+    base = confirm_base(spec.seed, iteration) + seed_offset
+    ro = collect(
+        task,
+        policy,
+        n,
+        spec.algorithm.horizon,
+        seed=base,
+        deterministic=deterministic,
+        generator=torch.Generator().manual_seed(base % (1 << 63)),
+        rng=np.random.default_rng(base),
+        metrics=MetricConfig.from_spec(spec),
+    )
+    return summarize(ro, iteration, deterministic), ro
+
+
+def chance_level(task: VectorTask, policy: GaussianMLPPolicy, spec) -> tuple[dict[str, Any], Rollouts, Rollouts]:
+    """The random-action policy and the (untrained) initial policy under the confirmation protocol."""
+    random_c, random_ro = run_confirmation(task, None, spec, 0, deterministic=False)
+    initial_c, initial_ro = run_confirmation(task, policy, spec, 0, deterministic=spec.evaluation.deterministic)
+    chance = {}
+    for name, c, ro in (("random", random_c, random_ro), ("initial", initial_c, initial_ro)):
+        chance[name] = {
+            **c.to_dict(),
+            "return_mean": float(ro.returns.mean()),
+            "trained": c.passes(spec.evaluation.confirm),
+        }
+    return chance, random_ro, initial_ro
