@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import os
 import signal
 import subprocess
@@ -76,6 +77,13 @@ def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path):
     summary = train(spec, killed, make_task, resume=True, quiet=True)
     assert summary["finished"] and summary["iterations"] == 8
     assert rows_without_time(killed) == rows_without_time(reference)
+    # ... including the evaluation rollouts' task metrics
+    reference_rows = rows_without_time(reference)
+    for column in ("eval_hold", "eval_final_error", "eval_min_error", "eval_peak_object_speed"):
+        assert all(r[column] != "" for r in reference_rows if r["eval_success"] != ""), column
+    uninterrupted = json.loads((reference / "summary.json").read_text())
+    for key in ("chance", "confirmations", "final_eval", "trained", "env_steps_to_trained"):
+        assert summary[key] == uninterrupted[key], key
     assert episode_messages(killed) == episode_messages(reference)
 
 
