@@ -102,27 +102,47 @@ def record(
 
 def eval_command(
     run_dir: Path = typer.Argument(..., help="run folder (outputs/...)"),
-    rollouts: int = typer.Option(None, "--rollouts", help="rollouts per condition (default: the spec's)"),
+    rollouts: int = typer.Option(
+        None, "--rollouts", help="rollouts per condition and mode (default: the spec's evaluation.confirm_rollouts)"
+    ),
     sweep: list[str] = typer.Option(None, "--sweep", help="init_angle=-45deg:45deg:7 or noise=0:0.2:5 (repeatable)"),
-    seed: int = typer.Option(0, help="evaluation seed"),
+    mode: str = typer.Option("both", "--mode", help="deterministic | stochastic | both (policy mean or samples)"),
+    seed: int = typer.Option(0, help="evaluation seed (seeds are disjoint from every training seed)"),
 ) -> None:
-    """Evaluate a trained run; with --sweep, the paper's robustness study (initial angle, uniform noise).
+    """Evaluate a trained run with the confirmation protocol: success and hold rates with Wilson 95% intervals, task
+    metrics with bootstrap 95% intervals; with --sweep, the paper's robustness study (each rollout its own start).
 
     Example: dexspec eval outputs/2026-12-14/18-00-00 --sweep init_angle=-45deg:45deg:7 --sweep noise=0:0.2:5
     """
     from dexspec.launch.tasks import make_task
-    from dexspec.runtime.evaluate import evaluate_run, parse_sweep
+    from dexspec.runtime.evaluate import MODES, evaluate_run, parse_sweep
     from dexspec.runtime.run_folder import RunFolderError
 
+    modes = tuple(MODES) if mode == "both" else (mode,)
+    if any(m not in MODES for m in modes):
+        _fail(f"--mode '{mode}': expected deterministic, stochastic or both", 2)
     try:
         sweeps = [parse_sweep(s) for s in sweep or []]
-        rows = evaluate_run(run_dir, make_task, rollouts, sweeps, seed)
+        rows = evaluate_run(run_dir, make_task, rollouts, sweeps, seed, modes)
     except (ValueError, RunFolderError) as error:
         _fail(str(error), 2 if isinstance(error, ValueError) else 1)
-    typer.echo(f"{'sweep':>10} {'value':>10} {'success':>8} {'return':>10}")
+    typer.echo(
+        f"{'sweep':>10} {'value':>9} {'policy':>13} {'n':>4} {'success [95% CI]':>20} {'hold [95% CI]':>20} "
+        f"{'final err/open':>15} {'return':>9}"
+    )
     for r in rows:
-        typer.echo(f"{r['sweep']:>10} {r['value']:>10.4g} {r['success_rate']:>8.2f} {r['return_mean']:>10.3f}")
+        final = r.get("final_error", r.get("final_opening"))
+        final_text = "" if final is None else f"{final:.3f}"
+        typer.echo(
+            f"{r['sweep']:>10} {r['value']:>9.4g} {r['mode']:>13} {r['rollouts']:>4} "
+            f"{_rate(r, 'success_rate', 'success'):>20} {_rate(r, 'hold_rate', 'hold'):>20} {final_text:>15} "
+            f"{r['return_mean']:>9.3f}"
+        )
     typer.echo(f"wrote {run_dir / 'eval' / 'robustness.csv'}")
+
+
+def _rate(row: dict, key: str, prefix: str) -> str:
+    return f"{row[key]:.2f} [{row[f'{prefix}_low']:.2f}-{row[f'{prefix}_high']:.2f}]"
 
 
 def register(app: typer.Typer) -> None:

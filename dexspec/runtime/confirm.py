@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 import torch
-from scipy.stats import binomtest
+from scipy.stats import binomtest, bootstrap
 
 from dexspec.core.metrics import MetricConfig, mean_metrics
 from dexspec.core.task import VectorTask
@@ -56,6 +56,19 @@ def confirm_base(spec_seed: int, k: int) -> int:
 def reset_seeds(base: int, n_traj: int, num_envs: int) -> set[int]:
     """The task reset seeds `collect(..., seed=base)` uses for ``n_traj`` episodes on ``num_envs`` envs."""
     return {base * 1000 + r for r in range(-(-n_traj // num_envs))}
+
+
+def mean_ci(values: np.ndarray, confidence: float = 0.95) -> tuple[float | None, float | None, float | None]:
+    """Mean of the finite values and its percentile-bootstrap interval (scipy.stats.bootstrap, fixed seed)."""
+    data = np.asarray(values, dtype=float)
+    data = data[np.isfinite(data)]
+    if data.size == 0:
+        return None, None, None
+    mean = float(data.mean())
+    if data.size < 2 or np.ptp(data) == 0:
+        return mean, mean, mean
+    res = bootstrap((data,), np.mean, confidence_level=confidence, n_resamples=2000, method="percentile", rng=0)
+    return mean, float(res.confidence_interval.low), float(res.confidence_interval.high)
 
 
 def wilson(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
@@ -107,6 +120,7 @@ def run_confirmation(
     deterministic: bool,
     rollouts: int | None = None,
     seed_offset: int = 0,
+    init_angle: np.ndarray | None = None,
 ) -> tuple[Confirmation, Rollouts]:
     """``rollouts`` (default ``evaluation.confirm_rollouts``) fresh episodes from the spec's starts on confirmation
     seeds. ``policy=None`` is the uniform random-action policy. Its own generators: the training streams (and so a
@@ -123,6 +137,7 @@ def run_confirmation(
         generator=torch.Generator().manual_seed(base % (1 << 63)),
         rng=np.random.default_rng(base),
         metrics=MetricConfig.from_spec(spec),
+        init_angle=init_angle,
     )
     return summarize(ro, iteration, deterministic), ro
 

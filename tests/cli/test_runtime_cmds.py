@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 
+import numpy as np
 from conftest import SPECS
 from typer.testing import CliRunner
 
@@ -50,15 +51,47 @@ def test_eval_sweeps_noise_and_rejects_a_bad_sweep(tmp_path):
     assert result.exit_code == 0, result.output
     with open(run / "eval" / "robustness.csv") as f:
         rows = list(csv.DictReader(f))
-    assert [(r["sweep"], float(r["value"])) for r in rows] == [
-        ("noise", 0.0),
-        ("noise", 0.1),
-        ("noise", 0.2),
-        ("init_angle", -0.174533),
-        ("init_angle", 0.174533),
+    # each condition with the deterministic and the stochastic policy, rates with Wilson intervals
+    assert [(r["sweep"], float(r["value"]), r["mode"]) for r in rows] == [
+        (sweep, value, mode)
+        for sweep, value in [
+            ("noise", 0.0),
+            ("noise", 0.1),
+            ("noise", 0.2),
+            ("init_angle", -0.174533),
+            ("init_angle", 0.174533),
+        ]
+        for mode in ("deterministic", "stochastic")
     ]
-    assert all(r["rollouts"] == "3" and 0.0 <= float(r["success_rate"]) <= 1.0 for r in rows)
+    for r in rows:
+        assert r["rollouts"] == "3"
+        assert 0.0 <= float(r["success_low"]) <= float(r["success_rate"]) <= float(r["success_high"]) <= 1.0
+        assert float(r["success_high"]) - float(r["success_low"]) > 0.3  # 3 rollouts say little, and it shows
+    assert "success [95% CI]" in result.output
     bad = CliRunner().invoke(app, ["eval", str(run), "--sweep", "friction=0:1:2"])
     assert bad.exit_code == 2 and "unknown sweep 'friction'" in bad.stderr
     missing = CliRunner().invoke(app, ["eval", str(tmp_path / "nothing")])
     assert missing.exit_code == 1 and "not a run folder" in missing.stderr
+
+
+def test_eval_init_angle_sweep_gives_every_rollout_its_own_start(tmp_path, monkeypatch):
+    from dexspec.runtime import evaluate
+
+    spec = load_spec(
+        SPECS / "valve_npg.yaml",
+        ["algorithm.iterations=1", "algorithm.trajectories_per_iter=4", "algorithm.horizon=4", "evaluation.rollouts=2"],
+    )
+    run = tmp_path / "run"
+    train(spec, run, make_task, quiet=True)
+    seen: list[np.ndarray] = []
+    real = evaluate.run_confirmation
+
+    def spy(*args, **kwargs):
+        seen.append(np.asarray(kwargs["init_angle"]))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(evaluate, "run_confirmation", spy)
+    evaluate.evaluate_run(run, make_task, 6, [evaluate.parse_sweep("init_angle=20deg")], modes=("deterministic",))
+    (starts,) = seen
+    assert len(set(np.round(starts, 9))) == 6  # six distinct starts ...
+    assert np.all(np.abs(starts - np.radians(20)) <= np.radians(3) + 1e-12)  # ... within the spec's +-3 deg spread
