@@ -17,6 +17,7 @@ so their reset seeds are disjoint from every training and evaluation seed of any
 
 from __future__ import annotations
 
+import time
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -26,6 +27,7 @@ from scipy.stats import binomtest, bootstrap
 
 from dexspec.core.metrics import MetricConfig, mean_metrics
 from dexspec.core.task import VectorTask
+from dexspec.runtime.episodes import EpisodeLog
 from dexspec.runtime.policy import GaussianMLPPolicy
 from dexspec.runtime.sampler import Rollouts, collect
 
@@ -154,3 +156,86 @@ def chance_level(task: VectorTask, policy: GaussianMLPPolicy, spec) -> tuple[dic
             "trained": c.passes(spec.evaluation.confirm),
         }
     return chance, random_ro, initial_ro
+
+
+# ---------------------------------------------------------------- the trainer's side of the protocol
+
+
+def record_chance_level(
+    spec: Any, task: VectorTask, policy: GaussianMLPPolicy, counters: dict[str, Any], episodes: EpisodeLog
+) -> None:
+    """Before training: what the random-action and the initial policy achieve under the confirmation protocol.
+
+    Their robot time is kept apart (``chance_robot_s``): it is the price of knowing chance, not of learning."""
+    chance, random_ro, initial_ro = chance_level(task, policy, spec)
+    counters["chance"] = chance
+    counters["random_return"] = chance["random"]["return_mean"]
+    counters["chance_robot_s"] = sum(
+        ro.env_steps * task.control_period + ro.resets * task.reset_duration for ro in (random_ro, initial_ro)
+    )
+    for name, record in chance.items():
+        episodes.write_confirmation({"kind": f"chance.{name}", **record})
+
+
+def confirm_on_pass(
+    spec: Any,
+    task: VectorTask,
+    policy: GaussianMLPPolicy,
+    ev: Rollouts,
+    k: int,
+    counters: dict[str, Any],
+    row: dict[str, Any],
+    episodes: EpisodeLog,
+    start: float,
+) -> None:
+    """At a full pass of the evaluation (the paper's 10/10, or every rollout holding) that is not confirmed yet, run
+    the confirmation protocol; the run is trained (or holds) when its Wilson lower bound reaches
+    ``evaluation.confirm``. A failed confirmation only costs its robot time: training goes on."""
+    paper_pass = bool(ev.success.all())
+    hold_pass = bool(np.all(ev.metrics.get("hold", np.zeros(1)) > 0.5))
+    if paper_pass and counters.get("paper_criterion_at") is None:
+        counters["paper_criterion_at"] = _point(counters, k, start)
+    want_trained = paper_pass and counters["trained_at"] is None
+    want_hold = hold_pass and counters.get("hold_at") is None
+    if not (want_trained or want_hold):
+        return
+    result, ro = run_confirmation(task, policy, spec, k, spec.evaluation.deterministic)
+    counters["robot_s"] += ro.env_steps * task.control_period + ro.resets * task.reset_duration
+    record = result.to_dict()
+    counters.setdefault("confirmations", []).append(record)
+    episodes.write_confirmation({"kind": "confirmation", **record})
+    row.update(
+        confirm_success=result.success,
+        confirm_low=result.success_low,
+        confirm_hold=result.hold,
+        confirm_hold_low=result.hold_low,
+    )
+    threshold = spec.evaluation.confirm
+    if want_trained and result.passes(threshold):
+        counters["trained_at"] = _point(counters, k, start)
+    if want_hold and result.passes(threshold, "hold"):
+        counters["hold_at"] = _point(counters, k, start)
+
+
+def _point(counters: dict[str, Any], k: int, start: float) -> dict[str, Any]:
+    """Where the run stands now: iteration, env steps (training samples only), wall and robot seconds."""
+    return {
+        "iteration": k,
+        "env_steps": counters["env_steps"],
+        "wall_s": counters["wall_s"] + time.perf_counter() - start,
+        "robot_s": counters["robot_s"],
+    }
+
+
+def protocol(spec: Any) -> dict[str, Any]:
+    ev = spec.evaluation
+    return {
+        "rollouts": ev.confirm_rollouts,
+        "threshold": ev.confirm,
+        "bound": "wilson 95% lower",
+        "deterministic": ev.deterministic,
+        "hold_threshold": MetricConfig.from_spec(spec).hold_threshold,
+        "hold_fraction": ev.hold.fraction,
+        "seeds": f"after iteration k: reset seeds ({CONFIRM_BASE} + seed*{STRIDE} + k)*1000 + round",
+        "trigger": f"every full pass of the {ev.rollouts}-rollout evaluation not yet confirmed",
+    }

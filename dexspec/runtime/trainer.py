@@ -101,7 +101,7 @@ def _run(
         }
         counters["code_version"] = provenance.code_version()
         counters["demo_files"] = provenance.demo_files(spec)
-        _chance_level(spec, train_task, policy, counters, episodes)
+        confirm.record_chance_level(spec, train_task, policy, counters, episodes)
         if demos is not None and alg.dapg.bc_epochs > 0:
             bc_mse = npg.behaviour_clone(
                 policy,
@@ -171,7 +171,7 @@ def _run(
                     row["eval_return"] = float(ev.returns.mean())
                     row.update({f"eval_{name}": v for name, v in mean_metrics(ev.metrics).items() if name != "success"})
                     episodes.write_eval(k, ev)
-                    _confirm_on_pass(spec, train_task, policy, ev, k, counters, row, episodes, start)
+                    confirm.confirm_on_pass(spec, train_task, policy, ev, k, counters, row, episodes, start)
                 counters["wall_s"] += time.perf_counter() - start
                 row.update(env_steps=counters["env_steps"], wall_s=counters["wall_s"], robot_s=counters["robot_s"])
                 if row.get("return_mean") is not None:
@@ -248,75 +248,6 @@ def _npg_iteration(
     return row
 
 
-# ---------------------------------------------------------------- chance level and confirmation (runtime/confirm.py)
-
-
-def _chance_level(
-    spec: Spec, task: VectorTask, policy: GaussianMLPPolicy, counters: dict[str, Any], episodes: EpisodeLog
-) -> None:
-    """Before training: what the random-action and the initial policy achieve under the confirmation protocol.
-
-    Their robot time is kept apart (``chance_robot_s``): it is the price of knowing chance, not of learning."""
-    chance, random_ro, initial_ro = confirm.chance_level(task, policy, spec)
-    counters["chance"] = chance
-    counters["random_return"] = chance["random"]["return_mean"]
-    counters["chance_robot_s"] = sum(
-        ro.env_steps * task.control_period + ro.resets * task.reset_duration for ro in (random_ro, initial_ro)
-    )
-    for name, record in chance.items():
-        episodes.write_confirmation({"kind": f"chance.{name}", **record})
-
-
-def _confirm_on_pass(
-    spec: Spec,
-    task: VectorTask,
-    policy: GaussianMLPPolicy,
-    ev: Rollouts,
-    k: int,
-    counters: dict[str, Any],
-    row: dict[str, Any],
-    episodes: EpisodeLog,
-    start: float,
-) -> None:
-    """At a full pass of the evaluation (the paper's 10/10, or every rollout holding) that is not confirmed yet, run
-    the confirmation protocol; the run is trained (or holds) when its Wilson lower bound reaches
-    ``evaluation.confirm``. A failed confirmation only costs its robot time: training goes on."""
-    paper_pass = bool(ev.success.all())
-    hold_pass = bool(np.all(ev.metrics.get("hold", np.zeros(1)) > 0.5))
-    if paper_pass and counters.get("paper_criterion_at") is None:
-        counters["paper_criterion_at"] = _point(counters, k, start)
-    want_trained = paper_pass and counters["trained_at"] is None
-    want_hold = hold_pass and counters.get("hold_at") is None
-    if not (want_trained or want_hold):
-        return
-    result, ro = confirm.run_confirmation(task, policy, spec, k, spec.evaluation.deterministic)
-    counters["robot_s"] += ro.env_steps * task.control_period + ro.resets * task.reset_duration
-    record = result.to_dict()
-    counters.setdefault("confirmations", []).append(record)
-    episodes.write_confirmation({"kind": "confirmation", **record})
-    row.update(
-        confirm_success=result.success,
-        confirm_low=result.success_low,
-        confirm_hold=result.hold,
-        confirm_hold_low=result.hold_low,
-    )
-    threshold = spec.evaluation.confirm
-    if want_trained and result.passes(threshold):
-        counters["trained_at"] = _point(counters, k, start)
-    if want_hold and result.passes(threshold, "hold"):
-        counters["hold_at"] = _point(counters, k, start)
-
-
-def _point(counters: dict[str, Any], k: int, start: float) -> dict[str, Any]:
-    """Where the run stands now: iteration, env steps (training samples only), wall and robot seconds."""
-    return {
-        "iteration": k,
-        "env_steps": counters["env_steps"],
-        "wall_s": counters["wall_s"] + time.perf_counter() - start,
-        "robot_s": counters["robot_s"],
-    }
-
-
 def _load_demos(spec: Spec, obs_dim: int, act_dim: int) -> npg.Demos:
     from dexspec.demos.format import read_demos
 
@@ -382,7 +313,7 @@ def _summary(
         "paper_criterion_at": _point_summary(counters.get("paper_criterion_at")),
         "hold_at": _point_summary(counters.get("hold_at")),
         "confirmations": counters.get("confirmations", []),
-        "confirmation_protocol": _protocol(spec),
+        "confirmation_protocol": confirm.protocol(spec),
         "chance": counters.get("chance"),
         "final_eval_success": evals[-1]["eval_success"] if evals else None,
         "final_eval": {k[5:]: v for k, v in evals[-1].items() if k.startswith("eval_")} if evals else None,
@@ -410,20 +341,6 @@ def _point_summary(point: dict[str, Any] | None) -> dict[str, Any] | None:
     if point is None:
         return None
     return {**{k: v for k, v in point.items() if k != "robot_s"}, "robot_hours": point["robot_s"] / 3600}
-
-
-def _protocol(spec: Spec) -> dict[str, Any]:
-    ev = spec.evaluation
-    return {
-        "rollouts": ev.confirm_rollouts,
-        "threshold": ev.confirm,
-        "bound": "wilson 95% lower",
-        "deterministic": ev.deterministic,
-        "hold_threshold": MetricConfig.from_spec(spec).hold_threshold,
-        "hold_fraction": ev.hold.fraction,
-        "seeds": f"after iteration k: reset seeds ({confirm.CONFIRM_BASE} + seed*{confirm.STRIDE} + k)*1000 + round",
-        "trigger": f"every full pass of the {ev.rollouts}-rollout evaluation not yet confirmed",
-    }
 
 
 def _iteration_budget(spec: Spec) -> int:
