@@ -16,7 +16,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from dexspec.analysis.runs import SUMMARY_METRICS, Run, RunFolderError, find_runs, flatten, folder_error, spec_dump
-from dexspec.analysis.stats import Estimate, estimate, intervals_overlap
+from dexspec.analysis.stats import Estimate, compare, estimate
 from dexspec.schema.loader import SpecError
 
 #: Fields that describe rather than define an experiment; compared only with include_meta.
@@ -226,7 +226,8 @@ def diff_specs(a: dict, b: dict, include_meta: bool = False) -> list[Change]:
 
 
 def compare_results(a: list[Run], b: list[Run]) -> list[dict]:
-    """Per metric: mean and 95% bootstrap CI over each side's runs, the difference B - A and CI overlap."""
+    """Per metric: mean and 95% bootstrap CI over each side's runs, and B - A with its interval, a permutation
+    test's p-value and a verdict (`dexspec.analysis.stats.compare`)."""
     names = list(SUMMARY_METRICS)
     for runs in (a, b):
         for run in runs:
@@ -239,6 +240,7 @@ def compare_results(a: list[Run], b: list[Run]) -> list[dict]:
     for name in names:
         ea = estimate([v.get(name) for v in values_a])
         eb = estimate([v.get(name) for v in values_b])
+        comparison = compare([v.get(name) for v in values_a], [v.get(name) for v in values_b])
         diff = None if ea.mean is None or eb.mean is None else eb.mean - ea.mean
         unit = SUMMARY_METRICS[name][1] if name in SUMMARY_METRICS else "mean episode sum"
         rows.append(
@@ -248,7 +250,7 @@ def compare_results(a: list[Run], b: list[Run]) -> list[dict]:
                 "a": ea.to_dict(),
                 "b": eb.to_dict(),
                 "difference": diff,
-                "overlap": intervals_overlap(ea, eb),
+                "comparison": comparison.to_dict(),
                 "trained_a": _trained(a),
                 "trained_b": _trained(b),
             }
@@ -273,9 +275,35 @@ def diff(
         "b": {"label": side_b.label, "runs": len(side_b.runs)},
         "spec_changes": [c.to_dict() for c in diff_flat(common_a, common_b, skip, include_meta)],
         "varies_within": {"a": varies_a, "b": varies_b},
+        "provenance_changes": provenance_changes(side_a.runs, side_b.runs),
         "results": compare_results(side_a.runs, side_b.runs) if side_a.runs and side_b.runs else [],
     }
     return out
+
+
+def _provenance(runs: list[Run]) -> dict[str, object]:
+    """What produced a side's runs, beyond the spec: the code version and each demo file's sha256."""
+    out: dict[str, set] = {}
+    for run in runs:
+        code = run.summary.get("code_version") or {}
+        commit = code.get("git_commit")
+        version = f"{commit[:12]}{' (dirty)' if code.get('git_dirty') else ''}" if commit else None
+        out.setdefault("code", set()).add(version or f"dexspec {run.summary.get('dexspec_version', '?')}")
+        for path, sha in (run.summary.get("demo_files") or {}).items():
+            out.setdefault(f"demo {path}", set()).add(sha[:12])
+    return {k: sorted(v)[0] if len(v) == 1 else sorted(v) for k, v in out.items()}
+
+
+def provenance_changes(a: list[Run], b: list[Run]) -> list[dict]:
+    """A changed code version or demo file is a change of the experiment: listed like a spec change."""
+    if not a or not b:
+        return []
+    pa, pb = _provenance(a), _provenance(b)
+    return [
+        {"path": key, "old": pa.get(key), "new": pb.get(key)}
+        for key in sorted(set(pa) | set(pb))
+        if pa.get(key) != pb.get(key)
+    ]
 
 
 # ---------------------------------------------------------------- formatting
@@ -305,8 +333,12 @@ def _est(e: dict) -> str:
     return f"{_num(e['mean'])} [{_num(e['low'])}, {_num(e['high'])}] (n={e['n']})"
 
 
-def _overlap(v: bool | None) -> str:
-    return "n/a" if v is None else ("yes" if v else "NO")
+def _difference(c: dict) -> str:
+    if c["difference"] is None:
+        return "-"
+    if c["low"] is None:
+        return _num(c["difference"])
+    return f"{_num(c['difference'])} [{_num(c['low'])}, {_num(c['high'])}]"
 
 
 def format_text(result: dict) -> str:
@@ -317,16 +349,17 @@ def format_text(result: dict) -> str:
     for side in ("a", "b"):
         for path, values in result["varies_within"][side].items():
             lines.append(f"  varies within {side.upper()}: {path} in {{{', '.join(_value(v) for v in values)}}}")
+    lines += [f"  {c['path']}: {_value(c['old'])} -> {_value(c['new'])}" for c in result.get("provenance_changes", [])]
     lines += [f"  note: {n}" for n in pooled_notes(result)]
     if result["results"]:
         lines.append("")
         lines.append(
             f"results: mean [95% bootstrap CI] over seeds; A = {a} ({result['a']['runs']} runs), "
-            f"B = {b} ({result['b']['runs']} runs)"
+            f"B = {b} ({result['b']['runs']} runs); B - A [95% bootstrap CI], permutation test"
         )
-        rows = [("metric", "A", "B", "B - A", "CIs overlap")]
+        rows = [("metric", "A", "B", "B - A", "verdict")]
         rows += [
-            (r["metric"], _est(r["a"]), _est(r["b"]), _num(r["difference"]), _overlap(r["overlap"]))
+            (r["metric"], _est(r["a"]), _est(r["b"]), _difference(r["comparison"]), r["comparison"]["verdict"])
             for r in result["results"]
         ]
         widths = [max(len(row[i]) for row in rows) for i in range(5)]
@@ -361,18 +394,20 @@ def format_markdown(result: dict) -> str:
     for side in ("a", "b"):
         for path, values in result["varies_within"][side].items():
             lines.append(f"\n- varies within {side.upper()}: `{path}` in {{{', '.join(_value(v) for v in values)}}}")
+    changed = result.get("provenance_changes", [])
+    lines += [f"\n- changed `{c['path']}`: {_value(c['old'])} -> {_value(c['new'])}" for c in changed]
     lines += [f"\n- note: {n}" for n in pooled_notes(result)]
     if result["results"]:
         lines += [
             "",
-            "## Results (mean [95% bootstrap CI] over seeds)",
+            "## Results (mean [95% bootstrap CI] over seeds; B - A with a permutation test)",
             "",
-            "| metric | unit | A | B | B - A | CIs overlap |",
+            "| metric | unit | A | B | B - A [95% CI] | verdict |",
             "|---|---|---|---|---|---|",
         ]
         lines += [
-            f"| {r['metric']} | {r['unit']} | {_est(r['a'])} | {_est(r['b'])} | {_num(r['difference'])} | "
-            f"{_overlap(r['overlap'])} |"
+            f"| {r['metric']} | {r['unit']} | {_est(r['a'])} | {_est(r['b'])} | {_difference(r['comparison'])} | "
+            f"{r['comparison']['verdict']} |"
             for r in result["results"]
         ]
     return "\n".join(lines) + "\n"

@@ -24,7 +24,10 @@ from dexspec.schema.loader import SpecError
 #: Metrics compared by `dexspec diff` and tabulated by `dexspec report`: name -> (summary key, unit).
 SUMMARY_METRICS: dict[str, tuple[str, str]] = {
     "success_rate": ("final_eval_success", "fraction of eval rollouts"),
+    "hold_rate": ("final_eval.hold", "fraction of eval rollouts"),
     "env_steps_to_trained": ("env_steps_to_trained", "steps"),
+    "env_steps_to_paper_criterion": ("paper_criterion_at.env_steps", "steps"),
+    "env_steps_to_hold": ("hold_at.env_steps", "steps"),
     "wall_s_to_trained": ("wall_s_to_trained", "s"),
     "robot_hours_to_trained": ("robot_hours_to_trained", "h"),
     "final_return": ("final_return", "return"),
@@ -61,11 +64,18 @@ class Run:
         values = [v for v in self.metrics.get(f"reward.{key}", []) if not math.isnan(v)]
         return values[-1] if values else None
 
+    def summary_value(self, key: str) -> object:
+        """A summary.json value by dotted path (``paper_criterion_at.env_steps``); None where any part is absent."""
+        value: object = self.summary
+        for part in key.split("."):
+            value = value.get(part) if isinstance(value, dict) else None
+        return value
+
     def metric_values(self) -> dict[str, float | None]:
         """The per-run numbers `diff` compares: summary metrics plus the final value of every reward term."""
         out: dict[str, float | None] = {}
         for name, (key, _) in SUMMARY_METRICS.items():
-            value = self.summary.get(key)
+            value = self.summary_value(key)
             out[name] = None if value is None else float(value)
         for term in self.reward_terms:
             out[f"reward.{term}"] = self.final_term(term)

@@ -22,7 +22,8 @@ def diff(
     where_b: list[str] = typer.Option(None, "--where-b", help="only B's runs with this override (reward=r2)"),
 ) -> None:
     """Spec changes A -> B (dotted paths, defaults resolved, units normalized) and, for runs, the result deltas
-    (mean and 95% bootstrap CI over seeds, difference, whether the intervals overlap)."""
+    (mean and 95% bootstrap CI over seeds; B - A with its interval and a permutation test that says
+    "not distinguishable at this number of seeds" when that is the answer; changed code version or demo files)."""
     from dexspec.analysis.diff import diff as run_diff
     from dexspec.analysis.diff import render
     from dexspec.schema.loader import SpecError

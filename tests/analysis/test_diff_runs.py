@@ -1,4 +1,4 @@
-"""Diff of run folders and sweeps: bootstrap CIs over seeds on known numbers, differences, overlap."""
+"""Diff of run folders and sweeps: bootstrap CIs over seeds on known numbers, differences and how sure they are."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 
 from analysis.conftest import make_sweep
 from dexspec.analysis.diff import diff, render
-from dexspec.analysis.stats import bootstrap_ci, estimate, intervals_overlap
+from dexspec.analysis.stats import bootstrap_ci, compare, estimate
 
 
 def _exact_bootstrap_quantiles(values: list[float]) -> tuple[float, float]:
@@ -31,9 +31,13 @@ def test_estimate_edge_cases() -> None:
     single = estimate([0.7, None])
     assert (single.mean, single.low, single.n) == (0.7, None, 1)
     assert estimate([None, float("nan")]).n == 0
-    assert intervals_overlap(estimate([0.0, 0.1, 0.2]), estimate([0.9, 1.0, 1.0])) is False
-    assert intervals_overlap(estimate([0.0, 0.5, 1.0]), estimate([0.4, 0.6, 0.5])) is True
-    assert intervals_overlap(single, estimate([0.1, 0.2])) is None
+    # non-overlapping intervals over 3 seeds are no evidence: an exact permutation test cannot go below p = 0.1
+    far = compare([0.0, 0.1, 0.2], [0.9, 1.0, 1.0])
+    assert far.p_value == 0.1 and far.verdict.startswith("not distinguishable at 3 vs 3 seeds")
+    assert far.low > 0  # the interval on the difference is still reported
+    six = compare([0.0, 0.1, 0.2, 0.05, 0.15, 0.1], [0.9, 1.0, 1.0, 0.95, 0.9, 1.0])
+    assert six.p_value < 0.01 and six.verdict.startswith("B higher")
+    assert compare([0.7], [0.1, 0.2]).verdict.startswith("n/a")
 
 
 def test_diff_of_two_sweeps_over_seeds(tmp_path: Path, valve_dump: dict) -> None:
@@ -53,13 +57,15 @@ def test_diff_of_two_sweeps_over_seeds(tmp_path: Path, valve_dump: dict) -> None
     assert success["a"]["n"] == 3 and abs(success["a"]["mean"] - 0.3) < 1e-12
     assert abs(success["difference"] - 0.6) < 1e-12
     assert (success["a"]["low"], success["a"]["high"]) == bootstrap_ci(finals_a)
-    assert success["overlap"] is False
+    assert abs(success["comparison"]["difference"] - 0.6) < 1e-12 and success["comparison"]["low"] > 0
+    assert success["comparison"]["verdict"] == "not distinguishable at 3 vs 3 seeds (p=0.1)"
     # env steps to trained only over trained runs: none of A (all < 0.5), all of B.
     assert rows["env_steps_to_trained"]["a"]["n"] == 0 and rows["env_steps_to_trained"]["b"]["n"] == 3
     assert rows["final_return"]["b"]["mean"] == 90.0
     assert "reward.close_bonus" in rows
     text = render(result, "text")
-    assert "algorithm.step_size: 0.1 -> 0.2" in text and "success_rate" in text and "NO" in text
+    assert "algorithm.step_size: 0.1 -> 0.2" in text and "success_rate" in text
+    assert "not distinguishable at 3 vs 3 seeds" in text
     assert "trained: A 0/3, B 3/3" in text
 
 
@@ -68,7 +74,7 @@ def test_diff_of_single_run_folders(tmp_path: Path, valve_dump: dict) -> None:
     result = diff(str(sweep / "0"), str(sweep / "1"))
     assert [c["path"] for c in result["spec_changes"]] == ["seed"]
     success = {r["metric"]: r for r in result["results"]}["success_rate"]
-    assert success["a"]["n"] == 1 and success["overlap"] is None
+    assert success["a"]["n"] == 1 and success["comparison"]["verdict"].startswith("n/a")
     assert abs(success["difference"] - 0.2) < 1e-12
 
 
@@ -99,3 +105,22 @@ def test_a_folder_of_links_pools_one_group_from_several_sweeps(tmp_path: Path, v
     result = diff(str(pool), str(first / "0"))
     assert result["a"]["runs"] == 3
     assert result["varies_within"]["a"] == {"seed": [0, 1, 2]}
+
+
+def test_diff_shows_a_changed_code_version_or_demo_file(tmp_path: Path, valve_dump: dict) -> None:
+    import json
+
+    sweep = make_sweep(tmp_path / "s", valve_dump, {"reward=valve": {}}, [0, 1], {"reward=valve": [0.5, 0.7]})
+    for job, (commit, sha) in enumerate([("a" * 40, "1" * 64), ("b" * 40, "2" * 64)]):
+        path = sweep / str(job) / "summary.json"
+        summary = json.loads(path.read_text())
+        summary["code_version"] = {"version": "0.1.0", "git_commit": commit, "git_dirty": job == 1}
+        summary["demo_files"] = {"specs/demos/valve_20.mcap": sha}
+        path.write_text(json.dumps(summary))
+    result = diff(str(sweep / "0"), str(sweep / "1"))
+    changes = {c["path"]: (c["old"], c["new"]) for c in result["provenance_changes"]}
+    assert changes == {
+        "code": ("a" * 12, "b" * 12 + " (dirty)"),
+        "demo specs/demos/valve_20.mcap": ("1" * 12, "2" * 12),
+    }
+    assert f"code: {'a' * 12} -> {'b' * 12} (dirty)" in render(result, "text")
