@@ -35,13 +35,14 @@ def _series(run: Run, column: str) -> np.ndarray:
 
 
 def _stack(curves: list[np.ndarray]) -> np.ndarray:
-    """(runs, iterations), shorter runs padded with their last value (stop_when_trained ends runs early)."""
+    """(runs, iterations), NaN after a run's last iteration: a run that stopped (stop_when_trained) ends there.
+
+    Carrying a stopped run's last value forward would draw a lucky stop as lasting success; the group's mean
+    after a stop is over the runs still going, and ``n_runs`` in the CSVs says how many those are."""
     length = max((c.size for c in curves), default=0)
     out = np.full((len(curves), length), np.nan)
     for i, c in enumerate(curves):
-        if c.size:
-            out[i, : c.size] = c
-            out[i, c.size :] = c[-1]
+        out[i, : c.size] = c
     return out
 
 
@@ -128,6 +129,10 @@ def _plot_bands(ax, groups: dict[str, np.ndarray]) -> None:
         mean = np.nanmean(stacked, axis=0)
         short = label if len(label) <= 48 else label[:45] + "..."
         (line,) = ax.plot(x, mean, label=f"{short} (n={stacked.shape[0]})", linewidth=1.8, color=_color(label))
+        for run in stacked:  # where a run stopped before the longest one: an x at its last value
+            last = int(np.max(np.nonzero(~np.isnan(run))[0], initial=-1))
+            if 0 <= last < stacked.shape[1] - 1:
+                ax.plot(last + 1, run[last], marker="x", color=line.get_color(), markersize=7, linestyle="none")
         if stacked.shape[0] > 1:
             ax.fill_between(
                 x,
@@ -194,6 +199,8 @@ def success_curves(groups: dict[str, list[Run]], out: Path) -> Path:
         }
         rows += [row for g, st in stacks.items() for row in _band_rows(g, st, [column])]
         _plot_bands(ax, stacks)
+        if column == "eval_success":
+            _chance_lines(ax, groups)
         ax.set_xlabel("NPG iteration")
         ax.set_ylabel("success rate (%)")
         ax.set_ylim(-3, 103)
@@ -210,6 +217,30 @@ def success_curves(groups: dict[str, list[Run]], out: Path) -> Path:
     fig.savefig(out / "success.png", dpi=120)
     plt.close(fig)
     return out / "success.png"
+
+
+CHANCE_STYLES = (("random", "--", "random actions"), ("initial", ":", "initial policy"))
+
+
+def chance_level(runs: list[Run], policy: str) -> float | None:
+    """Mean over runs of the chance-level success rate (summary ``chance.<policy>.success``), or None."""
+    values = [r.summary_value(f"chance.{policy}.success") for r in runs]
+    values = [float(v) for v in values if v is not None]
+    return float(np.mean(values)) if values else None
+
+
+def _chance_lines(ax, groups: dict[str, list[Run]]) -> None:
+    """Reference lines: what random actions and the untrained policy achieve under the confirmation protocol."""
+    for g, runs in groups.items():
+        for policy, style, _ in CHANCE_STYLES:
+            level = chance_level(runs, policy)
+            if level is not None:
+                ax.axhline(100.0 * level, color=_color(g), linestyle=style, linewidth=1, alpha=0.8)
+    handles = [
+        ax.plot([], [], color="grey", linestyle=style, label=f"chance: {what}")[0] for _, style, what in CHANCE_STYLES
+    ]
+    if any(chance_level(runs, "random") is not None for runs in groups.values()):
+        ax.add_artist(ax.legend(handles=handles, fontsize=7, loc="lower right"))
 
 
 def reward_term_curves(groups: dict[str, list[Run]], out: Path) -> Path:
@@ -242,25 +273,34 @@ def reward_term_curves(groups: dict[str, list[Run]], out: Path) -> Path:
 
 
 TIME_METRICS = (
-    ("env_steps_to_trained", "env steps"),
-    ("wall_s_to_trained", "wall s"),
-    ("robot_hours_to_trained", "robot hours"),
+    ("paper_criterion_at.env_steps", "env steps to paper criterion (first 10/10)"),
+    ("env_steps_to_trained", "env steps to trained (confirmed)"),
+    ("wall_s_to_trained", "wall s to trained"),
+    ("robot_hours_to_trained", "robot hours to trained"),
+    ("hold_at.env_steps", "env steps to hold (confirmed)"),
 )
 
 
+def _reached(runs: list[Run], key: str) -> int:
+    return sum(r.summary_value(key) is not None for r in runs)
+
+
 def training_time(groups: dict[str, list[Run]], out: Path) -> list[list]:
-    """Median and min-max over seeds of the time to 'trained', per group (untrained runs counted, not averaged)."""
+    """Median and min-max over seeds of the time to each target, per group (runs that did not get there are
+    counted, not averaged), and the chance level beside it."""
     header = ["group", "runs", "trained"]
     for key, _ in TIME_METRICS:
-        header += [f"{key}_median", f"{key}_min", f"{key}_max"]
-    header += ["final_eval_success_median"]
+        header += [f"{key.replace('.', '_')}_median", f"{key.replace('.', '_')}_min", f"{key.replace('.', '_')}_max"]
+    header += ["final_eval_success_median", "paper_reached", "hold_reached", "chance_random", "chance_initial"]
     rows = []
     for g, runs in groups.items():
         row: list = [g, len(runs), sum(bool(r.summary.get("trained")) for r in runs)]
         for key, _ in TIME_METRICS:
-            median, low, high, _n = median_spread([r.summary.get(key) for r in runs])
+            median, low, high, _n = median_spread([r.summary_value(key) for r in runs])
             row += [median, low, high]
         row.append(median_spread([r.summary.get("final_eval_success") for r in runs])[0])
+        row += [_reached(runs, "paper_criterion_at.env_steps"), _reached(runs, "hold_at.env_steps")]
+        row += [chance_level(runs, "random"), chance_level(runs, "initial")]
         rows.append(row)
     _write_csv(out / "training_time.csv", header, rows)
     return rows
@@ -272,15 +312,20 @@ def _fmt(v: float | None, digits: int = 4) -> str:
 
 def _time_table(rows: list[list]) -> list[str]:
     lines = [
-        "| group | trained | env steps to trained | wall s to trained | robot hours to trained | final eval success |",
-        "|---|---|---|---|---|---|",
+        "| group | paper criterion | env steps to paper criterion | trained | env steps to trained | wall s to "
+        "trained | robot hours to trained | hold | env steps to hold | final eval success | chance (random / "
+        "initial) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for row in rows:
-        cells = [f"{row[0]}", f"{row[2]}/{row[1]}"]
+        spans = []
         for i in range(len(TIME_METRICS)):
             median, low, high = row[3 + 3 * i : 6 + 3 * i]
-            cells.append("-" if median is None else f"{_fmt(median)} ({_fmt(low)} - {_fmt(high)})")
-        cells.append(_fmt(row[-1], 3))
+            spans.append("not reached" if median is None else f"{_fmt(median)} ({_fmt(low)} - {_fmt(high)})")
+        final, paper, hold, chance_random, chance_initial = row[3 + 3 * len(TIME_METRICS) :]
+        runs = row[1]
+        cells = [f"{row[0]}", f"{paper}/{runs}", spans[0], f"{row[2]}/{runs}", spans[1], spans[2], spans[3]]
+        cells += [f"{hold}/{runs}", spans[4], _fmt(final, 3), f"{_fmt(chance_random, 2)} / {_fmt(chance_initial, 2)}"]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
@@ -325,8 +370,10 @@ def _build(runs: list[Run], out: Path) -> Path:
         "",
         "![success](success.png)",
         "",
-        "Left: deterministic evaluation rollouts (the 'trained' criterion); right: the iteration's stochastic "
-        "training episodes. Data: `success.csv` (column `source`).",
+        "Left: deterministic evaluation rollouts (a full pass triggers the confirmation run that decides "
+        "'trained'), with each group's chance level as reference lines (dashed: random actions, dotted: the "
+        "initial policy, both under the confirmation protocol); right: the iteration's stochastic training "
+        "episodes. A run's curve ends where it stopped (x). Data: `success.csv` (column `source`).",
         "",
         "## Reward terms",
         "",
@@ -335,6 +382,10 @@ def _build(runs: list[Run], out: Path) -> Path:
         "Data: `reward_terms.csv`.",
         "",
         "## Training time (median (min - max) over seeds)",
+        "",
+        "Paper criterion: the first evaluation with every rollout successful. Trained: confirmed on fresh "
+        "rollouts (Wilson 95% lower bound >= evaluation.confirm). Hold: the goal held over the episode's end, "
+        "confirmed the same way. 'not reached': no run of the group got there within its budget.",
         "",
     ]
     lines += _time_table(time_rows)

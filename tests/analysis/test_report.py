@@ -37,7 +37,8 @@ def test_report_writes_plots_csvs_and_markdown(sweep: Path, tmp_path: Path) -> N
         assert (out / f"{stem}.png").stat().st_size > 5000
         assert (out / f"{stem}.csv").is_file()
         assert f"({stem}.png)" in report.read_text()
-    assert "| reward=valve | 2/2 |" in report.read_text()
+    valve = next(line for line in report.read_text().splitlines() if line.startswith("| reward=valve |"))
+    assert valve.split(" | ")[3] == "2/2"  # the trained column (after paper criterion and its steps)
 
 
 def test_learning_curve_series_are_normalized_per_reward(sweep: Path, tmp_path: Path) -> None:
@@ -111,3 +112,31 @@ def test_each_run_is_zeroed_on_its_own_random_policy(tmp_path: Path, valve_dump:
     assert scores[("action=position", "1")] == pytest.approx(0.0)
     assert scores[("action=torque", "1")] == pytest.approx(0.0)
     assert scores[("action=torque", "2")] == pytest.approx(1.0)
+
+
+def test_a_stopped_run_ends_at_its_stop_and_chance_is_drawn(tmp_path: Path, valve_dump: dict) -> None:
+    import json
+
+    from analysis.fakerun import write_run
+
+    # Seed 0 stopped after 3 iterations at 100% (a lucky stop); seed 1 ran 6 iterations and fell back to 20%.
+    curves = {0: [0.0, 0.5, 1.0], 1: [0.0, 0.5, 1.0, 0.6, 0.4, 0.2]}
+    for seed, success in curves.items():
+        run = write_run(
+            tmp_path / "sweep" / str(seed), {**valve_dump, "seed": seed}, [0.0] * len(success), success, seed
+        )
+        summary = json.loads((run / "summary.json").read_text())
+        summary["chance"] = {"random": {"success": 0.08 + 0.02 * seed}, "initial": {"success": 0.1}}
+        summary["paper_criterion_at"] = {"iteration": 3, "env_steps": 18000, "wall_s": 6.0, "robot_hours": 0.5}
+        (run / "summary.json").write_text(json.dumps(summary))
+    build_report([tmp_path / "sweep"], tmp_path / "out")
+    rows = [r for r in _rows(tmp_path / "out" / "success.csv") if r["source"] == "success_rate"]
+    last = rows[-1]
+    # the mean at iteration 6 is over the run still going (20%), not (100% carried forward + 20%) / 2
+    assert last["iteration"] == "6" and float(last["success_pct_mean"]) == pytest.approx(20.0)
+    assert last["n_runs"] == "1"
+    (time_row,) = _rows(tmp_path / "out" / "training_time.csv")
+    assert float(time_row["chance_random"]) == pytest.approx(0.09) and time_row["paper_reached"] == "2"
+    assert float(time_row["paper_criterion_at_env_steps_median"]) == 18000
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "not reached" in report and "0.09 / 0.1" in report
