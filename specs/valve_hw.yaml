@@ -22,3 +22,7 @@ hardware:
     watchdog_timeout: 200ms    # torque off when the bus stops answering this long
     reset_tolerance: 6deg
     reset_retries: 3
+
+evaluation:
+  confirm_rollouts: 40         # robot time is precious: 40 fresh rollouts confirm "trained" (35 is the least that can
+                               # reach the 0.9 Wilson lower bound; 40/40 gives 0.912, 39/40 does not confirm)

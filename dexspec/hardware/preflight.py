@@ -31,12 +31,14 @@ def estimate_reset_s(spec: object) -> float:
 
 
 def estimate_robot_time_s(spec: object) -> float:
-    """Robot seconds of a run: (training + evaluation + random-baseline episodes) x (horizon x period + reset)."""
+    """Robot seconds of a run: episodes x (horizon x period + reset). The episodes: training and evaluation, the
+    chance level (random and initial policy, ``evaluation.confirm_rollouts`` each) and one confirmation run; every
+    further full pass of the evaluation that does not confirm costs another ``confirm_rollouts``."""
     alg, ev = spec.algorithm, spec.evaluation
     iterations = alg.iterations
     episodes = iterations * alg.trajectories_per_iter
     episodes += (iterations // ev.every) * ev.rollouts
-    episodes += min(alg.trajectories_per_iter, 50)  # the runtime's random-policy baseline
+    episodes += 3 * ev.confirm_rollouts  # chance level (random + initial) and the confirmation of 'trained'
     return episodes * (alg.horizon / spec.robot.control_rate + estimate_reset_s(spec))
 
 

@@ -179,3 +179,12 @@ def test_preflight_rejects_a_calibration_of_the_wrong_length():
     spec.hardware.calibration.scale = [1.0, 1.0]
     (problem,) = run_preflight(spec)
     assert problem == "hardware.calibration.scale: expected 9 values (one per motor id), got 2"
+
+
+def test_robot_time_estimate_includes_the_chance_level_and_a_confirmation():
+    from dexspec.hardware.preflight import estimate_reset_s
+
+    small, large = hw_spec("++evaluation.confirm_rollouts=40"), hw_spec("++evaluation.confirm_rollouts=100")
+    episode = 4.0 + estimate_reset_s(small)
+    # random policy + initial policy + one confirmation, each confirm_rollouts episodes of robot time
+    assert estimate_robot_time_s(large) - estimate_robot_time_s(small) == pytest.approx(3 * 60 * episode)

@@ -476,3 +476,15 @@ def test_a_folder_is_a_usage_error(spec_dir) -> None:
     assert [(p.severity, p.message) for p in spec_dir.problems("reward")] == [
         ("usage", "is a folder; expected a spec file (.yaml)")
     ]
+
+
+def test_confirmation_too_small_to_ever_confirm_is_named_with_the_least_that_can():
+    from conftest import SPECS
+
+    from dexspec.schema.loader import SpecError, load_spec
+
+    with pytest.raises(SpecError) as exc:
+        load_spec(SPECS / "valve_npg.yaml", ["++evaluation.confirm_rollouts=20"])
+    text = str(exc.value)
+    assert "evaluation" in text and "confirm_rollouts: 20 rollouts can never confirm" in text
+    assert "at least 35" in text and "Traceback" not in text
