@@ -108,6 +108,9 @@ def eval_command(
     sweep: list[str] = typer.Option(None, "--sweep", help="init_angle=-45deg:45deg:7 or noise=0:0.2:5 (repeatable)"),
     mode: str = typer.Option("both", "--mode", help="deterministic | stochastic | both (policy mean or samples)"),
     seed: int = typer.Option(0, help="evaluation seed (seeds are disjoint from every training seed)"),
+    checkpoint: str = typer.Option(
+        "latest", "--checkpoint", help="latest | trained | hold: the final policy or the one confirmed there"
+    ),
 ) -> None:
     """Evaluate a trained run with the confirmation protocol: success and hold rates with Wilson 95% intervals, task
     metrics with bootstrap 95% intervals; with --sweep, the paper's robustness study (each rollout its own start).
@@ -123,7 +126,7 @@ def eval_command(
         _fail(f"--mode '{mode}': expected deterministic, stochastic or both", 2)
     try:
         sweeps = [parse_sweep(s) for s in sweep or []]
-        rows = evaluate_run(run_dir, make_task, rollouts, sweeps, seed, modes)
+        rows = evaluate_run(run_dir, make_task, rollouts, sweeps, seed, modes, checkpoint)
     except (ValueError, RunFolderError) as error:
         _fail(str(error), 2 if isinstance(error, ValueError) else 1)
     typer.echo(

@@ -187,10 +187,11 @@ def confirm_on_pass(
     row: dict[str, Any],
     episodes: EpisodeLog,
     start: float,
-) -> None:
+) -> list[str]:
     """At a full pass of the evaluation (the paper's 10/10, or every rollout holding) that is not confirmed yet, run
     the confirmation protocol; the run is trained (or holds) when its Wilson lower bound reaches
-    ``evaluation.confirm``. A failed confirmation only costs its robot time: training goes on."""
+    ``evaluation.confirm``. A failed confirmation only costs its robot time: training goes on. Returns the targets
+    (trained, hold) reached now."""
     paper_pass = bool(ev.success.all())
     hold_pass = bool(np.all(ev.metrics.get("hold", np.zeros(1)) > 0.5))
     if paper_pass and counters.get("paper_criterion_at") is None:
@@ -198,7 +199,7 @@ def confirm_on_pass(
     want_trained = paper_pass and counters["trained_at"] is None
     want_hold = hold_pass and counters.get("hold_at") is None
     if not (want_trained or want_hold):
-        return
+        return []
     result, ro = run_confirmation(task, policy, spec, k, spec.evaluation.deterministic)
     counters["robot_s"] += ro.env_steps * task.control_period + ro.resets * task.reset_duration
     record = result.to_dict()
@@ -211,10 +212,14 @@ def confirm_on_pass(
         confirm_hold_low=result.hold_low,
     )
     threshold = spec.evaluation.confirm
+    reached = []
     if want_trained and result.passes(threshold):
         counters["trained_at"] = _point(counters, k, start)
+        reached.append("trained")
     if want_hold and result.passes(threshold, "hold"):
         counters["hold_at"] = _point(counters, k, start)
+        reached.append("hold")
+    return reached
 
 
 def _point(counters: dict[str, Any], k: int, start: float) -> dict[str, Any]:

@@ -57,12 +57,26 @@ def parse_sweep(text: str) -> Sweep:
     return Sweep(name, values)
 
 
-def load_run(run_dir: Path) -> tuple[Spec, GaussianMLPPolicy]:
+CHECKPOINTS = ("latest", "trained", "hold")
+
+
+def load_run(run_dir: Path, checkpoint: str = "latest") -> tuple[Spec, GaussianMLPPolicy]:
+    """The run's spec and a policy: the latest, or the one confirmed as trained / holding (checkpoints/NAME.pt)."""
     spec_path = run_dir / "spec.yaml"
     if not spec_path.exists():
         raise RunFolderError(f"{run_dir}: not a run folder (no spec.yaml)")
     spec = Spec.model_validate(yaml.safe_load(spec_path.read_text()))
-    state = RunFolder(run_dir, list(spec.reward)).load_checkpoint()
+    folder = RunFolder(run_dir, list(spec.reward))
+    if checkpoint == "latest":
+        state = folder.load_checkpoint()
+    else:
+        path = folder.checkpoints / f"{checkpoint}.pt"
+        if checkpoint not in CHECKPOINTS or not path.exists():
+            raise RunFolderError(
+                f"{path}: no such checkpoint (the run never reached '{checkpoint}'?); "
+                f"expected one of {', '.join(CHECKPOINTS)}"
+            )
+        state = torch.load(path, map_location="cpu", weights_only=False)
     weights = state["policy"]
     obs_dim = weights["mean_net.0.weight"].shape[1]
     act_dim = weights["log_std"].shape[0]
@@ -96,12 +110,13 @@ def evaluate_run(
     sweeps: list[Sweep],
     seed: int = 0,
     modes: tuple[str, ...] = ("deterministic", "stochastic"),
+    checkpoint: str = "latest",
 ) -> list[dict]:
     """The confirmation protocol on a trained run, per condition and policy mode; rows written to RUN_DIR/eval/.
 
     Without sweeps: ``evaluation.confirm_rollouts`` fresh rollouts from the spec's starts. Each row holds the success
     and hold rates with Wilson 95% intervals and the mean task metrics with bootstrap 95% intervals."""
-    spec, policy = load_run(run_dir)
+    spec, policy = load_run(run_dir, checkpoint)
     n = rollouts or spec.evaluation.confirm_rollouts
     task = make_task(spec, n)
     jitter = start_jitter(spec)

@@ -9,6 +9,7 @@ killed at any instant and resumed ends with the same metrics as one that was nev
 
 from __future__ import annotations
 
+import io
 import math
 import signal
 import time
@@ -25,7 +26,7 @@ from dexspec.runtime import confirm, npg, provenance
 from dexspec.runtime.episodes import EpisodeLog
 from dexspec.runtime.policy import GaussianMLPPolicy, ValueBaseline
 from dexspec.runtime.progress import Progress
-from dexspec.runtime.run_folder import RunFolder, RunFolderError
+from dexspec.runtime.run_folder import RunFolder, RunFolderError, atomic_write_bytes
 from dexspec.runtime.sampler import Rollouts, collect
 from dexspec.schema import Spec
 
@@ -171,7 +172,9 @@ def _run(
                     row["eval_return"] = float(ev.returns.mean())
                     row.update({f"eval_{name}": v for name, v in mean_metrics(ev.metrics).items() if name != "success"})
                     episodes.write_eval(k, ev)
-                    confirm.confirm_on_pass(spec, train_task, policy, ev, k, counters, row, episodes, start)
+                    reached = confirm.confirm_on_pass(spec, train_task, policy, ev, k, counters, row, episodes, start)
+                    for target in reached:  # the policy that was confirmed, for re-checks (bench, dexspec eval)
+                        _save_policy(folder, policy, target)
                 counters["wall_s"] += time.perf_counter() - start
                 row.update(env_steps=counters["env_steps"], wall_s=counters["wall_s"], robot_s=counters["robot_s"])
                 if row.get("return_mean") is not None:
@@ -246,6 +249,14 @@ def _npg_iteration(
     for j, key in enumerate(spec.reward):
         row[f"reward.{key}"] = float(ro.reward_terms[:, :, j].sum(axis=0).mean())
     return row
+
+
+def _save_policy(folder: RunFolder, policy: GaussianMLPPolicy, target: str) -> None:
+    """checkpoints/<target>.pt (trained | hold): the policy at the confirmed point, before training moves it on."""
+    buffer = io.BytesIO()
+    torch.save({"iteration": -1, "policy": policy.state_dict()}, buffer)
+    folder.checkpoints.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(folder.checkpoints / f"{target}.pt", buffer.getvalue())
 
 
 def _load_demos(spec: Spec, obs_dim: int, act_dim: int) -> npg.Demos:

@@ -53,7 +53,8 @@ class CoinTask:
     observation_names = ("x",)
     reward_term_names = ("r",)
 
-    def __init__(self, num_envs: int):
+    def __init__(self, num_envs: int, p: float = 0.8):
+        self.p = p
         self.num_envs, self.observation_size, self.action_size = num_envs, 1, 1
         self.control_period, self.reset_duration = 0.1, 0.0
         self.rng = np.random.default_rng(0)
@@ -61,7 +62,7 @@ class CoinTask:
 
     def reset(self, seed: int, init_angle=None) -> np.ndarray:
         self.rng = np.random.default_rng(seed)
-        self.lucky = self.rng.random(self.num_envs) < 0.8
+        self.lucky = self.rng.random(self.num_envs) < self.p
         return np.zeros((self.num_envs, 1))
 
     def step(self, action: np.ndarray) -> StepResult:
@@ -93,3 +94,22 @@ def test_a_lucky_evaluation_pass_is_the_paper_criterion_but_not_trained(tmp_path
     assert rates and all(0.65 < r < 0.92 for r in rates)
     assert summary["chance"]["random"]["success"] == pytest.approx(0.8, abs=0.1)
     assert not summary["chance"]["random"]["trained"] and not summary["chance"]["initial"]["trained"]
+
+
+def test_a_confirmed_pass_is_trained_stops_the_run_and_keeps_the_confirmed_policy(tmp_path, toy_spec):
+    spec = toy_spec.model_copy(
+        update={
+            "evaluation": toy_spec.evaluation.model_copy(update={"every": 1, "stop_when_trained": True}),
+            "algorithm": toy_spec.algorithm.model_copy(update={"iterations": 20, "trajectories_per_iter": 8}),
+        }
+    )
+    summary = train(spec, tmp_path / "run", lambda s, n: CoinTask(n, p=1.0), quiet=True)
+    assert summary["trained"] and summary["iteration_trained"] == 1 and summary["iterations"] == 1
+    assert summary["paper_criterion_at"]["iteration"] == 1
+    (only,) = summary["confirmations"]
+    assert only["success"] == 1.0 and only["success_low"] > 0.96 and only["rollouts"] == 100
+    # the confirmation's 100 rollouts are robot time, not training samples
+    assert summary["env_steps_to_trained"] == 8 * 10
+    assert summary["robot_hours_to_trained"] * 3600 == pytest.approx((8 + 4 + 100) * 10 * 0.1)
+    assert (tmp_path / "run" / "checkpoints" / "trained.pt").exists()
+    assert summary["confirmation_protocol"]["rollouts"] == 100 and summary["code_version"]["version"]
