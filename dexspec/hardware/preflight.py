@@ -32,13 +32,16 @@ def estimate_reset_s(spec: object) -> float:
 
 def estimate_robot_time_s(spec: object) -> float:
     """Robot seconds of a run: episodes x (horizon x period + reset). The episodes: training and evaluation, the
-    chance level (random and initial policy, ``evaluation.confirm_rollouts`` each) and one confirmation run; every
+    chance level (random and initial policy, ``evaluation.confirm_rollouts`` each, unless ``evaluation.chance`` is
+    false) and one confirmation run; every
     further full pass of the evaluation that does not confirm costs another ``confirm_rollouts``."""
     alg, ev = spec.algorithm, spec.evaluation
     iterations = alg.iterations
     episodes = iterations * alg.trajectories_per_iter
     episodes += (iterations // ev.every) * ev.rollouts
-    episodes += 3 * ev.confirm_rollouts  # chance level (random + initial) and the confirmation of 'trained'
+    episodes += ev.confirm_rollouts  # the confirmation of 'trained'
+    # the chance level (random + initial policy), or without it the random-return baseline
+    episodes += 2 * ev.confirm_rollouts if ev.chance else min(alg.trajectories_per_iter, 50)
     return episodes * (alg.horizon / spec.robot.control_rate + estimate_reset_s(spec))
 
 

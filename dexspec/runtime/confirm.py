@@ -166,7 +166,24 @@ def record_chance_level(
 ) -> None:
     """Before training: what the random-action and the initial policy achieve under the confirmation protocol.
 
-    Their robot time is kept apart (``chance_robot_s``): it is the price of knowing chance, not of learning."""
+    Their robot time is kept apart (``chance_robot_s``): it is the price of knowing chance, not of learning. With
+    ``evaluation.chance: false`` only the random policy's mean return is measured, on a small batch (the learning
+    curves' zero)."""
+    if not spec.evaluation.chance:
+        n = min(spec.algorithm.trajectories_per_iter, 50)
+        ro = collect(
+            task,
+            None,
+            n,
+            spec.algorithm.horizon,
+            random_baseline_base(spec.seed),
+            False,
+            None,
+            rng=np.random.default_rng(spec.seed),
+        )
+        counters["chance"], counters["random_return"] = None, float(ro.returns.mean())
+        counters["chance_robot_s"] = ro.env_steps * task.control_period + ro.resets * task.reset_duration
+        return
     chance, random_ro, initial_ro = chance_level(task, policy, spec)
     counters["chance"] = chance
     counters["random_return"] = chance["random"]["return_mean"]

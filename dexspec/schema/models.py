@@ -262,6 +262,11 @@ class Evaluation(StrictModel):
     confirm_rollouts: int = Field(
         100, ge=1, description="fresh rollouts of the confirmation run at each pass of the evaluation (robot time)"
     )
+    chance: bool = Field(
+        True,
+        description="before training, the random-action and the initial policy under the confirmation protocol "
+        "(2 x confirm_rollouts episodes); false: only a random-return baseline of min(trajectories_per_iter, 50)",
+    )
     stop_on: Literal["trained", "hold"] = Field(
         "trained", description="stop_when_trained stops at the confirmed paper criterion, or at the confirmed hold"
     )

@@ -63,6 +63,7 @@ def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_si
         "algorithm.trajectories_per_iter=2",
         "algorithm.horizon=5",
         "evaluation.rollouts=1",
+        "++evaluation.chance=false",  # the chance level's 2 x 100 rollouts would take 10 minutes at 4 Hz
         "robot.control_rate=4Hz",
     ]
     from dexspec.hardware import task as hw_task
@@ -111,6 +112,7 @@ def test_a_fault_mid_run_keeps_finished_iterations_and_the_run_resumes(tmp_path)
         "algorithm.trajectories_per_iter=1",
         "algorithm.horizon=4",
         "evaluation.rollouts=1",
+        "++evaluation.chance=false",  # a 1-episode random baseline, not the chance level's 2 x 100 rollouts
         "robot.control_rate=4Hz",
         port="emulator://first_order",
     )
@@ -188,3 +190,5 @@ def test_robot_time_estimate_includes_the_chance_level_and_a_confirmation():
     episode = 4.0 + estimate_reset_s(small)
     # random policy + initial policy + one confirmation, each confirm_rollouts episodes of robot time
     assert estimate_robot_time_s(large) - estimate_robot_time_s(small) == pytest.approx(3 * 60 * episode)
+    without = hw_spec("++evaluation.confirm_rollouts=40", "++evaluation.chance=false")
+    assert estimate_robot_time_s(small) - estimate_robot_time_s(without) == pytest.approx((80 - 50) * episode)
