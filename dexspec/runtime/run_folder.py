@@ -40,6 +40,21 @@ METRIC_COLUMNS = [
     "success_rate",
     "eval_success",
     "eval_return",
+    # the evaluation rollouts' task metrics (dexspec.core.metrics), means over the rollouts
+    "eval_hold",
+    "eval_final_error",
+    "eval_min_error",
+    "eval_final_opening",
+    "eval_max_opening",
+    "eval_time_to_success",
+    "eval_peak_object_speed",
+    "eval_joint_limit_steps",
+    "eval_joint_speed_steps",
+    # the confirmation run, where a full pass of the evaluation triggered one (dexspec.runtime.confirm)
+    "confirm_success",
+    "confirm_low",
+    "confirm_hold",
+    "confirm_hold_low",
     "policy_std",
     "kl",
     "step_size",
@@ -205,6 +220,26 @@ class RunFolder:
         if problem:
             raise RunFolderError(f"{path}: not a dexspec checkpoint ({problem})")
         return state
+
+
+def load_policy_weights(path: Path) -> dict[str, Any]:
+    """The policy state dict of ``checkpoints/trained.pt`` or ``hold.pt`` (the policy at a confirmed point), read as
+    untrusted input like every checkpoint: tensors only, never code."""
+    if not path.exists():
+        raise RunFolderError(f"{path}: no such checkpoint (the run never reached '{path.stem}'?)")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except OSError as error:
+        raise RunFolderError(f"{path}: cannot read ({error.strerror or error})") from None
+    except Exception as error:  # noqa: BLE001 - any unpickling failure means the same thing to the user
+        reason = " ".join(str(error).split())[:200]
+        raise RunFolderError(
+            f"{path}: corrupted or not a dexspec checkpoint ({type(error).__name__}: {reason})"
+        ) from None
+    weights = state.get("policy") if isinstance(state, dict) else None
+    if not isinstance(weights, dict) or not all(isinstance(v, torch.Tensor) for v in weights.values()):
+        raise RunFolderError(f"{path}: not a dexspec policy checkpoint (policy should map names to tensors)")
+    return weights
 
 
 #: What a resume reads from a checkpoint, and the type each entry must have.

@@ -9,6 +9,7 @@ killed at any instant and resumed ends with the same metrics as one that was nev
 
 from __future__ import annotations
 
+import io
 import math
 import signal
 import sys
@@ -20,13 +21,14 @@ import numpy as np
 import torch
 
 from dexspec import __version__
+from dexspec.core.metrics import MetricConfig, mean_metrics
 from dexspec.core.task import TaskFactory, VectorTask
-from dexspec.runtime import npg
+from dexspec.runtime import confirm, npg, provenance
 from dexspec.runtime.episodes import EpisodeLog
 from dexspec.runtime.guards import episodes_through, first_non_finite
 from dexspec.runtime.policy import GaussianMLPPolicy, ValueBaseline
 from dexspec.runtime.progress import Progress
-from dexspec.runtime.run_folder import RunFolder, RunFolderError, RunFolderIOError, RunInterrupted
+from dexspec.runtime.run_folder import RunFolder, RunFolderError, RunFolderIOError, RunInterrupted, atomic_write_bytes
 from dexspec.runtime.sampler import Rollouts, collect
 from dexspec.schema import Spec
 
@@ -103,26 +105,22 @@ def _run(
     episodes = EpisodeLog(run_dir / "episodes.mcap", list(spec.reward), enabled=spec.logging.mcap)
     rows: list[dict[str, Any]] = []
     if state is None:
-        setup_start = time.perf_counter()  # the random baseline and behaviour cloning count towards wall time
+        setup_start = time.perf_counter()  # the chance level and behaviour cloning count towards wall time
+        episodes.start_fresh()
         counters = {
             "iteration": 0,
             "env_steps": 0,
             "wall_s": 0.0,
             "robot_s": 0.0,
+            "paper_criterion_at": None,
             "trained_at": None,
+            "hold_at": None,
+            "confirmations": [],
             "best_return": -math.inf,
         }
-        random_ro = collect(
-            train_task,
-            None,
-            min(n_traj, 50),
-            alg.horizon,
-            seed=spec.seed * 100_003 + 999_999,
-            deterministic=False,
-            generator=None,
-            rng=np.random.default_rng(spec.seed),
-        )
-        counters["random_return"] = float(random_ro.returns.mean())
+        counters["code_version"] = provenance.code_version()
+        counters["demo_files"] = provenance.demo_files(spec)
+        confirm.record_chance_level(spec, train_task, policy, counters, episodes)
         if demos is not None and alg.dapg.bc_epochs > 0:
             bc_mse = npg.behaviour_clone(
                 policy,
@@ -134,7 +132,6 @@ def _run(
                 alg.dapg.bc_log_std,
             )
             folder.log_line(f"behaviour cloning: {alg.dapg.bc_epochs} epochs, action mse {bc_mse:.4g}")
-        episodes.start_fresh()
         counters["wall_s"] = time.perf_counter() - setup_start
     else:
         policy.load_state_dict(state["policy"])
@@ -167,7 +164,7 @@ def _run(
                         policy,
                         n_traj,
                         alg.horizon,
-                        seed=spec.seed * 100_003 + k,
+                        seed=confirm.train_base(spec.seed, k),
                         deterministic=False,
                         generator=generator,
                     )
@@ -184,23 +181,21 @@ def _run(
                         policy,
                         spec.evaluation.rollouts,
                         alg.horizon,
-                        seed=spec.seed * 100_003 + 500_000 + k,
+                        seed=confirm.eval_base(spec.seed, k),
                         deterministic=spec.evaluation.deterministic,
                         generator=generator,
+                        metrics=MetricConfig.from_spec(spec),
                     )
                     counters["robot_s"] += (
                         ev.env_steps * eval_task.control_period + ev.resets * eval_task.reset_duration
                     )
                     row["eval_success"] = float(ev.success.mean())
                     row["eval_return"] = float(ev.returns.mean())
+                    row.update({f"eval_{name}": v for name, v in mean_metrics(ev.metrics).items() if name != "success"})
                     episodes.write_eval(k, ev)
-                    if ev.success.all() and counters["trained_at"] is None:
-                        counters["trained_at"] = {
-                            "iteration": k,
-                            "env_steps": counters["env_steps"],
-                            "wall_s": counters["wall_s"] + time.perf_counter() - start,
-                            "robot_s": counters["robot_s"],
-                        }
+                    reached = confirm.confirm_on_pass(spec, train_task, policy, ev, k, counters, row, episodes, start)
+                    for target in reached:  # the policy that was confirmed, for re-checks (bench, dexspec eval)
+                        _save_policy(folder, policy, target)
                 bad = first_non_finite(row, policy, None if alg.name == "bc" else ro)
                 if bad:  # nothing of this iteration is persisted: checkpoints/latest.pt keeps the last good state
                     message = (
@@ -293,18 +288,25 @@ def _npg_iteration(
     return row
 
 
+def _save_policy(folder: RunFolder, policy: GaussianMLPPolicy, target: str) -> None:
+    """checkpoints/<target>.pt (trained | hold): the policy at the confirmed point, before training moves it on."""
+    buffer = io.BytesIO()
+    torch.save({"iteration": -1, "policy": policy.state_dict()}, buffer)
+    folder.checkpoints.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(folder.checkpoints / f"{target}.pt", buffer.getvalue())
+
+
 def _load_demos(spec: Spec, obs_dim: int, act_dim: int) -> npg.Demos:
-    from dexspec.demos.format import read_demos
+    from dexspec.demos.format import DemoFileError, check_demos, read_demos
 
     path = spec.algorithm.dapg.demos
     if not path:
         raise RunFolderError(f"{spec.name}: algorithm {spec.algorithm.name} needs algorithm.dapg.demos")
-    meta, eps = read_demos(Path(path))
-    if meta["observation_size"] != obs_dim or meta["action_size"] != act_dim:
-        raise RunFolderError(
-            f"{path}: demos have observation/action sizes {meta['observation_size']}/"
-            f"{meta['action_size']}, the spec needs {obs_dim}/{act_dim}"
-        )
+    try:  # a demo file is untrusted input: finite, in range, of this task, at least one success
+        meta, eps = read_demos(Path(path))
+        check_demos(path, meta, eps, obs_dim, act_dim)
+    except DemoFileError as error:
+        raise RunFolderError(str(error)) from None
     obs = np.concatenate([e.observations for e in eps])
     act = np.concatenate([e.actions for e in eps])
     return npg.Demos(torch.from_numpy(obs).to(DTYPE), torch.from_numpy(act).to(DTYPE))
@@ -346,15 +348,22 @@ def _summary(
     spec: Spec, counters: dict[str, Any], rows: list[dict[str, Any]], spec_sha: str, finished: bool
 ) -> dict[str, Any]:
     trained = counters.get("trained_at")
-    evals = [r["eval_success"] for r in rows if r.get("eval_success") is not None]
+    evals = [r for r in rows if r.get("eval_success") is not None]
     returns = [r["return_mean"] for r in rows if r.get("return_mean") is not None]
     return {
+        # "trained": confirmed (runtime/confirm.py); the paper's first 10/10 is paper_criterion_at
         "trained": trained is not None,
         "iteration_trained": trained["iteration"] if trained else None,
         "env_steps_to_trained": trained["env_steps"] if trained else None,
         "wall_s_to_trained": trained["wall_s"] if trained else None,
         "robot_hours_to_trained": trained["robot_s"] / 3600 if trained else None,
-        "final_eval_success": evals[-1] if evals else None,
+        "paper_criterion_at": _point_summary(counters.get("paper_criterion_at")),
+        "hold_at": _point_summary(counters.get("hold_at")),
+        "confirmations": counters.get("confirmations", []),
+        "confirmation_protocol": confirm.protocol(spec),
+        "chance": counters.get("chance"),
+        "final_eval_success": evals[-1]["eval_success"] if evals else None,
+        "final_eval": {k[5:]: v for k, v in evals[-1].items() if k.startswith("eval_")} if evals else None,
         "final_return": returns[-1] if returns else None,
         "best_return": max(returns) if returns else None,
         "random_return": counters.get("random_return"),
@@ -362,14 +371,23 @@ def _summary(
         "env_steps": counters["env_steps"],
         "wall_s": counters["wall_s"],
         "robot_hours": counters["robot_s"] / 3600,
+        "chance_robot_hours": counters.get("chance_robot_s", 0.0) / 3600,
         "spec_name": spec.name,
         "algorithm": spec.algorithm.name,
         "seed": spec.seed,
         "spec_sha256": spec_sha,
         "dexspec_version": __version__,
+        "code_version": counters.get("code_version"),
+        "demo_files": counters.get("demo_files", {}),
         "finished": finished,
         "reward_terms": list(spec.reward),
     }
+
+
+def _point_summary(point: dict[str, Any] | None) -> dict[str, Any] | None:
+    if point is None:
+        return None
+    return {**{k: v for k, v in point.items() if k != "robot_s"}, "robot_hours": point["robot_s"] / 3600}
 
 
 def _iteration_budget(spec: Spec) -> int:
@@ -377,10 +395,11 @@ def _iteration_budget(spec: Spec) -> int:
 
 
 def _done(spec: Spec, counters: dict[str, Any]) -> bool:
-    trained = counters.get("trained_at")
-    if trained is None or not spec.evaluation.stop_when_trained:
+    """Stop at the confirmed point (``evaluation.stop_on``: trained or hold) plus ``evaluation.patience``."""
+    point = counters.get("trained_at" if spec.evaluation.stop_on == "trained" else "hold_at")
+    if point is None or not spec.evaluation.stop_when_trained:
         return False
-    return counters["iteration"] >= trained["iteration"] + spec.evaluation.patience
+    return counters["iteration"] >= point["iteration"] + spec.evaluation.patience
 
 
 def _install_sigint():

@@ -508,3 +508,15 @@ def test_robot_and_object_types_are_the_catalogue_s() -> None:
     from dexspec.schema.models import OBJECT_MODELS, ROBOT_MODELS
 
     assert set(ROBOT_MODELS) == set(catalog.ROBOTS) and set(OBJECT_MODELS) == set(catalog.OBJECTS)
+
+
+def test_confirmation_too_small_to_ever_confirm_is_named_with_the_least_that_can():
+    from conftest import SPECS
+
+    from dexspec.schema.loader import SpecError, load_spec
+
+    with pytest.raises(SpecError) as exc:
+        load_spec(SPECS / "valve_npg.yaml", ["++evaluation.confirm_rollouts=20"])
+    text = str(exc.value)
+    assert "evaluation" in text and "confirm_rollouts: 20 rollouts can never confirm" in text
+    assert "at least 35" in text and "Traceback" not in text
