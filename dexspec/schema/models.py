@@ -8,169 +8,37 @@ that needs an observation the spec does not produce, DAPG without demos, ...) li
 from __future__ import annotations
 
 import re
-from typing import Annotated, Any, ClassVar, Literal, Union
+from typing import Annotated, Literal
 
 from pydantic import (
-    BaseModel,
-    ConfigDict,
-    Discriminator,
     Field,
-    GetJsonSchemaHandler,
-    Tag,
     ValidationInfo,
     field_validator,
     model_validator,
 )
-from pydantic.json_schema import JsonSchemaValue
-from pydantic_core import core_schema as cs
 
-from dexspec.schema.catalog import OBJECTS, OBSERVATION_TERMS, REWARD_TERMS, ROBOTS, SUCCESS_SIGNALS
-from dexspec.schema.units import _ANGLE_SCHEMA, Angle, Duration, Frequency
+from dexspec.schema.base import AngleRange, Range, StrictModel  # noqa: F401 - re-exported: the spec's models
+from dexspec.schema.bodies import (  # noqa: F401
+    OBJECT_MODELS,
+    ROBOT_MODELS,
+    SECTION_MEMBERS,
+    Allegro,
+    Box,
+    DClaw,
+    Door,
+    Gains,
+    Obj,
+    Robot,
+    SawyerDClaw,
+    Valve,
+)
+from dexspec.schema.catalog import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGNALS
+from dexspec.schema.units import Angle, Duration
 
 PositiveFloat = Annotated[float, Field(gt=0)]
 MAX_SEED = 2**32 - 1  # what every generator accepts (numpy's legacy seeding, torch.manual_seed, derived seeds)
 _NAME = re.compile(r"[A-Za-z0-9_.+-]{1,100}")
 UnitInterval = Annotated[float, Field(ge=0, le=1)]
-
-
-class StrictModel(BaseModel):
-    # allow_inf_nan=False: a NaN weight, step size or friction range trains a NaN policy that exits 0.
-    model_config = ConfigDict(extra="forbid", validate_default=True, allow_inf_nan=False)
-
-
-class Range(StrictModel):
-    """A closed interval ``[low, high]``; written in YAML as a two-element list or a mapping."""
-
-    low: float
-    high: float
-
-    @model_validator(mode="before")
-    @classmethod
-    def _from_list(cls, value: object) -> object:
-        if isinstance(value, (list, tuple)):
-            if len(value) != 2:
-                raise ValueError(f"expected [low, high], got a list of {len(value)} items")
-            return {"low": value[0], "high": value[1]}
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            return {"low": value, "high": value}
-        return value
-
-    @model_validator(mode="after")
-    def _ordered(self) -> Range:
-        if self.low > self.high:
-            raise ValueError(f"low ({self.low}) must not exceed high ({self.high})")
-        return self
-
-    _END_SCHEMA: ClassVar[dict[str, Any]] = {"type": "number"}
-
-    @classmethod
-    def __get_pydantic_json_schema__(cls, schema: cs.CoreSchema, handler: GetJsonSchemaHandler) -> JsonSchemaValue:
-        # The YAML forms `[low, high]` and a bare number are accepted too; say so, or editors flag `[0.5, 1.5]`.
-        mapping = handler.resolve_ref_schema(handler(schema))
-        end = cls._END_SCHEMA
-        return {
-            "anyOf": [
-                {"type": "array", "items": end, "minItems": 2, "maxItems": 2},
-                end,
-                mapping,
-            ],
-            "description": cls.__doc__.strip().splitlines()[0] if cls.__doc__ else "",
-        }
-
-
-class AngleRange(Range):
-    """An interval of angles ``[low, high]``; each end accepts units (``-45deg``)."""
-
-    low: Angle
-    high: Angle
-    _END_SCHEMA: ClassVar[dict[str, Any]] = _ANGLE_SCHEMA
-
-
-# ---------------------------------------------------------------- robot and object
-
-
-class Gains(StrictModel):
-    kp: PositiveFloat | None = Field(None, description="position gain of the low-level PD, N m / rad")
-    kd: Annotated[float, Field(ge=0)] | None = Field(None, description="damping gain, N m s / rad")
-
-
-class _RobotBase(StrictModel):
-    control_rate: Frequency = Field(10.0, gt=0, le=1000, description="policy steps per second (10Hz, 40Hz, ...)")
-    joint_limits: dict[str, AngleRange] = Field(
-        default_factory=dict, description="commanded range per joint name, overriding the robot's default"
-    )
-    gains: Gains = Field(default_factory=Gains)
-
-
-class DClaw(_RobotBase):
-    """The 9-DoF three-finger Dynamixel claw (D'Claw)."""
-
-    type: Literal["dclaw"] = Field("dclaw", description="the hand (and arm)")
-
-
-class Allegro(_RobotBase):
-    """The 16-DoF Allegro hand (simulation only)."""
-
-    type: Literal["allegro"] = Field(description="the hand (and arm)")
-
-
-class SawyerDClaw(_RobotBase):
-    """A D'Claw on an articulated arm (simulation only): 9 hand joints plus the wrist's x."""
-
-    type: Literal["sawyer_dclaw"] = Field(description="the hand (and arm)")
-
-
-class _ObjectBase(StrictModel):
-    initial_angle: AngleRange = Field(default_factory=lambda: AngleRange(low=0.0, high=0.0))
-
-
-class Valve(_ObjectBase):
-    """A valve turned about its vertical axis; rigid or with deformable foam spokes."""
-
-    type: Literal["valve"] = "valve"
-    material: Literal["rigid", "foam"] = "rigid"
-    spokes: int = Field(3, ge=2, le=6, description="number of valve spokes")
-
-
-class Box(_ObjectBase):
-    """A box flipped about its long, horizontal axis."""
-
-    type: Literal["box"]
-
-
-class Door(_ObjectBase):
-    """A door on a hinge, opened by its flexible handle."""
-
-    type: Literal["door"]
-
-
-def _tagged_union(models: dict[str, type[StrictModel]], default: str) -> Any:
-    """A union discriminated by ``type`` (absent = ``default``), its members tagged by class name so that error
-    locations read ``object.spokes`` and a field of another type is an unknown field of this one."""
-    tags = {name: model.__name__ for name, model in models.items()}
-
-    def pick(value: Any) -> str | None:
-        kind = value.get("type", default) if isinstance(value, dict) else getattr(value, "type", default)
-        return tags.get(kind) if isinstance(kind, str) else None
-
-    members = tuple(Annotated[model, Tag(model.__name__)] for model in models.values())
-    known = ", ".join(models)
-    discriminator = Discriminator(
-        pick,
-        custom_error_type="unknown_type",
-        custom_error_message=f"unknown type; expected one of: {known}",
-        custom_error_context={"expected": known},
-    )
-    return Annotated[Union[members], discriminator]  # noqa: UP007
-
-
-ROBOT_MODELS: dict[str, type[_RobotBase]] = {"dclaw": DClaw, "allegro": Allegro, "sawyer_dclaw": SawyerDClaw}
-OBJECT_MODELS: dict[str, type[_ObjectBase]] = {"valve": Valve, "box": Box, "door": Door}
-if set(ROBOT_MODELS) != set(ROBOTS) or set(OBJECT_MODELS) != set(OBJECTS):  # the catalogue is the vocabulary
-    raise ImportError("schema.models: robot/object sections out of step with schema.catalog")
-SECTION_MEMBERS = frozenset(m.__name__ for m in (*ROBOT_MODELS.values(), *OBJECT_MODELS.values()))
-Robot = _tagged_union(ROBOT_MODELS, "dclaw")
-Obj = _tagged_union(OBJECT_MODELS, "valve")
 
 
 class Goal(StrictModel):

@@ -1,0 +1,101 @@
+"""The robot and object sections: unions chosen by ``type``, one model per robot or object of the catalogue.
+
+A field belongs to the types that have it: ``spokes`` on a box is an unknown field of ``Box``, and the error says
+that it belongs to ``valve``. The ``type`` literals are the catalogue's names (checked at import).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import Discriminator, Field, Tag
+
+from dexspec.schema.base import AngleRange, StrictModel
+from dexspec.schema.catalog import OBJECTS, ROBOTS
+from dexspec.schema.units import Frequency
+
+PositiveFloat = Annotated[float, Field(gt=0)]
+
+
+class Gains(StrictModel):
+    kp: PositiveFloat | None = Field(None, description="position gain of the low-level PD, N m / rad")
+    kd: Annotated[float, Field(ge=0)] | None = Field(None, description="damping gain, N m s / rad")
+
+
+class _RobotBase(StrictModel):
+    control_rate: Frequency = Field(10.0, gt=0, le=1000, description="policy steps per second (10Hz, 40Hz, ...)")
+    joint_limits: dict[str, AngleRange] = Field(
+        default_factory=dict, description="commanded range per joint name, overriding the robot's default"
+    )
+    gains: Gains = Field(default_factory=Gains)
+
+
+class DClaw(_RobotBase):
+    """The 9-DoF three-finger Dynamixel claw (D'Claw)."""
+
+    type: Literal["dclaw"] = Field("dclaw", description="the hand (and arm)")
+
+
+class Allegro(_RobotBase):
+    """The 16-DoF Allegro hand (simulation only)."""
+
+    type: Literal["allegro"] = Field(description="the hand (and arm)")
+
+
+class SawyerDClaw(_RobotBase):
+    """A D'Claw on an articulated arm (simulation only): 9 hand joints plus the wrist's x."""
+
+    type: Literal["sawyer_dclaw"] = Field(description="the hand (and arm)")
+
+
+class _ObjectBase(StrictModel):
+    initial_angle: AngleRange = Field(default_factory=lambda: AngleRange(low=0.0, high=0.0))
+
+
+class Valve(_ObjectBase):
+    """A valve turned about its vertical axis; rigid or with deformable foam spokes."""
+
+    type: Literal["valve"] = "valve"
+    material: Literal["rigid", "foam"] = "rigid"
+    spokes: int = Field(3, ge=2, le=6, description="number of valve spokes")
+
+
+class Box(_ObjectBase):
+    """A box flipped about its long, horizontal axis."""
+
+    type: Literal["box"]
+
+
+class Door(_ObjectBase):
+    """A door on a hinge, opened by its flexible handle."""
+
+    type: Literal["door"]
+
+
+def _tagged_union(models: dict[str, type[StrictModel]], default: str) -> Any:
+    """A union discriminated by ``type`` (absent = ``default``), its members tagged by class name so that error
+    locations read ``object.spokes`` and a field of another type is an unknown field of this one."""
+    tags = {name: model.__name__ for name, model in models.items()}
+
+    def pick(value: Any) -> str | None:
+        kind = value.get("type", default) if isinstance(value, dict) else getattr(value, "type", default)
+        return tags.get(kind) if isinstance(kind, str) else None
+
+    members = tuple(Annotated[model, Tag(model.__name__)] for model in models.values())
+    known = ", ".join(models)
+    discriminator = Discriminator(
+        pick,
+        custom_error_type="unknown_type",
+        custom_error_message=f"unknown type; expected one of: {known}",
+        custom_error_context={"expected": known},
+    )
+    return Annotated[Union[members], discriminator]  # noqa: UP007
+
+
+ROBOT_MODELS: dict[str, type[_RobotBase]] = {"dclaw": DClaw, "allegro": Allegro, "sawyer_dclaw": SawyerDClaw}
+OBJECT_MODELS: dict[str, type[_ObjectBase]] = {"valve": Valve, "box": Box, "door": Door}
+if set(ROBOT_MODELS) != set(ROBOTS) or set(OBJECT_MODELS) != set(OBJECTS):  # the catalogue is the vocabulary
+    raise ImportError("schema.models: robot/object sections out of step with schema.catalog")
+SECTION_MEMBERS = frozenset(m.__name__ for m in (*ROBOT_MODELS.values(), *OBJECT_MODELS.values()))
+Robot = _tagged_union(ROBOT_MODELS, "dclaw")
+Obj = _tagged_union(OBJECT_MODELS, "valve")
