@@ -2,13 +2,18 @@
 
 ``build_hardware_task(spec)`` is what ``dexspec.launch.tasks.make_task`` calls for ``backend: hardware``. Modules:
 ``protocol`` (bytes on the wire, X-series control table), ``calibration`` (ticks <-> radians), ``emulator`` +
-``physics`` + ``faults`` (a virtual robot on a pty, MuJoCo or first-order plant, fault injection), ``bus``
+``physics`` + ``faults`` + ``link`` (a virtual robot on a pty or an in-process link, MuJoCo or first-order plant,
+fault injection and the one parser of emulator URLs), ``bus``
 (dynamixel_sdk driver), ``safety`` + ``reset`` (limits, current limiting, watchdog, scripted reset), ``timing``
 (fixed-rate loop, jitter), ``task`` (the VectorTask), ``preflight`` (``dexspec validate --hardware``, robot-time
 estimate), ``record`` (kinesthetic demos). Imports are lazy: importing this package opens no port, imports no MuJoCo.
 
-Without a robot, ``hardware.port: emulator://mujoco`` (or ``first_order``; add ``?lockstep=1`` for physics that
-ignores host timing, ``?missing=21&drop=0.1`` etc. for faults, see ``faults.py``) runs everything in-process.
+Without a robot, ``hardware.port: emulator://mujoco`` (or ``first_order``; add ``?lockstep=1`` for an emulator that
+ignores host timing: physics advances one control tick per state read and replies never wait on a thread,
+``?missing=21&drop=0.1`` etc. for faults, see ``faults.py``) runs everything in-process.
+
+Safety stops latch: after the watchdog or any limit has cut torque, nothing in the process enables torque again
+(not a reset, not a retry) until a person starts the run again or calls ``SafetyLayer.clear_stop`` (see ``safety``).
 """
 
 from __future__ import annotations

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,10 +56,20 @@ def _make_port_handler(port: str, latency_ms: float) -> object:
             self.packet_start_time = self.getCurrentTime()
             self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * latency_ms + 2.0
 
+        def setupPort(self, cflag_baud: int) -> bool:  # noqa: N802 (SDK name)
+            if not str(self.port_name).startswith("inproc://"):
+                return super().setupPort(cflag_baud)
+            from dexspec.hardware.link import open_link  # an in-process emulator (lockstep): no serial device
+
+            self.ser = open_link(self.port_name)
+            self.is_open = True
+            self.tx_time_per_byte = (1000.0 / self.baudrate) * 10.0
+            return True
+
     return _Port(port)
 
 
-def _make_packet_handler() -> object:
+def _make_packet_handler(bus: DynamixelBus) -> object:
     from dynamixel_sdk import COMM_RX_CORRUPT, COMM_SUCCESS, Protocol2PacketHandler
 
     class _Checked(Protocol2PacketHandler):
@@ -67,7 +78,17 @@ def _make_packet_handler() -> object:
         The SDK slices ``length`` bytes out of whatever status packet of the right id comes next; after a timeout
         that can be the late reply to an earlier, different read (a 21-byte state block read as a 7-byte flag
         block, say). Such a packet is reported as corrupt instead, and the caller retries.
+
+        A torque-on packet (and each retry of it) goes out only after the safety latch has been checked under
+        ``bus.arm_lock``, the lock the watchdog holds while it trips.
         """
+
+        def txPacket(self, port, txpacket):  # noqa: N802 (SDK name)
+            if not bus._arming:
+                return super().txPacket(port, txpacket)
+            with bus.arm_lock:
+                bus.check_before_torque_on()
+                return super().txPacket(port, txpacket)
 
         def readRx(self, port, dxl_id, length):  # noqa: N802 (SDK name)
             while True:
@@ -113,6 +134,13 @@ class DynamixelBus:
         self.failing_since: float | None = None
         self.transactions = 0
         self.torque_flags: dict[int, bool] = {}
+        # called before and after every torque-on write; raises while a safety stop is latched (`SafetyLayer`)
+        self.torque_guard: Callable[[], None] | None = None
+        self.armed = False  # a torque-on was sent: close() then confirms torque off (the preflight stays read-only)
+        # held while the latch is checked and a torque-on packet written, and by the watchdog while it trips: a
+        # torque-on is either on the wire before the trip's broadcast or never sent
+        self.arm_lock = threading.Lock()
+        self._arming = False
         self.failures = 0
         self._port = None
         self._ph = None
@@ -127,11 +155,19 @@ class DynamixelBus:
             raise BusError(f"cannot open port {self.port_name}: {exc}") from None
         if not opened:
             raise BusError(f"cannot open port {self.port_name} at {self.baud} baud (unsupported baud rate?)")
-        self._port, self._ph = port, _make_packet_handler()
+        self._port, self._ph = port, _make_packet_handler(self)
         self.last_reply = time.monotonic()
 
     def close(self) -> None:
+        """Close the port; a bus that ever enabled torque first turns it off on every servo, confirmed by a read.
+
+        Whatever path leads here (end of a run, a safety stop, an exception), the robot is left limp: such a bus is
+        never closed while a servo it can reach still reports torque on. A bus that never enabled torque (the
+        preflight) closes without writing anything.
+        """
         if self._port is not None:
+            if self.armed:
+                self.confirm_torque_off()
             with self.lock:
                 self._port.closePort()
             self._port = None
@@ -181,9 +217,25 @@ class DynamixelBus:
 
     def write(self, dxl_id: int, field: P.Field, value: int, retries: int = 3) -> bool:
         """Write with status reply; True only if the servo answered without error."""
+        arming = field is T.TORQUE_ENABLE and bool(value)
+        if arming and self.torque_guard is not None:
+            self.torque_guard()  # a latched safety stop: no torque-on reaches any servo
+        self.armed |= arming
+        writer = {1: self._ph.write1ByteTxRx, 2: self._ph.write2ByteTxRx, 4: self._ph.write4ByteTxRx}[field.size]
+        self._arming = arming  # every (re)try of this write is checked again as it goes out, see _make_packet_handler
+        try:
+            return self._write(writer, dxl_id, field, value, retries)
+        finally:
+            self._arming = False
+
+    def check_before_torque_on(self) -> None:
+        """Called by the packet handler with ``arm_lock`` held, right before a torque-on packet is written."""
+        if self.torque_guard is not None:
+            self.torque_guard()
+
+    def _write(self, writer: Callable, dxl_id: int, field: P.Field, value: int, retries: int) -> bool:
         from dynamixel_sdk import COMM_SUCCESS
 
-        writer = {1: self._ph.write1ByteTxRx, 2: self._ph.write2ByteTxRx, 4: self._ph.write4ByteTxRx}[field.size]
         for _ in range(retries):  # a lost reply is retried (writes are idempotent); a servo's refusal is not
             with self.lock:
                 result, error = writer(self._port, dxl_id, field.address, int(value) & ((1 << 8 * field.size) - 1))
@@ -227,6 +279,21 @@ class DynamixelBus:
             port.ser.write(packet + packet)
         except Exception:  # noqa: BLE001 - a dead port cannot be stopped through; nothing else to do
             pass
+
+    def confirm_torque_off(self, tries: int = 5) -> bool:
+        """Broadcast torque off until every servo reads back torque off (a broadcast can be lost like any packet).
+
+        Returns True once confirmed; False if some servo never answered (dead return line: the broadcasts were
+        still sent ``tries`` times, which is all a host can do).
+        """
+        for _ in range(tries):
+            self.torque_off_all()
+            self.read_hardware_errors()  # refreshes torque_flags of the servos that answer
+            answered = [i for i in self.all_ids if i in self.torque_flags]
+            if len(answered) == len(self.all_ids) and not any(self.torque_flags[i] for i in self.all_ids):
+                return True
+            self.torque_flags.clear()
+        return False
 
     # ------------------------------------------------------------ group transactions
 

@@ -7,6 +7,10 @@ packets, as the servos of ``spec.hardware`` would (finger ids + the object stati
 read of the present position, i.e. one control tick, so physics does not depend on the host's timing). It logs
 every goal position it receives, so tests can prove that nothing outside the limits ever reached a servo, and it
 injects the faults of a real bus (`Faults`).
+
+``link="inproc"`` (what ``lockstep=1`` URLs use) replaces the pty and its thread by `link.InProcessLink`: a packet is
+answered inside the driver's write, so no reply is ever late because the host is busy. `stop` first handles every
+byte still on its way (the final torque-off broadcasts among them) and returns the servos' true final torque state.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ from dexspec.hardware.faults import Faults
 
 T = P.XTable
 STALL_CURRENT_UNITS = 2300.0 / P.MA_PER_CURRENT_UNIT  # XM430-W210 at 12 V: 3.0 N m stall torque at 2.3 A
+DRAIN_QUIET_S = 0.1  # stop(): the pty is drained once it has been quiet this long (bytes reach the master side late)
 
 
 @dataclass
@@ -90,6 +95,7 @@ class Emulator:
         seed: int = 0,
         lockstep_dt: float | None = None,
         q0: np.ndarray | None = None,
+        link: str = "pty",
     ):
         from dexspec.hardware.physics import make_plant
         from dexspec.schema.catalog import ROBOTS
@@ -97,6 +103,10 @@ class Emulator:
         hw = spec.hardware
         if hw is None:
             raise ValueError("spec has no hardware section")
+        if link not in ("pty", "inproc"):
+            raise ValueError(f"emulator link '{link}': expected pty or inproc")
+        self.link_kind = link
+        self._link = None
         self.spec = spec
         self.joints = ROBOTS[spec.robot.type].joints
         self.ids = list(hw.motor_ids)
@@ -130,6 +140,10 @@ class Emulator:
         self._goals_received: dict[int, int] = {}
         self._profile: np.ndarray | None = None  # the servos' internal trajectory targets (Profile Velocity)
         self._stop = threading.Event()
+        self._reader = P.PacketReader()
+        self._late: list[tuple[float, bytes]] = []  # pty: late replies, (due time.monotonic(), bytes), soonest first
+        self._late_lock = threading.Lock()
+        self.final_torque: dict[int, bool] | None = None  # set by stop(): what the servos ended in
         self._thread: threading.Thread | None = None
         self._master = self._slave = -1
         self.port = ""
@@ -138,6 +152,12 @@ class Emulator:
     # ------------------------------------------------------------ lifecycle
 
     def start(self) -> str:
+        if self.link_kind == "inproc":
+            from dexspec.hardware.link import InProcessLink, register
+
+            self._link = InProcessLink(self._receive)
+            self.port = register(self._link)
+            return self.port
         # The driver busy-polls the port while it waits for a reply; with the default 5 ms GIL switch interval the
         # emulator thread (same process) would answer too late for the driver's timeout. Restored by stop().
         self._switch_interval = sys.getswitchinterval()
@@ -149,10 +169,22 @@ class Emulator:
         self._thread.start()
         return self.port
 
-    def stop(self) -> None:
+    def stop(self) -> dict[int, bool]:
+        """Handle every byte the host has sent, then stop; returns (and keeps in ``final_torque``) id -> torque on.
+
+        Draining matters: the host's last act is a torque-off broadcast, and an emulator that stopped before reading
+        it would report servos still holding torque that a real bus would have switched off (or, worse, hide a
+        torque-on that really reached them).
+        """
         self._stop.set()
         if self._thread is not None:
-            self._thread.join(timeout=2.0)
+            self._thread.join(timeout=5.0)  # the serving thread drains the pty before it returns
+            self._thread = None
+        if self._link is not None:
+            from dexspec.hardware.link import unregister
+
+            unregister(self.port)
+            self._link = None
         for fd in (self._master, self._slave):
             if fd >= 0:
                 try:
@@ -163,6 +195,9 @@ class Emulator:
         if getattr(self, "_switch_interval", None) is not None:
             sys.setswitchinterval(self._switch_interval)
             self._switch_interval = None
+        if self.final_torque is None:
+            self.final_torque = self.torque_enabled()
+        return self.final_torque
 
     def __enter__(self) -> Emulator:
         self.start()
@@ -277,37 +312,67 @@ class Emulator:
             os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), -10)
         except (OSError, AttributeError):
             pass  # not permitted (non-root): the emulator still works, with more reply jitter on a loaded host
-        reader = P.PacketReader()
-        while not self._stop.is_set():
-            try:
-                ready, _, _ = select.select([self._master], [], [], 0.02)
+        while True:
+            stopping = self._stop.is_set()
+            wait = DRAIN_QUIET_S if stopping else 0.02
+            if self._late and not stopping:
+                wait = min(wait, max(0.0, self._late[0][0] - time.monotonic()))
+            try:  # once stopping, wait a little for bytes still in the pty's queue, then end
+                ready, _, _ = select.select([self._master], [], [], wait)
             except (OSError, ValueError):
                 return
+            self._write_due()
             if not ready:
+                if stopping:
+                    return
                 continue
             try:
                 data = os.read(self._master, 4096)
             except OSError:
                 return
-            for packet, raw in reader.feed(data):
-                with self._lock:
-                    self._tick_clock()
-                    replies = self._handle(packet, raw)
-                self._send(replies)
+            self._receive(data)
+
+    def _receive(self, data: bytes) -> None:
+        """Handle the bytes the host wrote (the pty thread, or the writer's own thread over an in-process link)."""
+        with self._lock:
+            replies = []
+            for packet, raw in self._reader.feed(data):
+                self._tick_clock()
+                replies.append(self._handle(packet, raw))
+        for r in replies:  # outside the lock: a late reply sleeps, and tests read the servos meanwhile
+            self._send(r)
 
     def _send(self, replies: list[bytes]) -> None:
-        if not replies:
-            return
+        if not replies or self._stop.is_set():
+            return  # nobody listens any more: a reply could only block on a full pty
         f = self.faults
-        if f.late_rate and self.rng.random() < f.late_rate:
-            time.sleep(f.late_s)
+        delay = f.late_s if f.late_rate and self.rng.random() < f.late_rate else 0.0
         out = bytearray()
         for r in replies:
             if f.crc_error_rate and self.rng.random() < f.crc_error_rate:
                 r = r[:-1] + bytes([r[-1] ^ 0x5A])
             out += r
+        if self._link is not None:
+            self._link.deliver(bytes(out), delay)
+            return
+        if delay:  # on its way: the serving thread writes it when due, and meanwhile answers other packets
+            with self._late_lock:
+                self._late.append((time.monotonic() + delay, bytes(out)))
+                self._late.sort(key=lambda item: item[0])
+            return
+        self._write_pty(bytes(out))
+
+    def _write_due(self) -> None:
+        now = time.monotonic()
+        with self._late_lock:
+            due = [item for item in self._late if item[0] <= now]
+            self._late = [item for item in self._late if item[0] > now]
+        for _, data in due:
+            self._write_pty(data)
+
+    def _write_pty(self, data: bytes) -> None:
         try:
-            os.write(self._master, bytes(out))
+            os.write(self._master, data)
         except OSError:
             pass
 

@@ -8,7 +8,10 @@ can be tried against a faulty robot without code.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+
+from dexspec.core.task import TaskError
 
 
 @dataclass
@@ -29,48 +32,127 @@ class Faults:
     position_bias: dict[int, float] = field(default_factory=dict)  # id -> rad added to what the encoder reads
 
     @classmethod
-    def from_query(cls, query: str) -> Faults:
+    def from_query(cls, query: str, ids: list[int] | None = None) -> Faults:
         """Faults from a port URL's query, e.g. ``emulator://first_order?missing=21&drop=0.1&bias=11:3.0``.
 
-        Keys: missing, overload, overheat, reboot (comma-separated ids), drop, crc (rates), late (rate:seconds),
-        dead (1), bias (id:rad,...), model (id:number,...). Unknown keys are an error naming the known ones.
+        Keys: missing, overload, overheat, reboot (comma-separated ids), drop, crc (rates in [0, 1]), late
+        (rate:seconds), dead (1/0), bias (id:rad,...), model (id:number,...). Anything else, or a value of the wrong
+        form, raises `EmulatorURLError` naming the key and what was expected; with ``ids`` (the bus's servo ids) an
+        id that is not on the bus is an error too, since such a fault would silently inject nothing.
         """
         from urllib.parse import parse_qsl
 
         f = cls()
-        ids = {"missing": "missing_ids", "overload": "overload_ids", "overheat": "overheat_ids", "reboot": "reboot_ids"}
+        sets = {"missing": "missing_ids", "overload": "overload_ids", "overheat": "overheat_ids"}
+        sets["reboot"] = "reboot_ids"
         for key, value in parse_qsl(query, keep_blank_values=True):
-            if key in ids:
-                setattr(f, ids[key], {int(v) for v in value.split(",") if v})
+            if key in sets:
+                setattr(f, sets[key], {_id(key, v, ids) for v in value.split(",") if v.strip()})
             elif key == "drop":
-                f.drop_rate = float(value)
+                f.drop_rate = _rate(key, value)
             elif key == "crc":
-                f.crc_error_rate = float(value)
+                f.crc_error_rate = _rate(key, value)
             elif key == "late":
                 rate, _, secs = value.partition(":")
-                f.late_rate, f.late_s = float(rate), float(secs or 0.05)
+                f.late_rate = _rate(key, rate)
+                f.late_s = _number(key, secs, "RATE:SECONDS with SECONDS >= 0 (e.g. late=0.3:0.05)") if secs else 0.05
+                if f.late_s < 0:
+                    raise EmulatorURLError(f"{key}: expected SECONDS >= 0 after the colon, got '{secs}'")
             elif key == "dead":
-                f.dead = value not in ("0", "false", "")
+                if value.strip().lower() not in _BOOLS:
+                    raise EmulatorURLError(f"dead: expected 1 or 0, got '{value}'")
+                f.dead = _BOOLS[value.strip().lower()]
             elif key in ("bias", "model"):
-                pairs = dict(p.split(":") for p in value.split(",") if p)
+                what = "ID:RAD" if key == "bias" else "ID:MODEL_NUMBER"
+                pairs = {}
+                for item in (p for p in value.split(",") if p.strip()):
+                    k, sep, v = item.partition(":")
+                    if not sep:
+                        raise EmulatorURLError(f"{key}: expected {what}[,{what}...], got '{item}'")
+                    pairs[_id(key, k, ids)] = v
                 if key == "bias":
-                    f.position_bias = {int(k): float(v) for k, v in pairs.items()}
+                    f.position_bias = {k: _number(key, v, what) for k, v in pairs.items()}
                 else:
-                    f.wrong_model = {int(k): int(v) for k, v in pairs.items()}
+                    f.wrong_model = {k: _integer(key, v, what) for k, v in pairs.items()}
             else:
-                known = ", ".join([*ids, "drop", "crc", "late", "dead", "bias", "model"])
-                raise ValueError(f"unknown emulator fault '{key}' (expected: {known})")
+                raise EmulatorURLError(f"unknown emulator fault '{key}' (expected one of: {', '.join(KNOWN_KEYS)})")
         return f
 
 
-def parse_emulator_url(port: str) -> tuple[str, Faults, bool]:
-    """``emulator``, ``emulator://``, ``emulator://mujoco?lockstep=1&drop=0.1`` -> (plant kind, faults, lockstep)."""
+KNOWN_KEYS = ("missing", "overload", "overheat", "reboot", "drop", "crc", "late", "dead", "bias", "model", "lockstep")
+_BOOLS = {"1": True, "true": True, "yes": True, "0": False, "false": False, "no": False, "": False}
+
+
+class EmulatorURLError(TaskError, ValueError):
+    """An ``emulator://`` port URL that cannot be honoured; the message names the key and what it expects.
+
+    A `TaskError`, so `dexspec run` prints it as one line; a `ValueError`, so the preflight lists it as a problem.
+    """
+
+
+def _number(key: str, text: str, what: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise EmulatorURLError(f"{key}: expected {what}, got '{text}'") from None
+    if not math.isfinite(value):
+        raise EmulatorURLError(f"{key}: expected a finite {what}, got '{text}'")
+    return value
+
+
+def _integer(key: str, text: str, what: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise EmulatorURLError(f"{key}: expected {what} (whole numbers), got '{text}'") from None
+
+
+def _rate(key: str, text: str) -> float:
+    value = _number(key, text, "a rate between 0 and 1")
+    if not 0.0 <= value <= 1.0:
+        raise EmulatorURLError(f"{key}: expected a rate between 0 and 1, got '{text}'")
+    return value
+
+
+def _id(key: str, text: str, ids: list[int] | None) -> int:
+    dxl_id = _integer(key, text.strip(), "servo ids")
+    if ids is not None and dxl_id not in ids:
+        raise EmulatorURLError(
+            f"{key}: servo {dxl_id} is not on this bus (hardware.motor_ids and object_motor_id: "
+            f"{', '.join(map(str, ids))})"
+        )
+    return dxl_id
+
+
+def parse_emulator_url(port: str, ids: list[int] | None = None) -> tuple[str, Faults, bool]:
+    """``emulator``, ``emulator://``, ``emulator://mujoco?lockstep=1&drop=0.1`` -> (plant kind, faults, lockstep).
+
+    The one parser of these URLs: `dexspec validate --hardware`, `dexspec run` (before a run folder is made) and the
+    emulator itself all call it, so they accept and refuse the same URLs with the same message, which starts with
+    ``hardware.port '<url>':``.
+    """
     from urllib.parse import parse_qsl, urlencode
 
     rest = port.split("://", 1)[1] if "://" in port else ""
     plant, _, query = rest.partition("?")
-    if plant not in ("", "auto", "mujoco", "first_order"):
-        raise ValueError(f"hardware.port '{port}': unknown emulator plant '{plant}' (expected mujoco or first_order)")
-    pairs = parse_qsl(query, keep_blank_values=True)
-    lockstep = any(k == "lockstep" and v not in ("0", "false") for k, v in pairs)
-    return plant or "auto", Faults.from_query(urlencode([(k, v) for k, v in pairs if k != "lockstep"])), lockstep
+    try:
+        if plant not in ("", "auto", "mujoco", "first_order"):
+            raise EmulatorURLError(f"unknown emulator plant '{plant}' (expected mujoco or first_order)")
+        pairs = parse_qsl(query, keep_blank_values=True)
+        lockstep = False
+        for k, v in pairs:
+            if k == "lockstep":
+                if v.strip().lower() not in _BOOLS:
+                    raise EmulatorURLError(f"lockstep: expected 1 or 0, got '{v}'")
+                lockstep = _BOOLS[v.strip().lower()]
+        faults = Faults.from_query(urlencode([(k, v) for k, v in pairs if k != "lockstep"]), ids)
+    except EmulatorURLError as exc:
+        raise EmulatorURLError(f"hardware.port '{port}': {exc}") from None
+    return plant or "auto", faults, lockstep
+
+
+def check_port(spec: object) -> None:
+    """Raise `EmulatorURLError` if ``spec.hardware.port`` is an emulator URL that `parse_emulator_url` refuses."""
+    hw = getattr(spec, "hardware", None)
+    if hw is not None and (hw.port == "emulator" or hw.port.startswith("emulator://")):
+        parse_emulator_url(hw.port, [*hw.motor_ids, hw.object_motor_id])

@@ -7,6 +7,8 @@ problem is one line that names the servo, the joint and what was expected, so it
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from dexspec.hardware import protocol as P
@@ -44,11 +46,13 @@ def run_preflight(spec: object, port: str | None = None) -> list[str]:
     """Problems found (empty = ready). ``port`` overrides ``spec.hardware.port`` (tests pass an emulator's pty)."""
     from dexspec.hardware.bus import BusError, DynamixelBus
     from dexspec.hardware.calibration import calibration_of
+    from dexspec.hardware.faults import check_port
     from dexspec.hardware.safety import limits_of
     from dexspec.hardware.task import EMULATOR_LATENCY_MS, check_supported, start_port
 
     try:
         check_supported(spec)
+        check_port(spec)  # the same parser, and the same message, as `dexspec run`
         calibration_of(spec)
         limits_of(spec)
     except (BusError, ValueError) as exc:
@@ -72,23 +76,48 @@ def run_preflight(spec: object, port: str | None = None) -> list[str]:
             emulator.stop()
 
 
-def _check(spec: object, bus: object, limits: object) -> list[str]:
+def verify_servos(spec: object, bus: object, tries: int = 10, min_s: float = 1.0) -> list[str]:
+    """Problems with who is on the bus: a finger id that does not answer ping or reports another model number, an
+    object servo that does not answer. Read-only; `SafetyLayer.start` runs it before any run enables torque, with
+    retries over ``min_s`` seconds per servo so that a slow or lossy bus is not taken for a missing servo."""
+    return _identify(spec, bus, tries, min_s)[0]
+
+
+def _identify(spec: object, bus: object, tries: int, min_s: float = 0.0) -> tuple[list[str], set[int]]:
     hw = spec.hardware
     joints = ROBOTS[spec.robot.type].joint_names
     expected = hw.model_number or P.DEFAULT_MODEL_NUMBER
     names = {v: k for k, v in P.MODEL_NUMBERS.items()}
     problems: list[str] = []
+    answered: set[int] = set()
     for k, dxl_id in enumerate(hw.motor_ids):
         what = f"servo id {dxl_id} (joint {joints[k]})"
-        model = _retry(lambda i=dxl_id: bus.ping(i))
+        model = _retry(lambda i=dxl_id: bus.ping(i), tries, min_s)
         if model is None:
             problems.append(f"{what} does not answer ping at {hw.baud} baud on {bus.port_name}")
             continue
+        answered.add(dxl_id)
         if model != expected:
             problems.append(
                 f"{what} reports model number {model} ({names.get(model, 'unknown')}), expected "
                 f"{expected} ({names.get(expected, 'hardware.model_number')})"
             )
+    obj = hw.object_motor_id
+    if _retry(lambda: bus.ping(obj), tries, min_s) is None:
+        problems.append(f"object servo id {obj} (hardware.object_motor_id) does not answer ping")
+    else:
+        answered.add(obj)
+    return problems, answered
+
+
+def _check(spec: object, bus: object, limits: object) -> list[str]:
+    hw = spec.hardware
+    joints = ROBOTS[spec.robot.type].joint_names
+    problems, answered = _identify(spec, bus, tries=3)
+    for k, dxl_id in enumerate(hw.motor_ids):
+        if dxl_id not in answered:
+            continue
+        what = f"servo id {dxl_id} (joint {joints[k]})"
         ticks = _retry(lambda i=dxl_id: bus.read(i, P.XTable.PRESENT_POSITION))
         if ticks is None:
             problems.append(f"{what} does not answer a read of Present Position")
@@ -104,16 +133,18 @@ def _check(spec: object, bus: object, limits: object) -> list[str]:
         if bits:
             problems.append(f"{what} reports a hardware error: {P.describe_hardware_error(bits)} (reboot it)")
     obj = hw.object_motor_id
-    if _retry(lambda: bus.ping(obj)) is None:
-        problems.append(f"object servo id {obj} (hardware.object_motor_id) does not answer ping")
-    elif _retry(lambda: bus.read(obj, P.XTable.PRESENT_POSITION)) is None:
+    if obj in answered and _retry(lambda: bus.read(obj, P.XTable.PRESENT_POSITION)) is None:
         problems.append(f"object servo id {obj} does not answer a read of Present Position")
     return problems
 
 
-def _retry(fn, tries: int = 3):
-    for _ in range(tries):
+def _retry(fn, tries: int = 3, min_s: float = 0.0):
+    """``fn()`` until it is not None: at least ``tries`` times, and for at least ``min_s`` seconds."""
+    deadline = time.monotonic() + min_s
+    k = 0
+    while k < tries or time.monotonic() < deadline:
         value = fn()
         if value is not None:
             return value
+        k += 1
     return None

@@ -3,6 +3,10 @@
 Every motion goes through the safety layer at the control rate (rate-limited, clamped), so a reset can never move
 faster than a policy could. After ``hardware.safety.reset_retries`` failed attempts the robot is left torque-off and
 `ResetFailed` asks a person to put it right, naming the servos that are off.
+
+A reset never re-arms a safety stop: a retry is for a pose that was not reached, not for a stop. If the watchdog
+tripped or a limit stopped the robot (even during an earlier attempt), the reset raises `SafetyStop` before it
+enables any torque, and `ResetFailed` latches a stop of its own (see `safety` for how a person clears one).
 """
 
 from __future__ import annotations
@@ -33,11 +37,8 @@ def read_until_ok(bus: DynamixelBus, safety: SafetyLayer, max_tries: int = 1000)
         reading = bus.read_state()
         if reading.ok:
             return reading
-        if safety.watchdog.tripped:
-            raise SafetyStop(
-                f"watchdog: servos {reading.missing} stopped answering for more than {safety.limits.watchdog_s:.3f} s;"
-                " torque is off"
-            )
+        if safety.stop_reason is not None:
+            raise SafetyStop(f"servos {reading.missing} do not answer; {safety.stop_reason}")
         bus.drain()
     raise SafetyStop(f"servos {reading.missing} do not answer")
 
@@ -49,10 +50,8 @@ def errors_until_ok(bus: DynamixelBus, safety: SafetyLayer, max_tries: int = 100
         errors = bus.read_hardware_errors()
         if len(errors) == len(bus.all_ids):
             return errors
-        if safety.watchdog.tripped:
-            raise SafetyStop(
-                f"watchdog: servos stopped answering for more than {safety.limits.watchdog_s:.3f} s; torque is off"
-            )
+        if safety.stop_reason is not None:
+            raise SafetyStop(f"servos do not answer a read of Hardware Error Status; {safety.stop_reason}")
         bus.drain()
     raise SafetyStop("servos do not answer a read of Hardware Error Status")
 
@@ -113,7 +112,7 @@ class Resetter:
         """Run the reset; returns the final reading and the number of attempts it took."""
         failures: list[str] = []
         for attempt in range(1, self.retries + 2):
-            self.safety.watchdog.reset()
+            self.safety.ensure_armed()  # a stop latched during an earlier attempt ends the reset here
             errors = errors_until_ok(self.bus, self.safety)
             bad = {i: b for i, b in errors.items() if b}
             if bad:
@@ -145,9 +144,10 @@ class Resetter:
                 f"attempt {attempt}: servos {off} off by more than {self.tolerance:.3f} rad, "
                 f"object at {angle:.3f} rad (target {object_target:.3f})"
             )
-        self.bus.torque_off_all()
-        raise ResetFailed(
+        message = (
             "scripted reset failed after "
             f"{self.retries + 1} attempts ({'; '.join(failures)}); torque is off. Please put the fingers and the "
-            "object back by hand, check the servos, then resume the run (dexspec run --resume RUN_DIR)."
+            "object back by hand, check the servos, then start the run again."
         )
+        self.safety.trip(message)
+        raise ResetFailed(message)

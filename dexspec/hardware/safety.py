@@ -6,10 +6,21 @@ by ``hardware.safety.max_velocity x control period``, and current, temperature a
 checked on every reading. A watchdog thread cuts torque (broadcast, no reply needed) when the bus has not answered
 for ``min(watchdog_timeout, control period)``, so a dead bus never leaves the fingers pushing for longer than one
 control step. Anything that trips raises `SafetyStop` in the control loop, after torque is already off.
+
+A stop is latched. Once the watchdog has fired, or `SafetyLayer.trip`/`emergency_stop` has run (limits, errors, a
+failed reset), every torque-on the bus is asked for raises `SafetyStop` (`DynamixelBus.torque_guard`), and so does
+every command. Nothing clears it by itself: a scripted reset does not, a retry does not, and neither does a fault
+that has gone away. A person clears it in one of two ways, after looking at the robot:
+
+- start the run again (``dexspec run --resume RUN_DIR``, or a new ``dexspec run``). A new process has a new safety
+  layer, so the latch lives exactly as long as the task that tripped;
+- in code, ``task.safety.clear_stop("what was checked")``. It is recorded in ``events`` and in the log. dexspec
+  itself never calls it.
 """
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 from dataclasses import dataclass
@@ -18,7 +29,9 @@ import numpy as np
 
 from dexspec.core.task import TaskError
 from dexspec.hardware import protocol as P
-from dexspec.hardware.bus import DynamixelBus, Reading
+from dexspec.hardware.bus import BusError, DynamixelBus, Reading
+
+log = logging.getLogger("dexspec.hardware")
 
 OVER_CURRENT_S = 1.0  # seconds of over-current (despite backing off) before a safe stop
 BACKOFF_RAD = 0.05  # how far past its measured angle an over-current joint may still be commanded
@@ -90,10 +103,11 @@ def clamp_command(target: np.ndarray, previous: np.ndarray, limits: Limits) -> n
 
 
 class Watchdog:
-    """Background thread: torque off when the bus has been failing for longer than ``timeout``."""
+    """Background thread: torque off when the bus has been failing for longer than ``timeout``; latches."""
 
     def __init__(self, bus: DynamixelBus, timeout: float, poll: float = 0.002, margin: float = 0.3):
         self.bus = bus
+        self.limit_s = timeout
         # fire early enough that the broadcast has reached the servos by ``timeout``: poll period, the write, and
         # the scheduling delay of a busy host all come out of the margin (a fraction of the timeout, >= 10 ms)
         self.timeout = max(timeout - max(margin * timeout, 0.01), 0.5 * timeout)
@@ -115,15 +129,21 @@ class Watchdog:
     def tripped(self) -> bool:
         return self.tripped_at is not None
 
-    def reset(self) -> None:
+    @property
+    def reason(self) -> str:
+        return f"watchdog: the bus stopped answering for more than {self.limit_s:.3f} s; torque is off"
+
+    def clear(self) -> None:
+        """Only for `SafetyLayer.clear_stop` (a person's explicit action); see the module docstring."""
         self.tripped_at = None
 
     def _run(self) -> None:
         while not self._stop.wait(self.poll):
             since = self.bus.failing_since
             if since is not None and self.tripped_at is None and time.monotonic() - since > self.timeout:
-                self.bus.torque_off_all()
-                self.tripped_at = time.monotonic()
+                with self.bus.arm_lock:  # no torque-on packet can go out between the latch and the broadcast
+                    self.tripped_at = time.monotonic()
+                    self.bus.torque_off_all()
 
 
 class SafetyLayer:
@@ -141,9 +161,46 @@ class SafetyLayer:
         self._measured: np.ndarray | None = None
         self.watchdog = Watchdog(bus, self.limits.watchdog_s)
         self.events: list[str] = []
+        self._stopped: str | None = None  # the latched reason of the first stop; see the module docstring
+        bus.torque_guard = self.ensure_armed
 
     def start(self) -> None:
+        """Check that the servos on the bus are the spec's (ids answer, model numbers match), then arm the watchdog.
+
+        Nothing has enabled torque yet: a servo of another model has another control table, so every address this
+        code writes could mean something else on it, and a run must not start on it (the preflight's check).
+        """
+        from dexspec.hardware.preflight import verify_servos
+
+        problems = verify_servos(self.spec, self.bus)
+        if problems:
+            raise BusError("; ".join(problems))
         self.watchdog.start()
+
+    @property
+    def stop_reason(self) -> str | None:
+        """Why torque is latched off (None while armed)."""
+        if self._stopped is None and self.watchdog.tripped:
+            return self.watchdog.reason
+        return self._stopped
+
+    def ensure_armed(self) -> None:
+        """Raise `SafetyStop` while a stop is latched (the bus calls this around every torque-on)."""
+        reason = self.stop_reason
+        if reason is not None:
+            raise SafetyStop(
+                f"{reason}. Torque stays off until a person has checked the robot and starts the run again "
+                "(or calls SafetyLayer.clear_stop)"
+            )
+
+    def clear_stop(self, note: str) -> None:
+        """A person's explicit release of a latched stop (``note``: what they checked). Never called by dexspec."""
+        if self.stop_reason is not None:
+            self.events.append(f"stop cleared ({note}); it was: {self.stop_reason}")
+            log.warning("safety stop cleared by hand (%s); it was: %s", note, self.stop_reason)
+        self._stopped = None
+        self.watchdog.clear()
+        self._over[:] = 0
 
     def stop(self) -> None:
         self.watchdog.stop()
@@ -154,8 +211,7 @@ class SafetyLayer:
 
     def command(self, target: np.ndarray) -> np.ndarray:
         """Clamp ``target`` (rad) and send it; returns what was sent."""
-        if self.watchdog.tripped:
-            raise SafetyStop("watchdog: the bus stopped answering; torque is off")
+        self.ensure_armed()
         if self.last_command is None:
             raise SafetyStop("no reference pose: read the robot before commanding it")
         cmd = clamp_command(np.asarray(target, dtype=float), self.last_command, self.limits)
@@ -202,7 +258,16 @@ class SafetyLayer:
         if problems:
             self.emergency_stop("; ".join(problems))
 
-    def emergency_stop(self, reason: str) -> None:
-        self.bus.torque_off_all()
+    def trip(self, reason: str) -> None:
+        """Latch a stop and cut torque (broadcast, then confirmed by a read where the servos answer)."""
+        if self._stopped is None:
+            self._stopped = reason
         self.events.append(reason)
+        self.bus.torque_off_all()
+        confirm = getattr(self.bus, "confirm_torque_off", None)
+        if confirm is not None:
+            confirm()
+
+    def emergency_stop(self, reason: str) -> None:
+        self.trip(reason)
         raise SafetyStop(reason)

@@ -45,7 +45,7 @@ def start_port(spec: object) -> tuple[str, float | None, object | None]:
     from dexspec.hardware.emulator import Emulator
     from dexspec.hardware.faults import parse_emulator_url
 
-    plant, faults, lockstep = parse_emulator_url(port)
+    plant, faults, lockstep = parse_emulator_url(port, [*spec.hardware.motor_ids, spec.hardware.object_motor_id])
     emu = Emulator(
         spec,
         plant=plant,
@@ -53,6 +53,7 @@ def start_port(spec: object) -> tuple[str, float | None, object | None]:
         seed=spec.seed,
         q0=start_pose(spec),
         lockstep_dt=1.0 / spec.robot.control_rate if lockstep else None,
+        link="inproc" if lockstep else "pty",  # lockstep: nothing, replies included, waits on the host's scheduler
     )
     return emu.start(), EMULATOR_LATENCY_MS, emu
 
@@ -96,6 +97,7 @@ class HardwareTask:
         parts = info.robot
         self.emulator = emulator
         latency = None
+        started_here = port is None
         if port is None:
             port, latency, self.emulator = start_port(spec)
         elif emulator is not None:
@@ -104,7 +106,13 @@ class HardwareTask:
         self.bus = DynamixelBus(spec, port, latency)
         self.bus.open()
         self.safety = SafetyLayer(spec, self.bus)
-        self.safety.start()
+        try:
+            self.safety.start()  # refuses a bus whose servos are not the spec's
+        except Exception:
+            self.bus.close()
+            if started_here and self.emulator is not None:
+                self.emulator.stop()
+            raise
         lim = self.safety.limits
         ctrl = np.stack([np.maximum(parts.ctrl_range[:, 0], lim.low), np.minimum(parts.ctrl_range[:, 1], lim.high)], 1)
         self.mapper = ActionMapper(

@@ -17,14 +17,14 @@ def test_preflight_passes_against_the_emulator():
 
 
 def test_preflight_names_a_missing_id_and_an_out_of_range_joint():
-    problems = run_preflight(hw_spec(port="emulator://first_order?missing=21&bias=12:3.0"))
+    problems = run_preflight(hw_spec(port="emulator://first_order?lockstep=1&missing=21&bias=12:3.0"))
     assert any("servo id 21 (joint f1_mid) does not answer ping" in p for p in problems)
     assert any("servo id 12 (joint f0_tip) reads" in p and "outside its limits" in p for p in problems)
     assert len(problems) == 2
 
 
 def test_preflight_reports_wrong_model_and_missing_object_servo():
-    problems = run_preflight(hw_spec(port="emulator://first_order?model=30:1020&missing=50"))
+    problems = run_preflight(hw_spec(port="emulator://first_order?lockstep=1&model=30:1020&missing=50"))
     assert any("servo id 30" in p and "1020" in p and "expected 1030" in p for p in problems)
     assert any("object servo id 50" in p for p in problems)
 
@@ -57,7 +57,7 @@ def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_si
     from dexspec.launch.tasks import make_task
     from dexspec.runtime.trainer import train
 
-    # 4 Hz: a 250 ms watchdog window, so a loaded CI host cannot trip it; this test is about the run folder.
+    # lockstep emulator at 4 Hz: a loaded CI host cannot trip the watchdog; this test is about the run folder.
     tiny = [
         "algorithm.iterations=2",
         "algorithm.trajectories_per_iter=2",
@@ -67,7 +67,7 @@ def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_si
     ]
     from dexspec.hardware import task as hw_task
 
-    hw = hw_spec(*tiny, port="emulator://mujoco")
+    hw = hw_spec(*tiny, port="emulator://mujoco?lockstep=1")
     goals: list = []
     real_init = hw_task.HardwareTask.__init__
 
@@ -112,7 +112,6 @@ def test_a_fault_mid_run_keeps_finished_iterations_and_the_run_resumes(tmp_path)
         "algorithm.horizon=4",
         "evaluation.rollouts=1",
         "robot.control_rate=4Hz",
-        port="emulator://first_order",
     )
     task = make_task(spec, 1)
     steps = {"n": 0}
@@ -131,9 +130,13 @@ def test_a_fault_mid_run_keeps_finished_iterations_and_the_run_resumes(tmp_path)
         rows = list(csv.DictReader(open(tmp_path / "run" / "metrics.csv")))
         assert [r["iteration"] for r in rows] == ["1"]  # iteration 1 is kept, checkpointed
         assert (tmp_path / "run" / "checkpoints" / "latest.pt").exists()
-        # a person fixes the servo (here: the fault clears and the servo is rebooted), then resumes
+        # the stop is latched: resuming on the same open task does not switch torque back on by itself
+        with pytest.raises(SafetyStop, match="Torque stays off until a person"):
+            train(spec, tmp_path / "run", make_task, resume=True, quiet=True)
+        # a person fixes the servo (here: the fault clears and the servo is rebooted), clears the stop, resumes
         task.emulator.faults.overload_ids = set()
         assert task.bus.reboot(31)
+        task.safety.clear_stop("servo 31 rebooted, robot checked")
         summary = train(spec, tmp_path / "run", make_task, resume=True, quiet=True)
     finally:
         task.close()
@@ -145,7 +148,7 @@ def test_a_fault_mid_run_keeps_finished_iterations_and_the_run_resumes(tmp_path)
 def test_object_servo_resets_the_valve_then_lets_it_spin():
     from dexspec.hardware.task import HardwareTask
 
-    task = HardwareTask(hw_spec(port="emulator://mujoco"))
+    task = HardwareTask(hw_spec(port="emulator://mujoco?lockstep=1"))
     emu = task.emulator
     try:
         with emu._lock:
@@ -164,7 +167,7 @@ def test_object_servo_resets_the_valve_then_lets_it_spin():
 def test_box_station_resets_with_a_finger_resting_on_the_box_and_steps():
     from dexspec.launch.tasks import make_task
 
-    task = make_task(hw_spec(name="box_npg.yaml", port="emulator://mujoco"), 1)
+    task = make_task(hw_spec(name="box_npg.yaml", port="emulator://mujoco?lockstep=1"), 1)
     try:
         obs = task.reset(seed=0)
         assert obs.shape == (1, task.observation_size)

@@ -28,7 +28,7 @@ def _person(emu, start: np.ndarray):
 
 
 def test_recorded_demo_file_is_valid_and_matches_what_the_person_did(tmp_path):
-    spec = hw_spec()  # 10 Hz: a 100 ms watchdog tolerates a loaded CI host
+    spec = hw_spec()  # lockstep emulator: a loaded CI host cannot trip the watchdog
     task = HardwareTask(spec)
     emu = task.emulator
     out = tmp_path / "demos.mcap"
@@ -78,12 +78,10 @@ def test_reset_that_cannot_reach_its_pose_stops_and_asks_a_person():
             raise AssertionError("reset should have failed")
         except ResetFailed as exc:
             assert "after 2 attempts" in str(exc) and "Please put the fingers and the object back" in str(exc)
-        import time
-
-        time.sleep(0.01)
         assert not any(emu.torque_enabled().values())
     finally:
         task.close()
+    assert not any(emu.stop().values())
 
 
 def test_demos_record_cli_with_keyboard_input(tmp_path):
@@ -101,7 +99,7 @@ def test_demos_record_cli_with_keyboard_input(tmp_path):
             "record",
             str(SPECS / "valve_npg.yaml"),
             "backend=hardware",
-            "+hardware.port=emulator://first_order",
+            "+hardware.port='emulator://first_order?lockstep=1'",
             "--n",
             "2",
             "--out",
