@@ -44,7 +44,7 @@ def run(
     except SpecError as exc:
         _fail(exc.errors)
     except Exception as exc:
-        _fail_on_run_folder(exc)
+        _fail_on_run_folder(exc, getattr(exc, "run_dir", None), [spec, *overrides])
         raise
     for run_dir in run_dirs:
         typer.echo(f"run folder: {run_dir}")
@@ -67,26 +67,38 @@ def _resume(run_dir: Path, quiet: bool) -> None:
     try:
         trainer.train(spec, run_dir.resolve(), make_task, resume=True, quiet=quiet)
     except Exception as exc:
-        _fail_on_run_folder(exc)
+        _fail_on_run_folder(exc, run_dir, None)
         raise
     typer.echo(f"run folder: {run_dir}")
 
 
-def _fail_on_run_folder(exc: Exception) -> None:
-    """A run folder the runtime refuses (already holds a run, nothing to resume): its message, not a traceback."""
+def _fail_on_run_folder(exc: Exception, run_dir: Path | None, command: list[str] | None) -> None:
+    """A run folder the runtime refuses (already holds a run, nothing to resume), or a stopped run: its message and
+    what to do next, not a traceback. ``command``: the SPEC and overrides of a new run (None for --resume)."""
     from dexspec.core.task import TaskError
     from dexspec.runtime.run_folder import RunFolderError
 
     if isinstance(exc, RunFolderError):
         _fail([str(exc)])
     if isinstance(exc, TaskError):
-        _fail(
-            [
-                f"stopped: {exc}",
-                "every finished iteration is kept in the run folder; fix the cause, then resume"
-                " with: dexspec run --resume RUN_DIR",
-            ]
+        _fail([f"stopped: {exc}", _next_step(run_dir, command)])
+
+
+def _next_step(run_dir: Path | None, command: list[str] | None) -> str:
+    """Resume only a folder that holds a checkpoint; otherwise nothing is lost and the way on is a new run."""
+    import shlex
+
+    from dexspec.runtime.run_folder import RunFolder
+
+    if run_dir is None:
+        return "fix the cause, then start the run again"
+    if RunFolder(Path(run_dir), []).has_checkpoint():
+        return (
+            f"every finished iteration is kept in {run_dir}; fix the cause, then resume with: "
+            f"dexspec run --resume {shlex.quote(str(run_dir))}"
         )
+    again = f": dexspec run {shlex.join(command)}" if command else ""
+    return f"no iteration finished ({run_dir} holds no checkpoint to resume); fix the cause, then start again{again}"
 
 
 def register(app: typer.Typer) -> None:

@@ -88,7 +88,9 @@ def validate_jobs(spec_path: Path, jobs: Sequence[Sequence[str]], require_demos:
     found: dict[str, tuple[Problem, list[int]]] = {}  # one line per problem, listing the sweep jobs it affects
     for number, job in enumerate(jobs):
         try:
-            specs.append(load_spec(spec_path, job, require_demos=require_demos))
+            spec = load_spec(spec_path, job, require_demos=require_demos)
+            _check_hardware_port(spec)
+            specs.append(spec)
         except SpecError as exc:
             for problem in exc.items:
                 found.setdefault(str(problem), (problem, []))[1].append(number)
@@ -106,6 +108,15 @@ def validate_jobs(spec_path: Path, jobs: Sequence[Sequence[str]], require_demos:
             errors.append(problem)
         raise SpecError(errors)
     return specs
+
+
+def _check_hardware_port(spec: Spec) -> None:
+    """An ``emulator://`` port URL is checked by the hardware backend's own parser before any run folder exists,
+    so `dexspec run` refuses what `dexspec validate --hardware` refuses, with the same message."""
+    if spec.backend == "hardware":
+        from dexspec.hardware.faults import check_port
+
+        check_port(spec)  # EmulatorURLError: reported by validate_jobs as a problem of the spec file
 
 
 def _describe(exc: Exception) -> str:
@@ -147,7 +158,11 @@ class TrainTask:
         run_dir = Path(HydraConfig.get().runtime.output_dir)
         data = OmegaConf.to_container(cfg, resolve=True)
         spec = spec_from_config(data, Path(self.spec_dir))
-        return trainer.train(spec, run_dir, make_task, resume=False, quiet=self.quiet)
+        try:
+            return trainer.train(spec, run_dir, make_task, resume=False, quiet=self.quiet)
+        except Exception as exc:
+            exc.run_dir = run_dir  # the CLI names the real folder in its hint (Hydra chose it; the caller cannot know)
+            raise
 
 
 def hydra_overrides(user: Sequence[str], spec_name: str) -> list[str]:
