@@ -32,6 +32,7 @@ def _open(emu):
     return port, PacketHandler(2.0)
 
 
+@pytest.mark.realtime
 def test_ping_read_write_via_sdk(emulator):
     port, ph = _open(emulator)
     model, result, error = ph.ping(port, 10)
@@ -45,6 +46,7 @@ def test_ping_read_write_via_sdk(emulator):
     port.closePort()
 
 
+@pytest.mark.realtime
 def test_sync_write_moves_servos_and_sync_read_sees_it(emulator):
     port, ph = _open(emulator)
     for i in emulator.ids:
@@ -72,6 +74,7 @@ def test_sync_write_moves_servos_and_sync_read_sees_it(emulator):
     port.closePort()
 
 
+@pytest.mark.realtime
 def test_out_of_range_goal_is_logged_and_rejected(emulator):
     port, ph = _open(emulator)
     result, error = ph.write4ByteTxRx(port, 10, P.XTable.GOAL_POSITION.address, 4000)  # past f0_base's 1.35 rad
@@ -80,6 +83,7 @@ def test_out_of_range_goal_is_logged_and_rejected(emulator):
     port.closePort()
 
 
+@pytest.mark.realtime
 def test_overload_fault_sets_alert_and_cuts_torque(emulator):
     port, ph = _open(emulator)
     ph.write1ByteTxRx(port, 20, P.XTable.TORQUE_ENABLE.address, 1)
@@ -98,6 +102,7 @@ def test_overload_fault_sets_alert_and_cuts_torque(emulator):
     port.closePort()
 
 
+@pytest.mark.realtime
 def test_crc_fault_makes_sdk_report_corrupt(emulator):
     port, ph = _open(emulator)
     emulator.faults.crc_error_rate = 1.0
@@ -135,6 +140,7 @@ def test_unknown_fault_or_plant_in_the_port_url_is_a_clear_error():
     assert parse_emulator_url("emulator")[0] == "auto"
 
 
+@pytest.mark.realtime
 def test_profile_velocity_caps_the_servo_speed_whatever_the_goal_jump(emulator):
     import time
 
@@ -149,5 +155,7 @@ def test_profile_velocity_caps_the_servo_speed_whatever_the_goal_jump(emulator):
     moved = (ticks - 2048) * P.RAD_PER_TICK
     elapsed = time.monotonic() - t0
     assert result == COMM_SUCCESS
-    assert 0.05 < moved <= speed_units * P.RAD_S_PER_VELOCITY_UNIT * (elapsed + 0.02)
+    # + 0.1 s: physics time between the goal's packet and t0 (the write's reply round trip, longer on a busy host);
+    # an uncapped servo would have moved the whole 1.53 rad
+    assert 0.05 < moved <= speed_units * P.RAD_S_PER_VELOCITY_UNIT * (elapsed + 0.1)
     port.closePort()

@@ -34,7 +34,8 @@ def test_preflight_unopenable_port_is_one_clear_line():
     assert "cannot open port /dev/does-not-exist" in problem
 
 
-def test_preflight_never_enables_torque():
+@pytest.mark.realtime
+def test_preflight_never_enables_torque():  # a pty emulator: the preflight as it talks to a real port
     from dexspec.hardware.emulator import Emulator
 
     spec = hw_spec()
