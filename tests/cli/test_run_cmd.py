@@ -170,5 +170,6 @@ def test_real_short_run_then_a_robot_stop_is_one_clear_message(monkeypatch: pyte
         ],
     )
     assert stopped.exit_code == 1
-    assert "stopped:" in stopped.stderr and "--resume" in stopped.stderr
+    assert "stopped: servo id 21 (joint f1_mid) does not answer ping" in stopped.stderr
+    assert "holds no checkpoint" in stopped.stderr and "--resume" not in stopped.stderr  # stopped before iteration 1
     assert "Traceback" not in stopped.output
