@@ -1,7 +1,7 @@
 """A D'Claw on a virtual serial port: Dynamixel Protocol 2.0 servos backed by a physics model of the spec.
 
-The emulator opens a pty; the driver (``dynamixel_sdk``, unmodified) opens its slave end like a USB2Dynamixel
-adapter. A thread answers ping, read, write, reg-write/action, sync read/write, bulk read and reboot with status
+The emulator opens a pty (`link.PtyLink`); the driver (``dynamixel_sdk``, unmodified) opens its slave end like a
+USB2Dynamixel adapter. A thread answers ping, read, write, reg-write/action, sync read/write, bulk read and reboot with status
 packets, as the servos of ``spec.hardware`` would (finger ids + the object station servo), and advances the plant
 (`physics.py`) by the wall-clock time between packets (``lockstep_dt`` instead advances a fixed step per sync
 read of the present position, i.e. one control tick, so physics does not depend on the host's timing). It logs
@@ -15,13 +15,9 @@ byte still on its way (the final torque-off broadcasts among them) and returns t
 
 from __future__ import annotations
 
-import os
 import random
-import select
-import sys
 import threading
 import time
-import tty
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,7 +28,6 @@ from dexspec.hardware.faults import Faults
 
 T = P.XTable
 STALL_CURRENT_UNITS = 2300.0 / P.MA_PER_CURRENT_UNIT  # XM430-W210 at 12 V: 3.0 N m stall torque at 2.3 A
-DRAIN_QUIET_S = 0.1  # stop(): the pty is drained once it has been quiet this long (bytes reach the master side late)
 
 
 @dataclass
@@ -141,32 +136,18 @@ class Emulator:
         self._profile: np.ndarray | None = None  # the servos' internal trajectory targets (Profile Velocity)
         self._stop = threading.Event()
         self._reader = P.PacketReader()
-        self._late: list[tuple[float, bytes]] = []  # pty: late replies, (due time.monotonic(), bytes), soonest first
-        self._late_lock = threading.Lock()
         self.final_torque: dict[int, bool] | None = None  # set by stop(): what the servos ended in
-        self._thread: threading.Thread | None = None
-        self._master = self._slave = -1
         self.port = ""
         self._sync_state()
 
     # ------------------------------------------------------------ lifecycle
 
     def start(self) -> str:
-        if self.link_kind == "inproc":
-            from dexspec.hardware.link import InProcessLink, register
+        """Open the link (`link.PtyLink` or `link.InProcessLink`); returns the port name the driver opens."""
+        from dexspec.hardware.link import InProcessLink, PtyLink
 
-            self._link = InProcessLink(self._receive)
-            self.port = register(self._link)
-            return self.port
-        # The driver busy-polls the port while it waits for a reply; with the default 5 ms GIL switch interval the
-        # emulator thread (same process) would answer too late for the driver's timeout. Restored by stop().
-        self._switch_interval = sys.getswitchinterval()
-        sys.setswitchinterval(min(self._switch_interval, 1e-4))
-        self._master, self._slave = os.openpty()
-        tty.setraw(self._slave)
-        self.port = os.ttyname(self._slave)
-        self._thread = threading.Thread(target=self._serve, name="dxl-emulator", daemon=True)
-        self._thread.start()
+        self._link = InProcessLink(self._receive) if self.link_kind == "inproc" else PtyLink(self._receive)
+        self.port = self._link.name
         return self.port
 
     def stop(self) -> dict[int, bool]:
@@ -176,25 +157,10 @@ class Emulator:
         it would report servos still holding torque that a real bus would have switched off (or, worse, hide a
         torque-on that really reached them).
         """
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=5.0)  # the serving thread drains the pty before it returns
-            self._thread = None
+        self._stop.set()  # from here on no reply is sent: nobody listens, and a full pty would block
         if self._link is not None:
-            from dexspec.hardware.link import unregister
-
-            unregister(self.port)
+            self._link.shutdown()
             self._link = None
-        for fd in (self._master, self._slave):
-            if fd >= 0:
-                try:
-                    os.close(fd)
-                except OSError:
-                    pass
-        self._master = self._slave = -1
-        if getattr(self, "_switch_interval", None) is not None:
-            sys.setswitchinterval(self._switch_interval)
-            self._switch_interval = None
         if self.final_torque is None:
             self.final_torque = self.torque_enabled()
         return self.final_torque
@@ -307,31 +273,6 @@ class Emulator:
 
     # ------------------------------------------------------------ serving
 
-    def _serve(self) -> None:
-        try:  # servos answer within microseconds whatever the host does: let this thread preempt busy processes
-            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), -10)
-        except (OSError, AttributeError):
-            pass  # not permitted (non-root): the emulator still works, with more reply jitter on a loaded host
-        while True:
-            stopping = self._stop.is_set()
-            wait = DRAIN_QUIET_S if stopping else 0.02
-            if self._late and not stopping:
-                wait = min(wait, max(0.0, self._late[0][0] - time.monotonic()))
-            try:  # once stopping, wait a little for bytes still in the pty's queue, then end
-                ready, _, _ = select.select([self._master], [], [], wait)
-            except (OSError, ValueError):
-                return
-            self._write_due()
-            if not ready:
-                if stopping:
-                    return
-                continue
-            try:
-                data = os.read(self._master, 4096)
-            except OSError:
-                return
-            self._receive(data)
-
     def _receive(self, data: bytes) -> None:
         """Handle the bytes the host wrote (the pty thread, or the writer's own thread over an in-process link)."""
         with self._lock:
@@ -339,7 +280,7 @@ class Emulator:
             for packet, raw in self._reader.feed(data):
                 self._tick_clock()
                 replies.append(self._handle(packet, raw))
-        for r in replies:  # outside the lock: a late reply sleeps, and tests read the servos meanwhile
+        for r in replies:  # outside the lock: tests read the servos meanwhile
             self._send(r)
 
     def _send(self, replies: list[bytes]) -> None:
@@ -352,29 +293,9 @@ class Emulator:
             if f.crc_error_rate and self.rng.random() < f.crc_error_rate:
                 r = r[:-1] + bytes([r[-1] ^ 0x5A])
             out += r
-        if self._link is not None:
-            self._link.deliver(bytes(out), delay)
-            return
-        if delay:  # on its way: the serving thread writes it when due, and meanwhile answers other packets
-            with self._late_lock:
-                self._late.append((time.monotonic() + delay, bytes(out)))
-                self._late.sort(key=lambda item: item[0])
-            return
-        self._write_pty(bytes(out))
-
-    def _write_due(self) -> None:
-        now = time.monotonic()
-        with self._late_lock:
-            due = [item for item in self._late if item[0] <= now]
-            self._late = [item for item in self._late if item[0] > now]
-        for _, data in due:
-            self._write_pty(data)
-
-    def _write_pty(self, data: bytes) -> None:
-        try:
-            os.write(self._master, data)
-        except OSError:
-            pass
+        link = self._link
+        if link is not None:
+            link.deliver(bytes(out), delay)
 
     def _present(self, sid: int) -> Servo | None:
         s = self.servos.get(sid)

@@ -1,20 +1,29 @@
-"""An in-process serial link to the emulator: every packet is answered in the thread that writes it.
+"""The emulator's two ends of a serial line: a pty served by a thread, and an in-process link.
 
-Why: with a pty, a reply reaches the driver only once the emulator's thread has been scheduled, so on a loaded host
-replies miss the driver's ~12 ms timeout, the bus "fails" and the watchdog stops a run in which nothing was wrong.
-Over this link the emulator handles a packet inside ``write`` and the reply is waiting by the time the driver reads,
-whatever the host's load; only injected faults (lost, late, corrupt replies) make a transaction fail. ``lockstep=1``
-emulator URLs use it; ``dexspec.hardware.bus`` opens it when the port name starts with ``inproc://``.
+`PtyLink` is a real device path (``/dev/pts/N``) that the driver opens like a USB2Dynamixel adapter; a thread reads
+what the host writes and hands it to the emulator. `InProcessLink` answers every packet in the thread that writes it.
 
-The object has just the pyserial surface the ROBOTIS SDK and `DynamixelBus.torque_off_all` use (write, read,
-in_waiting, reset_input_buffer, close); late replies become readable ``late_s`` after they were sent, as on a bus.
+Why the second one: over a pty, a reply reaches the driver only once the emulator's thread has been scheduled, so on
+a loaded host replies miss the driver's ~12 ms timeout, the bus "fails" and the watchdog stops a run in which nothing
+was wrong. Over the in-process link the emulator handles a packet inside ``write`` and the reply is waiting by the
+time the driver reads, whatever the host's load; only injected faults (lost, late, corrupt replies) make a
+transaction fail. ``lockstep=1`` emulator URLs use it; ``dexspec.hardware.bus`` opens it when the port name starts
+with ``inproc://``.
+
+The in-process link has just the pyserial surface the ROBOTIS SDK and `DynamixelBus.torque_off_all` use (write, read,
+in_waiting, reset_input_buffer, close). On both links a late reply becomes readable ``late_s`` after it was sent
+while other packets are answered meanwhile, as on a bus.
 """
 
 from __future__ import annotations
 
 import itertools
+import os
+import select
+import sys
 import threading
 import time
+import tty
 from collections.abc import Callable
 
 _LINKS: dict[str, InProcessLink] = {}
@@ -31,6 +40,7 @@ class InProcessLink:
         self._lock = threading.Lock()
         self.is_open = True
         self.name = f"inproc://dxl-emulator-{next(_numbers)}"
+        _LINKS[self.name] = self
 
     # what the emulator calls
     def deliver(self, data: bytes, delay_s: float = 0.0) -> None:
@@ -78,14 +88,89 @@ class InProcessLink:
     def close(self) -> None:
         self.is_open = False
 
+    def shutdown(self) -> None:
+        """The emulator's end: every packet was handled as it was written, so there is nothing left to drain."""
+        _LINKS.pop(self.name, None)
 
-def register(link: InProcessLink) -> str:
-    _LINKS[link.name] = link
-    return link.name
+
+DRAIN_QUIET_S = 0.1  # PtyLink.shutdown: drained once the pty has been quiet this long (bytes reach the master late)
 
 
-def unregister(name: str) -> None:
-    _LINKS.pop(name, None)
+class PtyLink:
+    """A pty pair and the thread that serves it; ``name`` is the slave's device path for the driver."""
+
+    def __init__(self, handle: Callable[[bytes], None]):
+        self._handle = handle
+        self._late: list[tuple[float, bytes]] = []  # late replies: (due time.monotonic(), bytes), soonest first
+        self._late_lock = threading.Lock()
+        self._stop = threading.Event()
+        # The driver busy-polls the port while it waits for a reply; with the default 5 ms GIL switch interval the
+        # serving thread (same process) would answer too late for the driver's timeout. Restored by shutdown().
+        self._switch_interval = sys.getswitchinterval()
+        sys.setswitchinterval(min(self._switch_interval, 1e-4))
+        self._master, self._slave = os.openpty()
+        tty.setraw(self._slave)
+        self.name = os.ttyname(self._slave)
+        self._thread = threading.Thread(target=self._serve, name="dxl-emulator", daemon=True)
+        self._thread.start()
+
+    def deliver(self, data: bytes, delay_s: float = 0.0) -> None:
+        if delay_s > 0:  # on its way: written when due, and meanwhile other packets are answered
+            with self._late_lock:
+                self._late.append((time.monotonic() + delay_s, bytes(data)))
+                self._late.sort(key=lambda item: item[0])
+        else:
+            self._write(data)
+
+    def shutdown(self) -> None:
+        """Handle every byte the host wrote (the thread drains the pty before it ends), then close the pty."""
+        self._stop.set()
+        self._thread.join(timeout=5.0)
+        for fd in (self._master, self._slave):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        sys.setswitchinterval(self._switch_interval)
+
+    def _serve(self) -> None:
+        try:  # servos answer within microseconds whatever the host does: let this thread preempt busy processes
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), -10)
+        except (OSError, AttributeError):
+            pass  # not permitted (non-root): the emulator still works, with more reply jitter on a loaded host
+        while True:
+            stopping = self._stop.is_set()
+            wait = DRAIN_QUIET_S if stopping else 0.02
+            if self._late and not stopping:
+                wait = min(wait, max(0.0, self._late[0][0] - time.monotonic()))
+            try:  # once stopping, wait a little for bytes still in the pty's queue, then end
+                ready, _, _ = select.select([self._master], [], [], wait)
+            except (OSError, ValueError):
+                return
+            self._write_due()
+            if not ready:
+                if stopping:
+                    return
+                continue
+            try:
+                data = os.read(self._master, 4096)
+            except OSError:
+                return
+            self._handle(data)
+
+    def _write_due(self) -> None:
+        now = time.monotonic()
+        with self._late_lock:
+            due = [item for item in self._late if item[0] <= now]
+            self._late = [item for item in self._late if item[0] > now]
+        for _, data in due:
+            self._write(data)
+
+    def _write(self, data: bytes) -> None:
+        try:
+            os.write(self._master, data)
+        except OSError:
+            pass
 
 
 def open_link(name: str) -> InProcessLink:
