@@ -96,7 +96,12 @@ def record(
         from dexspec.hardware.record import record_demos_interactive
     except ImportError:
         _fail("kinesthetic recording needs the hardware backend (dexspec.hardware.record)")
-    count = record_demos_interactive(loaded, n, out)
+    from dexspec.core.task import TaskError
+
+    try:
+        count = record_demos_interactive(loaded, n, out)
+    except TaskError as exc:  # a safety stop, a port that cannot be used: one line, the robot is torque-off
+        _fail(f"recording stopped: {exc} (demos recorded so far are in {out})")
     typer.echo(f"wrote {count} demos to {out}")
 
 

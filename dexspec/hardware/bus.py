@@ -5,6 +5,9 @@ read of the 21-byte block Present Current (126) .. Present Temperature (146) fro
 Hardware Error Status (70) is polled with a second sync read. Every transaction goes through one lock, so the
 watchdog thread can cut torque between the control loop's retries, and records when the bus last answered
 (``last_reply``) and since when it has been failing (``failing_since``), which is what the watchdog watches.
+
+The bus also enforces the safety layer's latch: no torque-on packet is written while a stop is latched
+(``torque_guard``, checked under ``arm_lock``), and a bus that has enabled torque confirms torque off when it closes.
 """
 
 from __future__ import annotations
@@ -134,7 +137,7 @@ class DynamixelBus:
         self.failing_since: float | None = None
         self.transactions = 0
         self.torque_flags: dict[int, bool] = {}
-        # called before and after every torque-on write; raises while a safety stop is latched (`SafetyLayer`)
+        # checked before every torque-on packet (each retry too); raises while a safety stop is latched (`SafetyLayer`)
         self.torque_guard: Callable[[], None] | None = None
         self.armed = False  # a torque-on was sent: close() then confirms torque off (the preflight stays read-only)
         # held while the latch is checked and a torque-on packet written, and by the watchdog while it trips: a

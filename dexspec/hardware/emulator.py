@@ -1,12 +1,12 @@
 """A D'Claw on a virtual serial port: Dynamixel Protocol 2.0 servos backed by a physics model of the spec.
 
 The emulator opens a pty (`link.PtyLink`); the driver (``dynamixel_sdk``, unmodified) opens its slave end like a
-USB2Dynamixel adapter. A thread answers ping, read, write, reg-write/action, sync read/write, bulk read and reboot with status
-packets, as the servos of ``spec.hardware`` would (finger ids + the object station servo), and advances the plant
-(`physics.py`) by the wall-clock time between packets (``lockstep_dt`` instead advances a fixed step per sync
-read of the present position, i.e. one control tick, so physics does not depend on the host's timing). It logs
-every goal position it receives, so tests can prove that nothing outside the limits ever reached a servo, and it
-injects the faults of a real bus (`Faults`).
+USB2Dynamixel adapter. A thread answers ping, read, write, reg-write/action, sync read/write, bulk read and reboot
+with status packets, as the servos of ``spec.hardware`` would (finger ids + the object station servo), and
+advances the plant (`physics.py`) by the wall-clock time between packets (``lockstep_dt`` instead advances a fixed
+step per sync read of the present position, i.e. one control tick, so physics does not depend on the host's
+timing). It logs every goal position it receives, so tests can prove that nothing outside the limits ever reached a
+servo, and it injects the faults of a real bus (`Faults`).
 
 ``link="inproc"`` (what ``lockstep=1`` URLs use) replaces the pty and its thread by `link.InProcessLink`: a packet is
 answered inside the driver's write, so no reply is ever late because the host is busy. `stop` first handles every

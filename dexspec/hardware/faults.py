@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from dexspec.core.task import TaskError
+from dexspec.hardware.bus import BusError
 
 
 @dataclass
@@ -83,10 +83,10 @@ KNOWN_KEYS = ("missing", "overload", "overheat", "reboot", "drop", "crc", "late"
 _BOOLS = {"1": True, "true": True, "yes": True, "0": False, "false": False, "no": False, "": False}
 
 
-class EmulatorURLError(TaskError, ValueError):
+class EmulatorURLError(BusError, ValueError):
     """An ``emulator://`` port URL that cannot be honoured; the message names the key and what it expects.
 
-    A `TaskError`, so `dexspec run` prints it as one line; a `ValueError`, so the preflight lists it as a problem.
+    A `BusError` (a `TaskError`): every command that reports a port it cannot use reports this one in one line too.
     """
 
 

@@ -76,3 +76,13 @@ def test_a_wrong_servo_model_stops_run_before_any_torque(tmp_path, monkeypatch):
     (emu,) = started
     assert emu.torque_log == [] and emu.goal_log == []  # nothing was switched on or moved
     assert not any(Path(tmp_path, "outputs").rglob("latest.pt"))
+
+
+def test_demos_record_refuses_a_bad_url_in_one_line(tmp_path):
+    query = "drop=abc"
+    result = CliRunner().invoke(
+        app, ["demos", "record", VALVE_HW, f"hardware.port='{_port(query)}'", "--n", "1", "--out", str(tmp_path / "d")]
+    )
+    assert result.exit_code == 1, result.output
+    assert f"recording stopped: hardware.port '{_port(query)}': {BAD[query]}" in result.output
+    assert isinstance(result.exception, SystemExit)
