@@ -162,7 +162,7 @@ def test_real_short_run_then_a_robot_stop_is_one_clear_message(monkeypatch: pyte
             "run",
             hw,
             "--quiet",
-            "hardware.port='emulator://first_order?missing=21'",
+            "hardware.port='emulator://first_order?lockstep=1&missing=21'",  # lockstep: no reply waits on host load
             "algorithm.iterations=1",
             "algorithm.trajectories_per_iter=1",
             "algorithm.horizon=3",
