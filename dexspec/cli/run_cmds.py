@@ -56,9 +56,9 @@ def run(
     except SpecError as exc:
         fail(exc.errors, 2 if exc.usage else 1)
     except KeyboardInterrupt as exc:
-        _interrupted(exc)
+        _interrupted(exc, getattr(exc, "run_dir", None))
     except Exception as exc:
-        _fail_on_run_folder(exc)
+        _fail_on_run_folder(exc, getattr(exc, "run_dir", None), [spec, *overrides])
         raise
     for run_dir in run_dirs:
         typer.echo(f"run folder: {run_dir}")
@@ -83,7 +83,7 @@ def _resume(run_dir: Path, quiet: bool) -> None:
     except KeyboardInterrupt as exc:
         _interrupted(exc, run_dir)
     except Exception as exc:
-        _fail_on_run_folder(exc)
+        _fail_on_run_folder(exc, run_dir, None)
         raise
     typer.echo(f"run folder: {run_dir}")
 
@@ -102,7 +102,7 @@ def _resume_sweep(sweep_dir: Path, overrides: list[str], quiet: bool) -> None:
     except KeyboardInterrupt as exc:
         _interrupted(exc, sweep_dir)
     except Exception as exc:
-        _fail_on_run_folder(exc)
+        _fail_on_run_folder(exc, getattr(exc, "run_dir", None), None)
         raise
     for number, what in done:
         typer.echo(f"job {number}: {what} ({sweep_dir / str(number)})")
@@ -118,8 +118,9 @@ def _interrupted(exc: KeyboardInterrupt, run_dir: Path | None = None) -> None:
     fail([f"interrupted; the run folder keeps its last checkpoint: dexspec run --resume {where}"], INTERRUPTED)
 
 
-def _fail_on_run_folder(exc: Exception) -> None:
-    """A run folder the runtime refuses (already holds a run, nothing to resume): its message, not a traceback."""
+def _fail_on_run_folder(exc: Exception, run_dir: Path | None, command: list[str] | None) -> None:
+    """A run folder the runtime refuses (already holds a run, nothing to resume), or a stopped run: its message and
+    what to do next, not a traceback. ``command``: the SPEC and overrides of a new run (None for --resume)."""
     from dexspec.core.task import TaskError
     from dexspec.runtime.run_folder import RunFolderError
 
@@ -128,13 +129,24 @@ def _fail_on_run_folder(exc: Exception) -> None:
     if isinstance(exc, OSError):  # a user path the runtime did not wrap (Hydra's .hydra/ files, the outputs/ folder)
         fail([f"{exc.filename or 'run folder'}: {exc.strerror or exc}"], 1)
     if isinstance(exc, TaskError):
-        fail(
-            [
-                f"stopped: {exc}",
-                "every finished iteration is kept in the run folder; fix the cause, then resume"
-                " with: dexspec run --resume RUN_DIR",
-            ]
+        fail([f"stopped: {exc}", _next_step(run_dir, command)], 1)
+
+
+def _next_step(run_dir: Path | None, command: list[str] | None) -> str:
+    """Resume only a folder that holds a checkpoint; otherwise nothing is lost and the way on is a new run."""
+    import shlex
+
+    from dexspec.runtime.run_folder import RunFolder
+
+    if run_dir is None:
+        return "fix the cause, then start the run again"
+    if RunFolder(Path(run_dir), []).has_checkpoint():
+        return (
+            f"every finished iteration is kept in {run_dir}; fix the cause, then resume with: "
+            f"dexspec run --resume {shlex.quote(str(run_dir))}"
         )
+    again = f": dexspec run {shlex.join(command)}" if command else ""
+    return f"no iteration finished ({run_dir} holds no checkpoint to resume); fix the cause, then start again{again}"
 
 
 def register(app: typer.Typer) -> None:

@@ -1,23 +1,23 @@
 """A D'Claw on a virtual serial port: Dynamixel Protocol 2.0 servos backed by a physics model of the spec.
 
-The emulator opens a pty; the driver (``dynamixel_sdk``, unmodified) opens its slave end like a USB2Dynamixel
-adapter. A thread answers ping, read, write, reg-write/action, sync read/write, bulk read and reboot with status
-packets, as the servos of ``spec.hardware`` would (finger ids + the object station servo), and advances the plant
-(`physics.py`) by the wall-clock time between packets (``lockstep_dt`` instead advances a fixed step per sync
-read of the present position, i.e. one control tick, so physics does not depend on the host's timing). It logs
-every goal position it receives, so tests can prove that nothing outside the limits ever reached a servo, and it
-injects the faults of a real bus (`Faults`).
+The emulator opens a pty (`link.PtyLink`); the driver (``dynamixel_sdk``, unmodified) opens its slave end like a
+USB2Dynamixel adapter. A thread answers ping, read, write, reg-write/action, sync read/write, bulk read and reboot
+with status packets, as the servos of ``spec.hardware`` would (finger ids + the object station servo), and
+advances the plant (`physics.py`) by the wall-clock time between packets (``lockstep_dt`` instead advances a fixed
+step per sync read of the present position, i.e. one control tick, so physics does not depend on the host's
+timing). It logs every goal position it receives, so tests can prove that nothing outside the limits ever reached a
+servo, and it injects the faults of a real bus (`Faults`).
+
+``link="inproc"`` (what ``lockstep=1`` URLs use) replaces the pty and its thread by `link.InProcessLink`: a packet is
+answered inside the driver's write, so no reply is ever late because the host is busy. `stop` first handles every
+byte still on its way (the final torque-off broadcasts among them) and returns the servos' true final torque state.
 """
 
 from __future__ import annotations
 
-import os
 import random
-import select
-import sys
 import threading
 import time
-import tty
 from dataclasses import dataclass
 
 import numpy as np
@@ -90,6 +90,7 @@ class Emulator:
         seed: int = 0,
         lockstep_dt: float | None = None,
         q0: np.ndarray | None = None,
+        link: str = "pty",
     ):
         from dexspec.hardware.physics import make_plant
         from dexspec.schema.catalog import ROBOTS
@@ -97,6 +98,10 @@ class Emulator:
         hw = spec.hardware
         if hw is None:
             raise ValueError("spec has no hardware section")
+        if link not in ("pty", "inproc"):
+            raise ValueError(f"emulator link '{link}': expected pty or inproc")
+        self.link_kind = link
+        self._link = None
         self.spec = spec
         self.joints = ROBOTS[spec.robot.type].joints
         self.ids = list(hw.motor_ids)
@@ -130,39 +135,35 @@ class Emulator:
         self._goals_received: dict[int, int] = {}
         self._profile: np.ndarray | None = None  # the servos' internal trajectory targets (Profile Velocity)
         self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-        self._master = self._slave = -1
+        self._reader = P.PacketReader()
+        self.final_torque: dict[int, bool] | None = None  # set by stop(): what the servos ended in
         self.port = ""
         self._sync_state()
 
     # ------------------------------------------------------------ lifecycle
 
     def start(self) -> str:
-        # The driver busy-polls the port while it waits for a reply; with the default 5 ms GIL switch interval the
-        # emulator thread (same process) would answer too late for the driver's timeout. Restored by stop().
-        self._switch_interval = sys.getswitchinterval()
-        sys.setswitchinterval(min(self._switch_interval, 1e-4))
-        self._master, self._slave = os.openpty()
-        tty.setraw(self._slave)
-        self.port = os.ttyname(self._slave)
-        self._thread = threading.Thread(target=self._serve, name="dxl-emulator", daemon=True)
-        self._thread.start()
+        """Open the link (`link.PtyLink` or `link.InProcessLink`); returns the port name the driver opens."""
+        from dexspec.hardware.link import InProcessLink, PtyLink
+
+        self._link = InProcessLink(self._receive) if self.link_kind == "inproc" else PtyLink(self._receive)
+        self.port = self._link.name
         return self.port
 
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
-        for fd in (self._master, self._slave):
-            if fd >= 0:
-                try:
-                    os.close(fd)
-                except OSError:
-                    pass
-        self._master = self._slave = -1
-        if getattr(self, "_switch_interval", None) is not None:
-            sys.setswitchinterval(self._switch_interval)
-            self._switch_interval = None
+    def stop(self) -> dict[int, bool]:
+        """Handle every byte the host has sent, then stop; returns (and keeps in ``final_torque``) id -> torque on.
+
+        Draining matters: the host's last act is a torque-off broadcast, and an emulator that stopped before reading
+        it would report servos still holding torque that a real bus would have switched off (or, worse, hide a
+        torque-on that really reached them).
+        """
+        self._stop.set()  # from here on no reply is sent: nobody listens, and a full pty would block
+        if self._link is not None:
+            self._link.shutdown()
+            self._link = None
+        if self.final_torque is None:
+            self.final_torque = self.torque_enabled()
+        return self.final_torque
 
     def __enter__(self) -> Emulator:
         self.start()
@@ -272,44 +273,29 @@ class Emulator:
 
     # ------------------------------------------------------------ serving
 
-    def _serve(self) -> None:
-        try:  # servos answer within microseconds whatever the host does: let this thread preempt busy processes
-            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), -10)
-        except (OSError, AttributeError):
-            pass  # not permitted (non-root): the emulator still works, with more reply jitter on a loaded host
-        reader = P.PacketReader()
-        while not self._stop.is_set():
-            try:
-                ready, _, _ = select.select([self._master], [], [], 0.02)
-            except (OSError, ValueError):
-                return
-            if not ready:
-                continue
-            try:
-                data = os.read(self._master, 4096)
-            except OSError:
-                return
-            for packet, raw in reader.feed(data):
-                with self._lock:
-                    self._tick_clock()
-                    replies = self._handle(packet, raw)
-                self._send(replies)
+    def _receive(self, data: bytes) -> None:
+        """Handle the bytes the host wrote (the pty thread, or the writer's own thread over an in-process link)."""
+        with self._lock:
+            replies = []
+            for packet, raw in self._reader.feed(data):
+                self._tick_clock()
+                replies.append(self._handle(packet, raw))
+        for r in replies:  # outside the lock: tests read the servos meanwhile
+            self._send(r)
 
     def _send(self, replies: list[bytes]) -> None:
-        if not replies:
-            return
+        if not replies or self._stop.is_set():
+            return  # nobody listens any more: a reply could only block on a full pty
         f = self.faults
-        if f.late_rate and self.rng.random() < f.late_rate:
-            time.sleep(f.late_s)
+        delay = f.late_s if f.late_rate and self.rng.random() < f.late_rate else 0.0
         out = bytearray()
         for r in replies:
             if f.crc_error_rate and self.rng.random() < f.crc_error_rate:
                 r = r[:-1] + bytes([r[-1] ^ 0x5A])
             out += r
-        try:
-            os.write(self._master, bytes(out))
-        except OSError:
-            pass
+        link = self._link
+        if link is not None:
+            link.deliver(bytes(out), delay)
 
     def _present(self, sid: int) -> Servo | None:
         s = self.servos.get(sid)

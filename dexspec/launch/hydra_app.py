@@ -99,7 +99,9 @@ def validate_jobs(spec_path: Path, jobs: Sequence[Sequence[str]], require_demos:
     found: dict[str, tuple[Problem, list[int]]] = {}  # one line per problem, listing the sweep jobs it affects
     for number, job in enumerate(jobs):
         try:
-            specs.append(load_spec(spec_path, job, require_demos=require_demos))
+            spec = load_spec(spec_path, job, require_demos=require_demos)
+            _check_hardware_port(spec)
+            specs.append(spec)
         except SpecError as exc:
             for problem in exc.items:
                 found.setdefault(str(problem), (problem, []))[1].append(number)
@@ -117,6 +119,15 @@ def validate_jobs(spec_path: Path, jobs: Sequence[Sequence[str]], require_demos:
             errors.append(problem)
         raise SpecError(errors)
     return specs
+
+
+def _check_hardware_port(spec: Spec) -> None:
+    """An ``emulator://`` port URL is checked by the hardware backend's own parser before any run folder exists,
+    so `dexspec run` refuses what `dexspec validate --hardware` refuses, with the same message."""
+    if spec.backend == "hardware":
+        from dexspec.hardware.faults import check_port
+
+        check_port(spec)  # EmulatorURLError: reported by validate_jobs as a problem of the spec file
 
 
 def _describe(exc: Exception) -> str:
@@ -167,7 +178,11 @@ class TrainTask:
         if key not in self.specs:
             raise RuntimeError(f"Hydra launched a job that was not validated: overrides {list(key)}")
         factory = make_task if self.threads is None else partial(make_task, threads=self.threads)
-        return trainer.train(self.specs[key], run_dir, factory, resume=False, quiet=self.quiet)
+        try:
+            return trainer.train(self.specs[key], run_dir, factory, resume=False, quiet=self.quiet)
+        except BaseException as exc:
+            exc.run_dir = run_dir  # type: ignore[attr-defined] - the CLI names the real folder (Hydra chose it)
+            raise
 
 
 def new_folder(root: Path, now: datetime | None = None) -> Path:

@@ -166,7 +166,7 @@ def test_real_short_run_then_a_robot_stop_is_one_clear_message(monkeypatch: pyte
             "run",
             hw,
             "--quiet",
-            "hardware.port='emulator://first_order?missing=21'",
+            "hardware.port='emulator://first_order?lockstep=1&missing=21'",  # lockstep: no reply waits on host load
             "algorithm.iterations=1",
             "algorithm.trajectories_per_iter=1",
             "algorithm.horizon=3",
@@ -174,7 +174,8 @@ def test_real_short_run_then_a_robot_stop_is_one_clear_message(monkeypatch: pyte
         ],
     )
     assert stopped.exit_code == 1
-    assert "stopped:" in stopped.stderr and "--resume" in stopped.stderr
+    assert "stopped: servo id 21 (joint f1_mid) does not answer ping" in stopped.stderr
+    assert "holds no checkpoint" in stopped.stderr and "--resume" not in stopped.stderr  # stopped before iteration 1
     assert "Traceback" not in stopped.output
 
 
