@@ -13,40 +13,18 @@ sweep would have (same spec, same seed, same machine).
 from __future__ import annotations
 
 import json
-import subprocess
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from dexspec import __version__
+from dexspec.runtime.provenance import code_version
 from dexspec.schema import Spec
 from dexspec.schema.errors import Problem
 from dexspec.schema.loader import SpecError
 
 MANIFEST = "sweep.json"
-
-
-def code_version() -> dict[str, Any]:
-    """The package version, plus the git commit and whether the checkout has uncommitted changes when dexspec runs
-    from a git checkout (what a result can be traced back to)."""
-    root = Path(__file__).resolve().parents[2]
-    info: dict[str, Any] = {"version": __version__, "commit": None, "dirty": None}
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
-        if commit.returncode == 0:
-            status = subprocess.run(
-                ["git", "status", "--porcelain", "--untracked-files=no"],
-                cwd=root,
-                capture_output=True,
-                text=True,
-                timeout=10,
-            )
-            info.update(commit=commit.stdout.strip(), dirty=bool(status.stdout.strip()))
-    except (OSError, subprocess.SubprocessError):
-        pass
-    return info
 
 
 def write_manifest(
@@ -99,11 +77,11 @@ def check_resumable(sweep_dir: Path, overrides: Sequence[str]) -> tuple[dict[str
         problems.append(Problem(f"this sweep was started with {record['overrides']}: {what}", file=where, line=0))
     code = code_version()
     recorded = record.get("code", {})
-    if (recorded.get("version"), recorded.get("commit")) != (code["version"], code["commit"]):
+    if (recorded.get("version"), recorded.get("git_commit")) != (code["version"], code["git_commit"]):
         problems.append(
             Problem(
                 f"the code changed since the sweep started: version {recorded.get('version')} commit "
-                f"{recorded.get('commit')} -> version {code['version']} commit {code['commit']}",
+                f"{recorded.get('git_commit')} -> version {code['version']} commit {code['git_commit']}",
                 file=where,
                 line=0,
             )

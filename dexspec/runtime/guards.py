@@ -8,6 +8,7 @@ episodes.mcap, so a damaged log is reported rather than silently shortened.
 from __future__ import annotations
 
 import math
+import signal
 from typing import Any
 
 import numpy as np
@@ -42,3 +43,27 @@ def episodes_through(spec: Spec, iteration: int) -> int:
     train = 0 if bc else min(spec.logging.train_episodes_per_iter, spec.algorithm.trajectories_per_iter)
     evaluated = iteration if bc else iteration // spec.evaluation.every
     return train * iteration + spec.evaluation.rollouts * evaluated
+
+
+def install_sigint():
+    """First Ctrl-C: finish the iteration and its writes, then stop. Second: stop now."""
+    flag = {"stop": False}
+    previous = signal.getsignal(signal.SIGINT)
+
+    def handler(signum, frame):  # noqa: ARG001
+        if flag["stop"]:
+            signal.signal(signal.SIGINT, previous)
+            raise KeyboardInterrupt
+        flag["stop"] = True
+
+    def restore() -> None:
+        try:
+            signal.signal(signal.SIGINT, previous)
+        except ValueError:
+            pass
+
+    try:
+        signal.signal(signal.SIGINT, handler)
+    except ValueError:  # not the main thread (e.g. a launcher worker): no handler
+        pass
+    return (lambda: flag["stop"]), restore

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import io
 import math
-import signal
 import sys
 import time
 from pathlib import Path
@@ -25,11 +24,12 @@ from dexspec.core.metrics import MetricConfig, mean_metrics
 from dexspec.core.task import TaskFactory, VectorTask
 from dexspec.runtime import confirm, npg, provenance
 from dexspec.runtime.episodes import EpisodeLog
-from dexspec.runtime.guards import episodes_through, first_non_finite
+from dexspec.runtime.guards import episodes_through, first_non_finite, install_sigint
 from dexspec.runtime.policy import GaussianMLPPolicy, ValueBaseline
 from dexspec.runtime.progress import Progress
 from dexspec.runtime.run_folder import RunFolder, RunFolderError, RunFolderIOError, RunInterrupted, atomic_write_bytes
 from dexspec.runtime.sampler import Rollouts, collect
+from dexspec.runtime.summary import is_done, iteration_budget, log_line, run_summary
 from dexspec.schema import Spec
 
 DTYPE = torch.float64
@@ -146,13 +146,13 @@ def _run(
             print(f"warning: {note}", file=sys.stderr, flush=True)
         folder.log_line(f"resumed at iteration {counters['iteration']}")
 
-    stop_requested, restore_sigint = _install_sigint()
+    stop_requested, restore_sigint = install_sigint()
     progress = Progress(spec.name, alg.iterations, quiet=quiet or spec.logging.quiet)
-    summary = _summary(spec, counters, rows, spec_sha, finished=False)
+    summary = run_summary(spec, counters, rows, spec_sha, finished=False)
     try:
         with progress:
             progress.advance_to(counters["iteration"])
-            while counters["iteration"] < _iteration_budget(spec) and not _done(spec, counters):
+            while counters["iteration"] < iteration_budget(spec) and not is_done(spec, counters):
                 start = time.perf_counter()
                 k = counters["iteration"] + 1
                 if alg.name == "bc":
@@ -222,13 +222,13 @@ def _run(
                     k % spec.logging.checkpoint_every == 0,
                 )
                 progress.update(row)
-                folder.log_line(_log_line(row))
+                folder.log_line(log_line(row))
                 if stop_requested():
                     message = f"interrupted after iteration {k}; resume with: dexspec run --resume {run_dir}"
                     folder.log_line(message)
                     raise RunInterrupted(message)
         _persist(folder, episodes, spec, policy, baseline, generator, counters, rows, spec_sha, True)
-        summary = _summary(spec, counters, rows, spec_sha, finished=True)
+        summary = run_summary(spec, counters, rows, spec_sha, finished=True)
         folder.write_summary(summary)
         return summary
     finally:
@@ -341,97 +341,4 @@ def _persist(
                 "dexspec_version": __version__,
             }
         )
-    folder.write_summary(_summary(spec, counters, rows, spec_sha, finished=False))
-
-
-def _summary(
-    spec: Spec, counters: dict[str, Any], rows: list[dict[str, Any]], spec_sha: str, finished: bool
-) -> dict[str, Any]:
-    trained = counters.get("trained_at")
-    evals = [r for r in rows if r.get("eval_success") is not None]
-    returns = [r["return_mean"] for r in rows if r.get("return_mean") is not None]
-    return {
-        # "trained": confirmed (runtime/confirm.py); the paper's first 10/10 is paper_criterion_at
-        "trained": trained is not None,
-        "iteration_trained": trained["iteration"] if trained else None,
-        "env_steps_to_trained": trained["env_steps"] if trained else None,
-        "wall_s_to_trained": trained["wall_s"] if trained else None,
-        "robot_hours_to_trained": trained["robot_s"] / 3600 if trained else None,
-        "paper_criterion_at": _point_summary(counters.get("paper_criterion_at")),
-        "hold_at": _point_summary(counters.get("hold_at")),
-        "confirmations": counters.get("confirmations", []),
-        "confirmation_protocol": confirm.protocol(spec),
-        "chance": counters.get("chance"),
-        "final_eval_success": evals[-1]["eval_success"] if evals else None,
-        "final_eval": {k[5:]: v for k, v in evals[-1].items() if k.startswith("eval_")} if evals else None,
-        "final_return": returns[-1] if returns else None,
-        "best_return": max(returns) if returns else None,
-        "random_return": counters.get("random_return"),
-        "iterations": counters["iteration"],
-        "env_steps": counters["env_steps"],
-        "wall_s": counters["wall_s"],
-        "robot_hours": counters["robot_s"] / 3600,
-        "chance_robot_hours": counters.get("chance_robot_s", 0.0) / 3600,
-        "spec_name": spec.name,
-        "algorithm": spec.algorithm.name,
-        "seed": spec.seed,
-        "spec_sha256": spec_sha,
-        "dexspec_version": __version__,
-        "code_version": counters.get("code_version"),
-        "demo_files": counters.get("demo_files", {}),
-        "finished": finished,
-        "reward_terms": list(spec.reward),
-    }
-
-
-def _point_summary(point: dict[str, Any] | None) -> dict[str, Any] | None:
-    if point is None:
-        return None
-    return {**{k: v for k, v in point.items() if k != "robot_s"}, "robot_hours": point["robot_s"] / 3600}
-
-
-def _iteration_budget(spec: Spec) -> int:
-    return 1 if spec.algorithm.name == "bc" else spec.algorithm.iterations
-
-
-def _done(spec: Spec, counters: dict[str, Any]) -> bool:
-    """Stop at the confirmed point (``evaluation.stop_on``: trained or hold) plus ``evaluation.patience``."""
-    point = counters.get("trained_at" if spec.evaluation.stop_on == "trained" else "hold_at")
-    if point is None or not spec.evaluation.stop_when_trained:
-        return False
-    return counters["iteration"] >= point["iteration"] + spec.evaluation.patience
-
-
-def _install_sigint():
-    """First Ctrl-C: finish the iteration and its writes, then stop. Second: stop now."""
-    flag = {"stop": False}
-    previous = signal.getsignal(signal.SIGINT)
-
-    def handler(signum, frame):  # noqa: ARG001
-        if flag["stop"]:
-            signal.signal(signal.SIGINT, previous)
-            raise KeyboardInterrupt
-        flag["stop"] = True
-
-    def restore() -> None:
-        try:
-            signal.signal(signal.SIGINT, previous)
-        except ValueError:
-            pass
-
-    try:
-        signal.signal(signal.SIGINT, handler)
-    except ValueError:  # not the main thread (e.g. a launcher worker): no handler
-        pass
-    return (lambda: flag["stop"]), restore
-
-
-def _log_line(row: dict[str, Any]) -> str:
-    parts = [f"iter {row['iteration']}", f"steps {row.get('env_steps', 0)}"]
-    if row.get("return_mean") is not None:
-        parts.append(f"return {row['return_mean']:.3f}")
-        parts.append(f"success {row['success_rate']:.2f}")
-    if row.get("eval_success") is not None:
-        parts.append(f"eval {row['eval_success']:.2f}")
-    parts.append(f"wall {row.get('wall_s', 0.0):.1f}s")
-    return " | ".join(parts)
+    folder.write_summary(run_summary(spec, counters, rows, spec_sha, finished=False))
