@@ -204,22 +204,26 @@ class RunFolder:
         path = self.checkpoint_path
         if not path.exists():
             raise RunFolderError(f"{self.root}: no checkpoint to resume from ({path} does not exist)")
-        try:
-            # weights_only: a shared run folder is untrusted input, and a full unpickler runs whatever code the file
-            # names. dexspec checkpoints hold only tensors, dicts, lists, numbers and strings.
-            state = torch.load(path, map_location="cpu", weights_only=True)
-        except OSError as error:
-            raise RunFolderError(f"{path}: cannot read ({error.strerror or error})") from None
-        except Exception as error:  # noqa: BLE001 - any unpickling failure means the same thing to the user
-            reason = " ".join(str(error).split())[:200]
-            raise RunFolderError(
-                f"{path}: checkpoint is corrupted or not a dexspec checkpoint ({type(error).__name__}: {reason}); "
-                "delete the checkpoints/ folder to start over, or restore it from a backup"
-            ) from None
+        state = _load_untrusted(path, "delete the checkpoints/ folder to start over, or restore it from a backup")
         problem = _checkpoint_problem(state)
         if problem:
             raise RunFolderError(f"{path}: not a dexspec checkpoint ({problem})")
         return state
+
+
+def _load_untrusted(path: Path, advice: str) -> Any:
+    """``torch.load`` with ``weights_only``: a shared run folder is untrusted input, and a full unpickler runs whatever
+    code the file names. dexspec checkpoints hold only tensors, dicts, lists, numbers and strings."""
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except OSError as error:
+        raise RunFolderError(f"{path}: cannot read ({error.strerror or error})") from None
+    except Exception as error:  # noqa: BLE001 - any unpickling failure means the same thing to the user
+        reason = " ".join(str(error).split())[:200]
+        more = f"; {advice}" if advice else ""
+        raise RunFolderError(
+            f"{path}: checkpoint is corrupted or not a dexspec checkpoint ({type(error).__name__}: {reason}){more}"
+        ) from None
 
 
 def load_policy_weights(path: Path) -> dict[str, Any]:
@@ -227,15 +231,7 @@ def load_policy_weights(path: Path) -> dict[str, Any]:
     untrusted input like every checkpoint: tensors only, never code."""
     if not path.exists():
         raise RunFolderError(f"{path}: no such checkpoint (the run never reached '{path.stem}'?)")
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except OSError as error:
-        raise RunFolderError(f"{path}: cannot read ({error.strerror or error})") from None
-    except Exception as error:  # noqa: BLE001 - any unpickling failure means the same thing to the user
-        reason = " ".join(str(error).split())[:200]
-        raise RunFolderError(
-            f"{path}: corrupted or not a dexspec checkpoint ({type(error).__name__}: {reason})"
-        ) from None
+    state = _load_untrusted(path, "")
     weights = state.get("policy") if isinstance(state, dict) else None
     if not isinstance(weights, dict) or not all(isinstance(v, torch.Tensor) for v in weights.values()):
         raise RunFolderError(f"{path}: not a dexspec policy checkpoint (policy should map names to tensors)")
