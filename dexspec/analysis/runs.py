@@ -167,7 +167,7 @@ def is_run_folder(path: Path) -> bool:
     return (path / "spec.yaml").is_file() and (path / "summary.json").is_file()
 
 
-def load_run(path: Path) -> Run:
+def read_run(path: Path) -> Run:
     path = Path(path)
     if not is_run_folder(path):
         raise folder_error(path, "not a run folder (expected spec.yaml and summary.json in it)")
@@ -221,13 +221,13 @@ def find_runs(path: Path) -> list[Run]:
     """The run folder itself, or every run folder below a sweep folder, in job order."""
     path = Path(path)
     if is_run_folder(path):
-        return [load_run(path)]
+        return [read_run(path)]
     if not path.is_dir():
         raise folder_error(path, "no such run folder or sweep folder")
     found = sorted(_run_folders_below(path), key=_job_order)
     if not found:
         raise folder_error(path, "no run folders below it (a run folder holds spec.yaml and summary.json)")
-    return [load_run(p) for p in found]
+    return [read_run(p) for p in found]
 
 
 def _is_seed_override(override: str) -> bool:

@@ -10,7 +10,6 @@ killed at any instant and resumed ends with the same metrics as one that was nev
 from __future__ import annotations
 
 import io
-import math
 import sys
 import time
 from pathlib import Path
@@ -116,7 +115,6 @@ def _run(
             "trained_at": None,
             "hold_at": None,
             "confirmations": [],
-            "best_return": -math.inf,
         }
         counters["code_version"] = provenance.code_version()
         counters["demo_files"] = provenance.demo_files(spec)
@@ -206,8 +204,6 @@ def _run(
                     raise RunFolderError(message)
                 counters["wall_s"] += time.perf_counter() - start
                 row.update(env_steps=counters["env_steps"], wall_s=counters["wall_s"], robot_s=counters["robot_s"])
-                if row.get("return_mean") is not None:
-                    counters["best_return"] = max(counters["best_return"], row["return_mean"])
                 rows.append(row)
                 _persist(
                     folder,
