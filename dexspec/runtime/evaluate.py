@@ -26,6 +26,7 @@ import torch
 import yaml
 
 from dexspec.core.task import TaskFactory
+from dexspec.runtime import provenance
 from dexspec.runtime.confirm import mean_ci, run_confirmation
 from dexspec.runtime.policy import GaussianMLPPolicy
 from dexspec.runtime.run_folder import (
@@ -150,7 +151,31 @@ def open_run(
             f"note: evaluating under {source}, not the spec the policy was trained with "
             f"(spec_sha256 {sha[:12]}, trained {loaded.trained_spec_sha256[:12]})"
         )
+    loaded.notes += drift_notes(run_dir, chosen)
     return loaded
+
+
+def drift_notes(run_dir: Path, spec: Spec) -> list[str]:
+    """One line per thing that changed since the run trained: the dexspec version or code commit, a demo file.
+
+    A policy evaluated by other code, or a spec whose demos were regenerated, is not quite the experiment that was
+    run; the numbers may still be right, but the user should know (config drift)."""
+    try:
+        summary = json.loads((Path(run_dir) / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return []
+    notes = []
+    then, now = summary.get("code_version") or {}, provenance.code_version()
+    if then and (then.get("version"), then.get("git_commit")) != (now["version"], now["git_commit"]):
+        notes.append(
+            f"note: trained by dexspec {then.get('version')} (commit {str(then.get('git_commit'))[:12]}), evaluated "
+            f"by {now['version']} (commit {str(now['git_commit'])[:12]})"
+        )
+    trained_demos = summary.get("demo_files") or {}
+    for path, digest in provenance.demo_files(spec).items():
+        if path in trained_demos and trained_demos[path] != digest:
+            notes.append(f"note: the demo file {path} changed since the run trained (sha256 {digest[:12]})")
+    return notes
 
 
 def _policy(weights: dict, spec: Spec, checkpoint: Path) -> GaussianMLPPolicy:

@@ -115,3 +115,13 @@ def test_render_refuses_a_spec_the_policy_was_not_trained_with(run: Path, tmp_pa
     line = one_line_error(CliRunner().invoke(app, [*args, "--other-spec"]))
     assert "observation/action sizes 10/9, the policy expects 20/9" in line
     assert not (tmp_path / "x.mp4").exists()
+
+
+def test_eval_says_in_one_line_when_other_code_trained_the_run(run: Path) -> None:
+    summary = json.loads((run / "summary.json").read_text())
+    summary["code_version"] = {"version": "0.0.9", "git_commit": "0" * 40, "git_dirty": False}
+    (run / "summary.json").write_text(json.dumps(summary))
+    result = CliRunner().invoke(app, ["eval", str(run), "--rollouts", "2", "--mode", "deterministic"])
+    assert result.exit_code == 0, result.output
+    notes = [line for line in result.output.splitlines() if line.startswith("note: trained by dexspec 0.0.9")]
+    assert notes and "commit 000000000000" in notes[0]
