@@ -6,7 +6,8 @@ that it belongs to ``valve``. The ``type`` literals are the catalogue's names (c
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal, Union
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
 
 from pydantic import Discriminator, Field, Tag
 
@@ -18,12 +19,14 @@ PositiveFloat = Annotated[float, Field(gt=0)]
 
 
 class Gains(StrictModel):
-    kp: PositiveFloat | None = Field(None, description="position gain of the low-level PD, N m / rad")
-    kd: Annotated[float, Field(ge=0)] | None = Field(None, description="damping gain, N m s / rad")
+    kp: PositiveFloat | None = Field(default=None, description="position gain of the low-level PD, N m / rad")
+    kd: Annotated[float, Field(ge=0)] | None = Field(default=None, description="damping gain, N m s / rad")
 
 
 class _RobotBase(StrictModel):
-    control_rate: Frequency = Field(10.0, gt=0, le=1000, description="policy steps per second (10Hz, 40Hz, ...)")
+    control_rate: Frequency = Field(
+        default=10.0, gt=0, le=1000, description="policy steps per second (10Hz, 40Hz, ...)"
+    )
     joint_limits: dict[str, AngleRange] = Field(
         default_factory=dict, description="commanded range per joint name, overriding the robot's default"
     )
@@ -33,7 +36,7 @@ class _RobotBase(StrictModel):
 class DClaw(_RobotBase):
     """The 9-DoF three-finger Dynamixel claw (D'Claw)."""
 
-    type: Literal["dclaw"] = Field("dclaw", description="the hand (and arm)")
+    type: Literal["dclaw"] = Field(default="dclaw", description="the hand (and arm)")
 
 
 class Allegro(_RobotBase):
@@ -57,7 +60,7 @@ class Valve(_ObjectBase):
 
     type: Literal["valve"] = "valve"
     material: Literal["rigid", "foam"] = "rigid"
-    spokes: int = Field(3, ge=2, le=6, description="number of valve spokes")
+    spokes: int = Field(default=3, ge=2, le=6, description="number of valve spokes")
 
 
 class Box(_ObjectBase):
@@ -72,7 +75,7 @@ class Door(_ObjectBase):
     type: Literal["door"]
 
 
-def _tagged_union(models: dict[str, type[StrictModel]], default: str) -> Any:
+def _tagged_union(models: Mapping[str, type[StrictModel]], default: str) -> Any:
     """A union discriminated by ``type`` (absent = ``default``), its members tagged by class name so that error
     locations read ``object.spokes`` and a field of another type is an unknown field of this one."""
     tags = {name: model.__name__ for name, model in models.items()}
@@ -97,5 +100,9 @@ OBJECT_MODELS: dict[str, type[_ObjectBase]] = {"valve": Valve, "box": Box, "door
 if set(ROBOT_MODELS) != set(ROBOTS) or set(OBJECT_MODELS) != set(OBJECTS):  # the catalogue is the vocabulary
     raise ImportError("schema.models: robot/object sections out of step with schema.catalog")
 SECTION_MEMBERS = frozenset(m.__name__ for m in (*ROBOT_MODELS.values(), *OBJECT_MODELS.values()))
-Robot = _tagged_union(ROBOT_MODELS, "dclaw")
-Obj = _tagged_union(OBJECT_MODELS, "valve")
+if TYPE_CHECKING:  # what a type checker sees: the plain union (the runtime one is built, with its discriminator)
+    Robot = Union[DClaw, Allegro, SawyerDClaw]  # noqa: UP007
+    Obj = Union[Valve, Box, Door]  # noqa: UP007
+else:
+    Robot = _tagged_union(ROBOT_MODELS, "dclaw")
+    Obj = _tagged_union(OBJECT_MODELS, "valve")

@@ -14,7 +14,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeGuard
 
 META_TOPIC = "/demo/meta"
 STEP_TOPIC = "/demo/step"
@@ -151,7 +151,7 @@ def scan_demo_contents(path: str | Path, observation_size: int, action_size: int
     return out
 
 
-def _numbers(values: object, size: int) -> bool:
+def _numbers(values: object, size: int) -> TypeGuard[list[float]]:
     """A list of ``size`` JSON numbers (Python's json reads NaN and Infinity as floats: checked separately)."""
     return (
         isinstance(values, list)

@@ -169,14 +169,14 @@ def _static_files(path: Path, overrides: Sequence[str]) -> list[Path]:
             if key.value != "defaults" or not isinstance(value, yaml.SequenceNode):
                 continue
             for item in value.value:
-                if isinstance(item, yaml.ScalarNode) and item.value != "_self_":
-                    todo.append(path.parent / f"{item.value}.yaml")
-                elif isinstance(item, yaml.MappingNode):
+                if isinstance(item, yaml.MappingNode):  # first: after `item.value != "_self_"` pyright sees a str
                     for k, v in item.value:
                         group = str(k.value).removeprefix("override ").strip()
                         option = choices.get(group, getattr(v, "value", None))
                         if isinstance(option, str):
                             todo.append(path.parent / group / f"{option}.yaml")
+                elif isinstance(item, yaml.ScalarNode) and item.value != "_self_":
+                    todo.append(path.parent / f"{item.value}.yaml")
     return seen
 
 

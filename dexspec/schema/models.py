@@ -8,6 +8,7 @@ that needs an observation the spec does not produce, DAPG without demos, ...) li
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from typing import Annotated, Literal
 
 from pydantic import (
@@ -42,7 +43,7 @@ UnitInterval = Annotated[float, Field(ge=0, le=1)]
 
 
 class Goal(StrictModel):
-    angle: Angle = Field(3.141592653589793, description="target object angle (valve/box) or door open target")
+    angle: Angle = Field(default=3.141592653589793, description="target object angle (valve/box) or door open target")
 
 
 # ---------------------------------------------------------------- observation, action
@@ -59,7 +60,7 @@ class ObservationTerm(StrictModel):
 
 class Observation(StrictModel):
     terms: list[ObservationTerm] = Field(min_length=1)
-    noise: UnitInterval = Field(0.0, description="uniform noise, as a fraction of each term's range")
+    noise: UnitInterval = Field(default=0.0, description="uniform noise, as a fraction of each term's range")
 
     @model_validator(mode="before")
     @classmethod
@@ -76,8 +77,8 @@ class Observation(StrictModel):
 
 class Action(StrictModel):
     mode: Literal["position", "velocity", "acceleration", "torque", "torque_rate"] = "position"
-    scale: PositiveFloat = Field(1.0, description="multiplier of the normalized action for derivative modes")
-    noise: UnitInterval = Field(0.0, description="uniform noise, as a fraction of the action range")
+    scale: PositiveFloat = Field(default=1.0, description="multiplier of the normalized action for derivative modes")
+    noise: UnitInterval = Field(default=0.0, description="uniform noise, as a fraction of the action range")
 
 
 # ---------------------------------------------------------------- reward, success
@@ -119,8 +120,8 @@ class RewardTerm(StrictModel):
 class Success(StrictModel):
     signal: str = "object_angle_error"
     criterion: Literal["fraction_below", "any_above"] = "fraction_below"
-    threshold: Angle = Field(0.3490658503988659, description="20deg by default")
-    min_fraction: UnitInterval = Field(0.2, description="fraction_below: share of steps that must be below")
+    threshold: Angle = Field(default=0.3490658503988659, description="20deg by default")
+    min_fraction: UnitInterval = Field(default=0.2, description="fraction_below: share of steps that must be below")
 
     @field_validator("signal")
     @classmethod
@@ -133,29 +134,30 @@ class Success(StrictModel):
 
 class PolicyNet(StrictModel):
     hidden_sizes: list[Annotated[int, Field(gt=0)]] = Field(default_factory=lambda: [64, 64])
-    init_log_std: float = Field(-0.5, le=2.0, ge=-10.0)
-    min_log_std: float = Field(-3.0, description="floor of the learned log std")
+    init_log_std: float = Field(default=-0.5, le=2.0, ge=-10.0)
+    min_log_std: float = Field(default=-3.0, description="floor of the learned log std")
 
 
 class ValueNet(StrictModel):
     hidden_sizes: list[Annotated[int, Field(gt=0)]] = Field(default_factory=lambda: [64, 64])
-    epochs: int = Field(2, ge=1)
+    epochs: int = Field(default=2, ge=1)
     lr: PositiveFloat = 1e-3
-    batch_size: int = Field(64, ge=1)
+    batch_size: int = Field(default=64, ge=1)
 
 
 class Dapg(StrictModel):
-    demos: str | None = Field(None, description="MCAP demo file, relative to the spec file")
-    bc_epochs: int = Field(5, ge=0, description="behaviour-cloning epochs on the demos before NPG")
+    demos: str | None = Field(default=None, description="MCAP demo file, relative to the spec file")
+    bc_epochs: int = Field(default=5, ge=0, description="behaviour-cloning epochs on the demos before NPG")
     bc_lr: PositiveFloat = 1e-3
-    bc_batch_size: int = Field(32, ge=1)
-    lambda0: float = Field(0.1, ge=0, description="initial weight of the demo term")
-    lambda1: float = Field(0.95, ge=0, le=1, description="per-iteration decay of the demo weight")
+    bc_batch_size: int = Field(default=32, ge=1)
+    lambda0: float = Field(default=0.1, ge=0, description="initial weight of the demo term")
+    lambda1: float = Field(default=0.95, ge=0, le=1, description="per-iteration decay of the demo weight")
     weight: Literal["paper", "no_max_adv"] = Field(
-        "paper", description="paper: lambda0*lambda1^k*max A; no_max_adv: lambda0*lambda1^k (reference code)"
+        default="paper", description="paper: lambda0*lambda1^k*max A; no_max_adv: lambda0*lambda1^k (reference code)"
     )
     bc_log_std: Literal["residual", "init"] = Field(
-        "residual", description="after BC, log std from the demo residual spread, or keep algorithm.policy's initial"
+        default="residual",
+        description="after BC, log std from the demo residual spread, or keep algorithm.policy's initial",
     )
 
 
@@ -168,52 +170,60 @@ class Algorithm(StrictModel):
     name: Literal["npg", "dapg", "bc"] = "npg"
     policy: PolicyNet = Field(default_factory=PolicyNet)
     value: ValueNet = Field(default_factory=ValueNet)
-    gamma: float = Field(0.995, gt=0, le=1, description="discount factor")
-    gae_lambda: float = Field(0.97, ge=0, le=1, description="GAE lambda of the advantage estimate")
-    step_size: PositiveFloat = Field(0.05, description="normalized NPG step: KL budget delta")
-    cg_iters: int = Field(10, ge=1, description="conjugate-gradient iterations of the natural gradient")
-    cg_damping: float = Field(1e-4, ge=0, description="damping added to the Fisher matrix in CG")
+    gamma: float = Field(default=0.995, gt=0, le=1, description="discount factor")
+    gae_lambda: float = Field(default=0.97, ge=0, le=1, description="GAE lambda of the advantage estimate")
+    step_size: PositiveFloat = Field(default=0.05, description="normalized NPG step: KL budget delta")
+    cg_iters: int = Field(default=10, ge=1, description="conjugate-gradient iterations of the natural gradient")
+    cg_damping: float = Field(default=1e-4, ge=0, description="damping added to the Fisher matrix in CG")
     fvp_subsample: float = Field(
-        FVP_SUBSAMPLE, gt=0, le=1, description="fraction of the batch's states the CG Fisher products use (1: all)"
+        default=FVP_SUBSAMPLE,
+        gt=0,
+        le=1,
+        description="fraction of the batch's states the CG Fisher products use (1: all)",
     )
-    trajectories_per_iter: int = Field(150, ge=1, description="episodes sampled per NPG iteration")
-    horizon: int = Field(40, ge=1, description="control steps per episode")
-    iterations: int = Field(100, ge=0, description="NPG/DAPG iterations")
+    trajectories_per_iter: int = Field(default=150, ge=1, description="episodes sampled per NPG iteration")
+    horizon: int = Field(default=40, ge=1, description="control steps per episode")
+    iterations: int = Field(default=100, ge=0, description="NPG/DAPG iterations")
     dapg: Dapg = Field(default_factory=Dapg)
 
 
 class Hold(StrictModel):
     threshold: Angle | None = Field(
-        None,
+        default=None,
         description="goal tolerance held at the end: |d_theta| below it (default 0.1 rad, ROBEL's), or for an "
         "any_above criterion the opening above it (default: the success threshold)",
     )
-    fraction: UnitInterval = Field(0.2, description="share of the episode, at its end, the hold is judged over")
+    fraction: UnitInterval = Field(default=0.2, description="share of the episode, at its end, the hold is judged over")
 
 
 WILSON_Z = 1.959963984540054  # the 95% normal quantile of the confirmation's Wilson interval
 
 
 class Evaluation(StrictModel):
-    rollouts: int = Field(10, ge=1, description="evaluation episodes each time; the success rate is measured on them")
-    every: int = Field(1, ge=1, description="evaluate every N iterations")
+    rollouts: int = Field(
+        default=10, ge=1, description="evaluation episodes each time; the success rate is measured on them"
+    )
+    every: int = Field(default=1, ge=1, description="evaluate every N iterations")
     deterministic: bool = True
-    patience: int = Field(0, ge=0, description="iterations to keep training after 'trained'")
+    patience: int = Field(default=0, ge=0, description="iterations to keep training after 'trained'")
     stop_when_trained: bool = True
     hold: Hold = Field(default_factory=Hold)
     confirm: UnitInterval = Field(
-        0.9, description="'trained' = Wilson 95% lower bound of the confirmation success rate reaches this"
+        default=0.9, description="'trained' = Wilson 95% lower bound of the confirmation success rate reaches this"
     )
     confirm_rollouts: int = Field(
-        100, ge=1, description="fresh rollouts of the confirmation run at each pass of the evaluation (robot time)"
+        default=100,
+        ge=1,
+        description="fresh rollouts of the confirmation run at each pass of the evaluation (robot time)",
     )
     chance: bool = Field(
-        True,
+        default=True,
         description="before training, the random-action and the initial policy under the confirmation protocol "
         "(2 x confirm_rollouts episodes); false: only a random-return baseline of min(trajectories_per_iter, 50)",
     )
     stop_on: Literal["trained", "hold"] = Field(
-        "trained", description="stop_when_trained stops at the confirmed paper criterion, or at the confirmed hold"
+        default="trained",
+        description="stop_when_trained stops at the confirmed paper criterion, or at the confirmed hold",
     )
 
     @model_validator(mode="after")
@@ -231,11 +241,11 @@ class Evaluation(StrictModel):
 
 
 class Randomization(StrictModel):
-    kp: Range | None = Field(None, description="multiplier range of the PD position gain")
-    kd: Range | None = Field(None, description="multiplier range of the PD damping gain")
-    friction: Range | None = Field(None, description="multiplier range of contact friction")
-    damping: Range | None = Field(None, description="multiplier range of joint damping")
-    previous_action_in_state: bool = Field(False, description="sim2real C: last action is observed")
+    kp: Range | None = Field(default=None, description="multiplier range of the PD position gain")
+    kd: Range | None = Field(default=None, description="multiplier range of the PD damping gain")
+    friction: Range | None = Field(default=None, description="multiplier range of contact friction")
+    damping: Range | None = Field(default=None, description="multiplier range of joint damping")
+    previous_action_in_state: bool = Field(default=False, description="sim2real C: last action is observed")
 
 
 # ---------------------------------------------------------------- hardware
@@ -247,29 +257,31 @@ class Calibration(StrictModel):
 
 
 class Safety(StrictModel):
-    max_velocity: PositiveFloat = Field(4.0, description="rad/s per joint")
+    max_velocity: PositiveFloat = Field(default=4.0, description="rad/s per joint")
     max_current_ma: PositiveFloat = 1200.0
     max_temperature_c: PositiveFloat = 70.0
-    watchdog_timeout: Duration = Field(0.2, gt=0, description="time without a bus reply before torque off (200ms)")
-    reset_tolerance: Angle = Field(0.1, description="joint error accepted after a scripted reset")
-    reset_retries: int = Field(3, ge=0)
+    watchdog_timeout: Duration = Field(
+        default=0.2, gt=0, description="time without a bus reply before torque off (200ms)"
+    )
+    reset_tolerance: Angle = Field(default=0.1, description="joint error accepted after a scripted reset")
+    reset_retries: int = Field(default=3, ge=0)
 
 
 class Hardware(StrictModel):
     port: str = "/dev/ttyUSB0"
-    baud: int = Field(1_000_000, description="bus baud rate; bounds the control rate")
+    baud: int = Field(default=1_000_000, description="bus baud rate; bounds the control rate")
     motor_ids: list[int] = Field(
         default_factory=lambda: [10, 11, 12, 20, 21, 22, 30, 31, 32], description="Dynamixel id of each joint"
     )
     object_motor_id: int = 50
-    model_number: int | None = Field(None, description="expected Dynamixel model number of every finger servo")
+    model_number: int | None = Field(default=None, description="expected Dynamixel model number of every finger servo")
     calibration: Calibration = Field(default_factory=Calibration)
     safety: Safety = Field(default_factory=Safety)
 
 
 class Sim(StrictModel):
     threads: int | None = Field(
-        None,
+        default=None,
         ge=1,
         description="simulation threads; null: every core this process may use (a sweep divides them among its jobs)",
     )
@@ -277,8 +289,8 @@ class Sim(StrictModel):
 
 class Logging(StrictModel):
     mcap: bool = True
-    train_episodes_per_iter: int = Field(1, ge=0, description="training episodes sampled into episodes.mcap")
-    checkpoint_every: int = Field(1, ge=1)
+    train_episodes_per_iter: int = Field(default=1, ge=0, description="training episodes sampled into episodes.mcap")
+    checkpoint_every: int = Field(default=1, ge=1)
     quiet: bool = False
 
 
@@ -287,8 +299,8 @@ class Logging(StrictModel):
 
 class Spec(StrictModel):
     name: str = Field(min_length=1, description="experiment name, used for run folders and logs")
-    seed: int = Field(0, ge=0, le=MAX_SEED, description="same spec + seed -> same result")
-    backend: Literal["sim", "hardware"] = Field("sim", description="sim (MuJoCo) or hardware (Dynamixel)")
+    seed: int = Field(default=0, ge=0, le=MAX_SEED, description="same spec + seed -> same result")
+    backend: Literal["sim", "hardware"] = Field(default="sim", description="sim (MuJoCo) or hardware (Dynamixel)")
     description: str = ""
     robot: Robot = Field(default_factory=DClaw)
     object: Obj = Field(default_factory=Valve)
@@ -324,7 +336,7 @@ class Spec(StrictModel):
         return name
 
 
-def _check_name(name: str, known: dict[str, object], what: str) -> str:
+def _check_name(name: str, known: Mapping[str, object], what: str) -> str:
     if name in known:
         return name
     import difflib

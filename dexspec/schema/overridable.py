@@ -36,6 +36,7 @@ _UNITS = {
     "algorithm.horizon": "control steps",
     "success.min_fraction": "fraction of steps",
 }
+_NO_NAME = object()
 _QUANTITIES = {parse_angle: ("angle", "rad (or deg)"), parse_duration: ("duration", "s (or ms)")}
 _QUANTITIES[parse_frequency] = ("frequency", "Hz")
 
@@ -111,15 +112,15 @@ def _walk(model: type[BaseModel], prefix: str, values: list[Any] | None) -> Iter
             yield from _walk(inner, f"{path}.", here)
             continue
         origin = typing.get_origin(tp)
-        if origin is dict and _model_of(typing.get_args(tp)[1]) is not None:
+        item_model = _model_of(typing.get_args(tp)[1]) if origin is dict else None
+        if item_model is not None:
             key = _KEY_NAMES.get(name, "<name>")
-            item_model = _model_of(typing.get_args(tp)[1])
             yield FieldRow(path, f"mapping {key} -> {item_model.__name__}", "", _default(info), _keys(here), _doc(info))
             items = None if here is None else [v for mapping in here for v in mapping.values()]
             yield from _walk(item_model, f"{path}.{key}.", items) if not issubclass(item_model, Range) else iter(())
             continue
-        if origin is list and _model_of(typing.get_args(tp)[0]) is not None:
-            item_model = _model_of(typing.get_args(tp)[0])
+        item_model = _model_of(typing.get_args(tp)[0]) if origin is list else None
+        if item_model is not None:
             yield FieldRow(path, f"list of {item_model.__name__}", "", _default(info), _current(here, info), _doc(info))
             items = None if here is None else [v for seq in here for v in seq]
             yield from _walk(item_model, f"{path}[].", items)
@@ -156,7 +157,8 @@ def _kind(info: FieldInfo) -> tuple[str, str]:
         args = typing.get_args(tp)
         tp, metadata = args[0], [*args[1:], *metadata]
     for meta in metadata:
-        quantity = _QUANTITIES.get(getattr(meta, "func", None))
+        func = getattr(meta, "func", None)
+        quantity = _QUANTITIES.get(func) if func is not None else None
         if quantity:
             return quantity
     optional = typing.get_origin(tp) in (typing.Union,) or "UnionType" in str(type(tp))
@@ -226,8 +228,9 @@ def _format(value: Any, info: FieldInfo) -> str:
         fmt = format_angle if parse_angle in low else None
         return f"[{_num(value.low, fmt)}, {_num(value.high, fmt)}]"
     if isinstance(value, BaseModel):
-        if hasattr(value, "name"):
-            return str(value.name)
+        name = getattr(value, "name", _NO_NAME)  # a named section (a term) reads as its name
+        if name is not _NO_NAME:
+            return str(name)
         return "{" + ", ".join(f"{k}: {v}" for k, v in value.model_dump().items() if v is not None) + "}"
     if isinstance(value, list):
         return "[" + ", ".join(_format(v, info) if isinstance(v, BaseModel | bool) else str(v) for v in value) + "]"

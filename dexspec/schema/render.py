@@ -34,7 +34,10 @@ def to_plain(value: Any) -> Any:
         return [fmt(v) if fmt else v for v in ends]
     if isinstance(value, RewardTerm):
         kinds = catalog.REWARD_TERMS[value.term].params
-        params = {k: (format_angle_exact(v) if kinds.get(k) == "angle" else v) for k, v in value.params.items()}
+        params = {
+            k: (format_angle_exact(v) if kinds.get(k) == "angle" and not isinstance(v, str) else v)  # parsed: a float
+            for k, v in value.params.items()
+        }
         out: dict[str, Any] = {"term": value.term, "weight": value.weight}
         if params:
             out["params"] = params
