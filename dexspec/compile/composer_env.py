@@ -17,6 +17,7 @@ after a control step only when a term reads them, as the batched task does. Open
 from __future__ import annotations
 
 from collections import OrderedDict
+from typing import TYPE_CHECKING
 
 import numpy as np
 from dm_control import composer, mjcf
@@ -29,6 +30,9 @@ from dexspec.compile.randomize import Randomizer
 from dexspec.compile.robots.base import RobotParts
 from dexspec.core.actions import PD_MODES, configure_actuators
 from dexspec.core.terms import OBSERVATION_TERMS, BatchState
+
+if TYPE_CHECKING:
+    from dexspec.schema import Spec
 
 
 class _PartEntity(composer.Entity):
@@ -260,7 +264,7 @@ class SpecTask(composer.Task):
         self.core.set_noise(observation, action)
 
 
-def build_env(spec, seed: int | None = None, time_limit: float | None = None) -> composer.Environment:
+def build_env(spec: Spec, seed: int | None = None, time_limit: float | None = None) -> composer.Environment:
     """The spec's composer environment; episodes last ``algorithm.horizon`` control steps unless told otherwise.
 
     The first episode after construction starts like ``SimVectorTask.reset(seed)`` with ``seed`` (default: the

@@ -18,13 +18,16 @@ import sys
 import types
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from dexspec.compile.composer_env import build_env
+
+if TYPE_CHECKING:
+    from dm_control import composer
 
 
 def resolve_spec(spec, overrides: Sequence[str] = ()):
@@ -59,7 +62,7 @@ class DexspecGymEnv(gym.Env):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         spec = resolve_spec(spec, overrides)
         self.spec_ = spec
-        self.env = build_env(spec)
+        self.env: composer.Environment | None = build_env(spec)  # None once closed
         self.task = self.env.task
         self.horizon = spec.algorithm.horizon
         self.render_mode = render_mode
@@ -78,8 +81,9 @@ class DexspecGymEnv(gym.Env):
         if seed is None:
             seed = int(self.np_random.integers(2**31 - 1))
         init_angle = (options or {}).get("init_angle")
+        env = self._open_env()
         self.task.start_next_episode(int(seed), init_angle)
-        ts = self.env.reset()
+        ts = env.reset()
         self._t = 0
         self._started = True
         obs = self.task.observation_vector(ts.observation)
@@ -88,7 +92,7 @@ class DexspecGymEnv(gym.Env):
     def step(self, action):
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        ts = self.env.step(np.asarray(action, dtype=np.float64))
+        ts = self._open_env().step(np.asarray(action, dtype=np.float64))
         self._t += 1
         obs = self.task.observation_vector(ts.observation)
         truncated = self._t >= self.horizon
@@ -108,11 +112,17 @@ class DexspecGymEnv(gym.Env):
 
         from dexspec.compile.render import default_camera
 
-        physics = self.env.physics
+        physics = self._open_env().physics
+        assert physics is not None, "the first reset (in __init__) compiled the physics"
         if self._renderer is None:
             self._renderer = mujoco.Renderer(physics.model.ptr, *self._size)
         self._renderer.update_scene(physics.data.ptr, camera=default_camera(physics.model.ptr))
         return self._renderer.render()
+
+    def _open_env(self) -> composer.Environment:
+        if self.env is None:
+            raise RuntimeError(f"spec '{self.spec_.name}': this gym environment is closed; make a new one")
+        return self.env
 
     def close(self) -> None:
         if self._renderer is not None:

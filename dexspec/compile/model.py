@@ -14,7 +14,7 @@ import importlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -90,7 +90,7 @@ def timing(control_rate: float, max_timestep: float) -> tuple[float, int]:
 def _arena(model_name: str) -> mjcf.RootElement:
     from dm_control import mjcf
 
-    root = mjcf.RootElement(model=model_name)
+    root: Any = mjcf.RootElement(model=model_name)  # Any: MJCF children are made at runtime
     root.compiler.angle = "radian"
     root.option.integrator = "implicitfast"
     root.option.cone = "pyramidal"
@@ -133,14 +133,14 @@ def build(spec: Spec, attach: Attach = _attach_mjcf) -> ModelInfo:
     """
     robot = _load_builder(ROBOT_BUILDERS, "robot", spec.robot.type)(spec)
     obj = _load_builder(OBJECT_BUILDERS, "object", spec.object.type)(spec)
-    root = _arena(spec.name.replace("/", "_"))
+    root: Any = _arena(spec.name.replace("/", "_"))
     for key, value in obj.option.items():
         setattr(root.option, key, value)
     robot.mjcf_root.model = ROBOT_PREFIX.rstrip("/")
     obj.mjcf_root.model = OBJECT_PREFIX.rstrip("/")
-    obj_frame = attach("object", root, obj)
+    obj_frame: Any = attach("object", root, obj)  # an attachment frame: pos/quat made at runtime
     obj_frame.pos, obj_frame.quat = obj.attach_pos, obj.attach_quat
-    robot_frame = attach("robot", root, robot)
+    robot_frame: Any = attach("robot", root, robot)
     robot_frame.pos, robot_frame.quat = robot.attach_pos, robot.attach_quat
     max_dt = min(DEFAULT_MAX_TIMESTEP, robot.max_timestep, obj.max_timestep)
     timestep, frame_skip = timing(spec.robot.control_rate, max_dt)

@@ -50,7 +50,7 @@ def _writer(out_path: Path, width: int, height: int, fps: float):
     writer = imageio_ffmpeg.write_frames(
         str(out_path),
         (width, height),
-        fps=fps,
+        fps=fps,  # pyright: ignore[reportArgumentType]  (a float: 12.5Hz; inferred int from its default, 16)
         codec="libx264",
         pix_fmt_out="yuv420p",
         macro_block_size=16,
@@ -113,6 +113,7 @@ def render_episode(
     task.start_next_episode(seed)
     ts = env.reset()  # the first reset compiles the physics; take it only now
     physics = env.physics
+    assert physics is not None, "env.reset() compiled the physics"
     renderer = _renderer(physics.model.ptr, width, height)
     camera = camera or default_camera(physics.model.ptr)
     rng = np.random.default_rng(seed)

@@ -47,7 +47,7 @@ class SimVectorTask:
         # Threads: the caller's, else the spec's sim.threads, else every core this process may run on. Each env is
         # stepped by one thread alone, so the count changes speed, never results.
         self.num_threads = num_threads or spec.sim.threads or available_cores()
-        self.batch = mujoco.batch.Batch(m, num_envs, self.num_threads)
+        self.batch: mujoco.batch.Batch = mujoco.batch.Batch(m, num_envs, self.num_threads)  # None once closed
         self._qpos, self._qvel, self._ctrl = self.batch.bind("qpos"), self.batch.bind("qvel"), self.batch.bind("ctrl")
         self.randomizer = Randomizer(spec, m, self.batch, self.act_ids, self.mode in PD_MODES)
         roles = self.core.terms.require_sites(self.info.sites)

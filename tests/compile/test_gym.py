@@ -39,6 +39,15 @@ def test_reset_with_a_seed_matches_the_batched_task():
         assert env.observation_space.contains(obs)
 
 
+def test_a_closed_env_says_so_on_reset_and_step():
+    env = gym_env(load("valve_dapg_wide.yaml"))
+    env.reset(seed=0)
+    env.close()
+    for use in (lambda: env.reset(seed=0), lambda: env.step(np.zeros(env.action_space.shape))):
+        with pytest.raises(RuntimeError, match="gym environment is closed; make a new one"):
+            use()
+
+
 @pytest.mark.slow
 def test_truncated_at_the_horizon_with_success_and_reward_terms():
     spec = load("door_npg.yaml")

@@ -22,6 +22,7 @@ renames its model to ``"object"``, so names are prefixed ``object/`` in the comp
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 HANDLE_SITE = "handle"
 
@@ -30,7 +31,7 @@ HANDLE_SITE = "handle"
 class ObjectParts:
     """A built object, ready to be attached to the arena."""
 
-    mjcf_root: object  # dm_control.mjcf.RootElement
+    mjcf_root: Any  # dm_control.mjcf.RootElement; Any: its children (.worldbody) are made at runtime
     joint: str  # unprefixed name of the object's state hinge
     sites: dict[str, str] = field(default_factory=dict)  # role ("handle") -> unprefixed site name
     attach_pos: tuple[float, float, float] = (0.0, 0.0, 0.0)

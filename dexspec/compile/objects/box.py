@@ -7,6 +7,11 @@ flat at 0 and 180 deg; the claw flips it by pushing the top face sideways.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from dexspec.compile.objects.base import ObjectParts
+    from dexspec.schema import Spec
 
 HINGE = "hinge"
 AXIS_HEIGHT = 0.045  # m above the floor
@@ -16,13 +21,13 @@ FRICTIONLOSS = 0.003
 MAX_TIMESTEP = 0.005  # s: rolling over the corners needs finer contact resolution than the valve
 
 
-def build(spec):
+def build(spec: Spec) -> ObjectParts:
     """The box station's MJCF, root frame on the floor under the box centre."""
     from dm_control import mjcf
 
     from dexspec.compile.objects.base import ObjectParts
 
-    root = mjcf.RootElement(model="box")
+    root: Any = mjcf.RootElement(model="box")  # Any: MJCF children are made at runtime
     for side in (-1, 1):
         x = side * (HALF_SIZE[0] + 0.03)
         root.worldbody.add(

@@ -17,10 +17,14 @@ back-drive resistance.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from dexspec.compile.objects.base import HANDLE_SITE, ObjectParts
+
+if TYPE_CHECKING:
+    from dexspec.schema import Spec
 
 HINGE = "hinge"
 DOOR_WIDTH = 0.36  # hinge to free edge
@@ -39,11 +43,11 @@ OVERVIEW_EYE = (0.05, -0.95, 0.75)  # world frame
 OVERVIEW_TARGET = (0.15, 0.05, 0.28)
 
 
-def build(spec: object) -> ObjectParts:
+def build(spec: Spec) -> ObjectParts:
     """Build the door with its frame and handle as a standalone MJCF model."""
     from dm_control import mjcf
 
-    root = mjcf.RootElement(model="door")
+    root: Any = mjcf.RootElement(model="door")  # Any: MJCF children are made at runtime
     root.default.geom.condim = 3
     root.default.geom.friction = (1.0, 0.005, 0.0001)
     wood = root.asset.add("material", name="wood", rgba=(0.55, 0.38, 0.22, 1.0))

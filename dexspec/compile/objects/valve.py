@@ -10,6 +10,11 @@ block pinned to the hub (see ``foam.py``).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from dexspec.compile.objects.base import ObjectParts
+    from dexspec.schema import Spec
 
 HINGE = "hinge"
 SPOKE_LENGTH = 0.11  # m, hinge axis -> spoke end
@@ -28,14 +33,17 @@ def spoke_offset(n_spokes: int) -> float:
     return math.pi / 3.0 if n_spokes == 3 else math.pi / n_spokes
 
 
-def build(spec):
+def build(spec: Spec) -> ObjectParts:
     """The valve's MJCF (rigid or foam), its root frame on the floor at the hinge axis."""
     from dm_control import mjcf
 
     from dexspec.compile.objects.base import ObjectParts
+    from dexspec.schema.bodies import Valve
 
-    n = spec.object.spokes
-    root = mjcf.RootElement(model="valve")
+    valve = spec.object
+    assert isinstance(valve, Valve), "model.build picks this builder for object.type 'valve' only"
+    n = valve.spokes
+    root: Any = mjcf.RootElement(model="valve")  # Any: MJCF children are made at runtime
     root.worldbody.add(
         "geom",
         name="post",
@@ -70,7 +78,7 @@ def build(spec):
     rotor.add("site", name="marker", pos=(HUB_RADIUS, 0, SPOKE_HALF_HEIGHT), size=(0.005,), rgba=(1, 0, 0, 1))
     option: dict[str, str] = {}
     max_timestep = 0.01  # s: fingertip-fin contacts penetrate < 0.2 mm at this step
-    if spec.object.material == "foam":
+    if valve.material == "foam":
         from dexspec.compile.objects.foam import add_foam_spokes
 
         option, max_timestep = add_foam_spokes(root, rotor, n, spoke_offset(n))

@@ -20,11 +20,15 @@ so that half-curled fingers put their tips on the spokes' tops and the thumb opp
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from dexspec.compile.robots.base import RobotParts, commanded_ranges, position_servo_hand
 from dexspec.schema.catalog import ROBOTS
+
+if TYPE_CHECKING:
+    from dexspec.schema import Spec
 
 PALM_LENGTH = 0.095  # m, wrist edge to knuckle line
 PALM_WIDTH = 0.095
@@ -140,14 +144,14 @@ def _thumb(palm, ranges: dict[str, tuple[float, float]]) -> None:
     dist.add("site", name="thumb_tip_site", pos=(l2 + 0.005, 0, 0), size=(0.004,), rgba=(1, 1, 0, 1))
 
 
-def build(spec) -> RobotParts:
+def build(spec: Spec) -> RobotParts:
     """The hand's MJCF; its root frame is the palm centre, palm facing -z, fingers along +x."""
     from dm_control import mjcf
 
     info = ROBOTS["allegro"]
     names = info.joint_names
     ranges = {j.name: (j.low, j.high) for j in info.joints}
-    root = mjcf.RootElement(model="allegro")
+    root: Any = mjcf.RootElement(model="allegro")  # Any: MJCF children are made at runtime
     root.compiler.angle = "radian"
     root.default.joint.type = "hinge"
     root.default.joint.damping = JOINT_DAMPING

@@ -29,8 +29,12 @@ in the compiled model). Rules the rest of the compiler relies on:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from dexspec.schema import Spec
 
 WRIST_SITE = "wrist"
 # Collision bits: every geom collides through bit 1 (MuJoCo's default); robot geoms also carry bit 2, so an object
@@ -43,7 +47,7 @@ ROBOT_ONLY_BITS = 2
 class RobotParts:
     """A built robot, ready to be attached to the arena."""
 
-    mjcf_root: object  # dm_control.mjcf.RootElement (typed loosely: schema-free import of this module)
+    mjcf_root: Any  # dm_control.mjcf.RootElement; Any: its children (.worldbody, .actuator) are made at runtime
     joint_names: tuple[str, ...]  # commanded joints, order = catalog order = action order
     actuator_names: tuple[str, ...]  # one per joint, same order
     ctrl_range: np.ndarray  # (n, 2) commanded range per joint, radians (metres for slides)
@@ -70,7 +74,7 @@ class RobotParts:
         self.ctrl_range = np.asarray(self.ctrl_range, dtype=float).reshape(n, 2)
 
 
-def commanded_ranges(spec: object, joint_names: tuple[str, ...], defaults: np.ndarray) -> np.ndarray:
+def commanded_ranges(spec: Spec, joint_names: tuple[str, ...], defaults: np.ndarray) -> np.ndarray:
     """Default commanded ranges with ``spec.robot.joint_limits`` applied; unknown joint names are an error."""
     ranges = np.array(defaults, dtype=float).reshape(len(joint_names), 2)
     limits = getattr(spec.robot, "joint_limits", {}) or {}
@@ -85,10 +89,10 @@ def commanded_ranges(spec: object, joint_names: tuple[str, ...], defaults: np.nd
 
 
 def add_position_servos(
-    root: object,
+    root: Any,  # mjcf.RootElement
     joint_names: tuple[str, ...],
     ctrl_range: np.ndarray,
-    spec: object,
+    spec: Spec,
     default_kp: float,
     default_kd: float,
     max_torque: float,
@@ -118,10 +122,10 @@ def add_position_servos(
 
 
 def position_servo_hand(
-    root: object,
+    root: Any,  # mjcf.RootElement
     names: tuple[str, ...],
     ctrl: np.ndarray,
-    spec: object,
+    spec: Spec,
     servo: tuple[float, float, float, float],
     pose: np.ndarray,
     **layout: object,

@@ -15,11 +15,15 @@ and friction loss.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from dexspec.compile.robots.base import ROBOT_COLLISION_BITS, RobotParts, commanded_ranges, position_servo_hand
 from dexspec.schema.catalog import ROBOTS
+
+if TYPE_CHECKING:
+    from dexspec.schema import Spec
 
 MOUNT_RADIUS = 0.06  # m, plate centre to the finger's base axis
 LINK1 = 0.05  # m, base axis -> mid axis
@@ -114,13 +118,13 @@ def _finger(parent, i: int, info) -> None:
     link3.add("site", name=f"{prefix}_tip_site", pos=(0, 0, -LINK3), size=(0.004,), rgba=(1, 1, 0, 1))
 
 
-def build(spec) -> RobotParts:
+def build(spec: Spec) -> RobotParts:
     """The claw's MJCF; its root frame is the plate centre, at the base axes' height, z up."""
     from dm_control import mjcf
 
     info = ROBOTS["dclaw"]
     names = info.joint_names
-    root = mjcf.RootElement(model="dclaw")
+    root: Any = mjcf.RootElement(model="dclaw")  # Any: MJCF children are made at runtime
     root.default.joint.damping = JOINT_DAMPING
     root.default.joint.armature = ARMATURE
     root.default.joint.frictionloss = FRICTIONLOSS

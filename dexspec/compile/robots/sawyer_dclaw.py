@@ -20,12 +20,16 @@ Frames (robot root = world origin, so ``wrist_x`` is the world x of the wrist si
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from dexspec.compile.robots import dclaw
 from dexspec.compile.robots.base import WRIST_SITE, RobotParts, commanded_ranges
 from dexspec.schema.catalog import ROBOTS
+
+if TYPE_CHECKING:
+    from dexspec.schema import Spec
 
 LINK = 0.40  # m, upper arm and forearm (equal, so the wrist height equals the shoulder height)
 SHOULDER = (-0.46, 0.0, 0.30)  # m, shoulder axis in the robot frame; the hand works at this height
@@ -62,7 +66,7 @@ def _quat_y(angle: float) -> tuple[float, float, float, float]:
     return (math.cos(angle / 2), 0.0, -math.sin(angle / 2), 0.0)
 
 
-def _hand_spec(spec):
+def _hand_spec(spec: Spec) -> Spec:
     """The spec the claw builder sees: ``wrist_x`` is the arm's joint, not the claw's."""
     limits = {k: v for k, v in spec.robot.joint_limits.items() if k != "wrist_x"}
     hand = spec.model_copy(deep=True)
@@ -70,9 +74,9 @@ def _hand_spec(spec):
     return hand
 
 
-def _arm_hinge(body: object, name: str, ref: float, limits: tuple[float, float]) -> None:
+def _arm_hinge(body: Any, name: str, ref: float, limits: tuple[float, float]) -> None:
     """One of the arm's three pitch joints, written at its default-pose angle ``ref``."""
-    body.add(  # type: ignore[attr-defined]
+    body.add(
         "joint",
         name=name,
         type="hinge",
@@ -85,7 +89,7 @@ def _arm_hinge(body: object, name: str, ref: float, limits: tuple[float, float])
     )
 
 
-def build(spec) -> RobotParts:
+def build(spec: Spec) -> RobotParts:
     """Arm + claw MJCF; the claw's joints keep their names under the ``hand/`` scope."""
     from dm_control import mjcf
 
@@ -98,7 +102,7 @@ def build(spec) -> RobotParts:
     x0 = float(np.clip(DEFAULT_X, phys.low, phys.high))
     q0 = float(shoulder_angle(x0))
 
-    root = mjcf.RootElement(model="sawyer_dclaw")
+    root: Any = mjcf.RootElement(model="sawyer_dclaw")  # Any: MJCF children are made at runtime
     root.compiler.angle = "radian"
     arm_rgba = (0.75, 0.1, 0.1, 1.0)  # Sawyer red
     dark = (0.2, 0.2, 0.22, 1.0)
