@@ -64,7 +64,7 @@ def generate_demos(
     )
 
 
-def scripted_policy(spec) -> Callable[[np.ndarray, int], np.ndarray]:
+def scripted_policy(spec: Spec) -> Callable[[np.ndarray, int], np.ndarray]:
     """The spec's scripted controller as an ``act_fn(obs, t)`` for ``dexspec.compile.render``."""
     controller = make_scripted_controller(spec)
 

@@ -14,12 +14,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from dexspec.compile.robots import dclaw
 from dexspec.schema.catalog import term_size
 from dexspec.schema.sizes import observed_terms
+
+if TYPE_CHECKING:
+    from dexspec.schema import Spec
 
 
 def observation_slices(spec) -> dict[str, slice]:
@@ -227,15 +231,23 @@ class BoxPush(_PositionController):
         return self.normalize(dclaw.inverse_kinematics(az, radius, height))
 
 
+class ScriptedController(Protocol):
+    """What demo generation and renders drive: a fresh episode's seed, then one batched action per step."""
+
+    def reset(self, seed: int) -> None: ...
+
+    def act(self, observation: np.ndarray, t: int) -> np.ndarray: ...
+
+
 # object type -> controller class, or "module:Class" imported on first use (the door's lives with the door code).
-CONTROLLERS: dict[str, Callable[[object], object] | str] = {
+CONTROLLERS: dict[str, Callable[[Spec], ScriptedController] | str] = {
     "valve": ValveGait,
     "box": BoxPush,
     "door": "dexspec.demos.door_scripted:DoorPull",
 }
 
 
-def make_scripted_controller(spec):
+def make_scripted_controller(spec: Spec) -> ScriptedController:
     """A controller with ``reset(seed)`` and ``act(observation (N, obs), t) -> (N, act)`` for the spec's task."""
     key = spec.object.type
     if key not in CONTROLLERS:
