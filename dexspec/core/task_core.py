@@ -114,9 +114,15 @@ class TaskCore:
         return a, self.mapper(applied)
 
     def state(
-        self, qpos: np.ndarray, qvel: np.ndarray, object_angle: np.ndarray, sites: dict[str, np.ndarray] | None = None
+        self,
+        qpos: np.ndarray,
+        qvel: np.ndarray,
+        object_angle: np.ndarray | float,
+        sites: dict[str, np.ndarray] | None = None,
     ) -> BatchState:
-        """The `BatchState` every term reads, from a backend's readings (copied: backends reuse their buffers)."""
+        """The `BatchState` every term reads, from a backend's readings (copied: backends reuse their buffers).
+
+        ``object_angle``: (N,), or a float for a one-environment backend (the robot)."""
         return BatchState(
             qpos=np.array(qpos, dtype=float).reshape(self.num_envs, self.action_size),
             qvel=np.array(qvel, dtype=float).reshape(self.num_envs, self.action_size),
@@ -136,7 +142,7 @@ class TaskCore:
         action: np.ndarray,
         qpos: np.ndarray,
         qvel: np.ndarray,
-        object_angle: np.ndarray,
+        object_angle: np.ndarray | float,
         sites: dict[str, np.ndarray] | None = None,
         info: dict[str, np.ndarray] | None = None,
     ) -> StepResult:
