@@ -16,12 +16,18 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from dexspec.core.task import TaskError
 from dexspec.hardware import protocol as P
 from dexspec.hardware.calibration import Calibration, calibration_of
+
+if TYPE_CHECKING:
+    from dynamixel_sdk import PortHandler, Protocol2PacketHandler
+
+    from dexspec.schema import Spec
 
 T = P.XTable
 _BLOCK_START = T.PRESENT_CURRENT.address
@@ -49,7 +55,7 @@ class Reading:
         return not self.missing
 
 
-def _make_port_handler(port: str, latency_ms: float) -> object:
+def _make_port_handler(port: str, latency_ms: float) -> PortHandler:
     from dynamixel_sdk import PortHandler
 
     class _Port(PortHandler):
@@ -72,7 +78,7 @@ def _make_port_handler(port: str, latency_ms: float) -> object:
     return _Port(port)
 
 
-def _make_packet_handler(bus: DynamixelBus) -> object:
+def _make_packet_handler(bus: DynamixelBus) -> Protocol2PacketHandler:
     from dynamixel_sdk import COMM_RX_CORRUPT, COMM_SUCCESS, Protocol2PacketHandler
 
     class _Checked(Protocol2PacketHandler):
@@ -111,7 +117,7 @@ def _make_packet_handler(bus: DynamixelBus) -> object:
             rxpacket, result, error = self.txRxPacket(port, tx)
             if result != COMM_SUCCESS:
                 return [], result, error
-            if (rxpacket[5] | (rxpacket[6] << 8)) != length + 4:
+            if rxpacket is None or (rxpacket[5] | (rxpacket[6] << 8)) != length + 4:  # None: a broadcast read
                 return [], COMM_RX_CORRUPT, 0
             return list(rxpacket[9 : 9 + length]), result, error
 
@@ -121,7 +127,7 @@ def _make_packet_handler(bus: DynamixelBus) -> object:
 class DynamixelBus:
     """Finger servos (``motor_ids``, catalogue joint order) and the object servo of one spec."""
 
-    def __init__(self, spec: object, port: str | None = None, latency_ms: float | None = None):
+    def __init__(self, spec: Spec, port: str | None = None, latency_ms: float | None = None):
         hw = spec.hardware
         if hw is None:
             raise BusError("spec has no 'hardware' section (port, baud, motor ids)")
@@ -145,8 +151,8 @@ class DynamixelBus:
         self.arm_lock = threading.Lock()
         self._arming = False
         self.failures = 0
-        self._port = None
-        self._ph = None
+        self._port: PortHandler | None = None  # set by open() with the handler, cleared by close()
+        self._ph: Protocol2PacketHandler | None = None
 
     # ------------------------------------------------------------ port
 
@@ -175,6 +181,12 @@ class DynamixelBus:
                 self._port.closePort()
             self._port = None
 
+    def _sdk(self) -> tuple[PortHandler, Protocol2PacketHandler]:
+        """The open port and its packet handler; a bus used before open() (or after close()) says so."""
+        if self._port is None or self._ph is None:
+            raise BusError(f"bus on {self.port_name} is not open: call open() first, or use it in a with block")
+        return self._port, self._ph
+
     def __enter__(self) -> DynamixelBus:
         self.open()
         return self
@@ -198,8 +210,9 @@ class DynamixelBus:
         """Model number of the servo, or None when it does not answer."""
         from dynamixel_sdk import COMM_SUCCESS
 
+        port, ph = self._sdk()
         with self.lock:
-            model, result, _ = self._ph.ping(self._port, dxl_id)
+            model, result, _ = ph.ping(port, dxl_id)
         self._mark(result == COMM_SUCCESS)
         if result != COMM_SUCCESS:
             self.drain()  # a late reply must not be taken for the answer to the next request
@@ -209,9 +222,10 @@ class DynamixelBus:
     def read(self, dxl_id: int, field: P.Field) -> int | None:
         from dynamixel_sdk import COMM_SUCCESS
 
-        reader = {1: self._ph.read1ByteTxRx, 2: self._ph.read2ByteTxRx, 4: self._ph.read4ByteTxRx}[field.size]
+        port, ph = self._sdk()
+        reader = {1: ph.read1ByteTxRx, 2: ph.read2ByteTxRx, 4: ph.read4ByteTxRx}[field.size]
         with self.lock:
-            value, result, _ = reader(self._port, dxl_id, field.address)
+            value, result, _ = reader(port, dxl_id, field.address)
         self._mark(result == COMM_SUCCESS)
         if result != COMM_SUCCESS:
             self.drain()
@@ -224,7 +238,8 @@ class DynamixelBus:
         if arming and self.torque_guard is not None:
             self.torque_guard()  # a latched safety stop: no torque-on reaches any servo
         self.armed |= arming
-        writer = {1: self._ph.write1ByteTxRx, 2: self._ph.write2ByteTxRx, 4: self._ph.write4ByteTxRx}[field.size]
+        ph = self._sdk()[1]
+        writer = {1: ph.write1ByteTxRx, 2: ph.write2ByteTxRx, 4: ph.write4ByteTxRx}[field.size]
         self._arming = arming  # every (re)try of this write is checked again as it goes out, see _make_packet_handler
         try:
             return self._write(writer, dxl_id, field, value, retries)
@@ -241,7 +256,7 @@ class DynamixelBus:
 
         for _ in range(retries):  # a lost reply is retried (writes are idempotent); a servo's refusal is not
             with self.lock:
-                result, error = writer(self._port, dxl_id, field.address, int(value) & ((1 << 8 * field.size) - 1))
+                result, error = writer(self._sdk()[0], dxl_id, field.address, int(value) & ((1 << 8 * field.size) - 1))
             self._mark(result == COMM_SUCCESS)
             if result == COMM_SUCCESS:
                 return (error & 0x7F) == 0
@@ -251,8 +266,9 @@ class DynamixelBus:
     def reboot(self, dxl_id: int) -> bool:
         from dynamixel_sdk import COMM_SUCCESS
 
+        port, ph = self._sdk()
         with self.lock:
-            result, _ = self._ph.reboot(self._port, dxl_id)
+            result, _ = ph.reboot(port, dxl_id)
         self._mark(result == COMM_SUCCESS)
         return result == COMM_SUCCESS
 
@@ -305,7 +321,7 @@ class DynamixelBus:
         from dynamixel_sdk import COMM_SUCCESS, GroupSyncWrite
 
         ticks = self.calib.all_to_ticks(radians)
-        group = GroupSyncWrite(self._port, self._ph, T.GOAL_POSITION.address, 4)
+        group = GroupSyncWrite(*self._sdk(), T.GOAL_POSITION.address, 4)
         for dxl_id, t in zip(self.ids, ticks, strict=True):
             group.addParam(dxl_id, list(P.to_bytes(int(t), 4)))
         with self.lock:
@@ -319,7 +335,7 @@ class DynamixelBus:
         """One sync read of current/velocity/position/temperature of every servo."""
         from dynamixel_sdk import GroupSyncRead
 
-        group = GroupSyncRead(self._port, self._ph, _BLOCK_START, _BLOCK_SIZE)
+        group = GroupSyncRead(*self._sdk(), _BLOCK_START, _BLOCK_SIZE)
         for dxl_id in self.all_ids:
             group.addParam(dxl_id)
         with self.lock:
@@ -364,7 +380,7 @@ class DynamixelBus:
 
         start = T.TORQUE_ENABLE.address
         size = T.HARDWARE_ERROR_STATUS.address + 1 - start
-        group = GroupSyncRead(self._port, self._ph, start, size)
+        group = GroupSyncRead(*self._sdk(), start, size)
         for dxl_id in self.all_ids:
             group.addParam(dxl_id)
         with self.lock:
@@ -382,4 +398,4 @@ class DynamixelBus:
         """After a failed transaction: let late replies arrive, then discard them so none is taken for the next."""
         time.sleep(1e-3 * self.latency_ms)
         with self.lock:
-            self._port.clearPort()
+            self._sdk()[0].clearPort()

@@ -9,10 +9,15 @@ so a valve turned past 180 deg reads more than pi rather than wrapping.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from dexspec.hardware import protocol as P
+from dexspec.hardware.section import hardware_section
+
+if TYPE_CHECKING:
+    from dexspec.schema import Spec
 
 
 @dataclass(frozen=True)
@@ -48,9 +53,9 @@ class Calibration:
         return int(round(radians / P.RAD_PER_TICK + P.CENTER_TICK))
 
 
-def calibration_of(spec: object) -> Calibration:
+def calibration_of(spec: Spec) -> Calibration:
     """The spec's calibration, checked against the number of finger servos (clear error when it does not match)."""
-    hw = spec.hardware
+    hw = hardware_section(spec)
     n = len(hw.motor_ids)
     cal = hw.calibration
     scale = np.ones(n) if cal.scale is None else np.asarray(cal.scale, dtype=float)

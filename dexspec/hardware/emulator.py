@@ -18,6 +18,7 @@ from __future__ import annotations
 import random
 import threading
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -25,6 +26,11 @@ from dexspec.hardware import protocol as P
 from dexspec.hardware.calibration import Calibration, calibration_of
 from dexspec.hardware.faults import Faults
 from dexspec.hardware.servo import GoalRecord, Servo
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from dexspec.schema import Spec
 
 T = P.XTable
 STALL_CURRENT_UNITS = 2300.0 / P.MA_PER_CURRENT_UNIT  # XM430-W210 at 12 V: 3.0 N m stall torque at 2.3 A
@@ -35,7 +41,7 @@ class Emulator:
 
     def __init__(
         self,
-        spec: object,
+        spec: Spec,
         plant: str = "auto",
         faults: Faults | None = None,
         seed: int = 0,
@@ -77,7 +83,8 @@ class Emulator:
         self.goal_log: list[GoalRecord] = []
         self.torque_log: list[tuple[float, int, bool]] = []  # (time.monotonic(), id, on) of every torque write
         self.packets_received = 0
-        self.person = None  # callable(t, q, obj) -> (q, obj): moves torque-off joints (kinesthetic demos)
+        # moves torque-off joints (kinesthetic demos): (t, q, obj) -> (q, obj)
+        self.person: Callable[[float, np.ndarray, float], tuple[np.ndarray, float]] | None = None
         self._lock = threading.RLock()
         self._t_last = time.monotonic()
         self._t0 = self._t_last

@@ -10,8 +10,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from dexspec.hardware.bus import BusError
+
+if TYPE_CHECKING:
+    from dexspec.schema import Spec
 
 
 @dataclass
@@ -151,7 +155,7 @@ def parse_emulator_url(port: str, ids: list[int] | None = None) -> tuple[str, Fa
     return plant or "auto", faults, lockstep
 
 
-def check_port(spec: object) -> None:
+def check_port(spec: Spec) -> None:
     """Raise `EmulatorURLError` if ``spec.hardware.port`` is an emulator URL that `parse_emulator_url` refuses."""
     hw = getattr(spec, "hardware", None)
     if hw is not None and (hw.port == "emulator" or hw.port.startswith("emulator://")):

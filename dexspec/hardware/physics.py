@@ -15,9 +15,12 @@ Angles here are joint radians; the emulator converts to servo ticks with the spe
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from dexspec.schema import Spec
 
 
 class PlantModel(Protocol):
@@ -95,7 +98,7 @@ OBJECT_SERVO_SPEED = 3.0  # rad/s the object station servo turns the object at d
 class MujocoPlant:
     """The compiled MuJoCo model of the spec, driven through its position actuators."""
 
-    def __init__(self, spec: object, q0: np.ndarray):
+    def __init__(self, spec: Spec, q0: np.ndarray):
         import mujoco
 
         from dexspec.compile.model import build, compile_model, joint_dof_index, joint_qpos_index
@@ -165,7 +168,7 @@ class MujocoPlant:
         self._mj.mj_forward(self.model, self.data)
 
 
-def make_plant(spec: object, q0: np.ndarray, kind: str = "auto") -> PlantModel:
+def make_plant(spec: Spec, q0: np.ndarray, kind: str = "auto") -> PlantModel:
     """``kind``: "mujoco" (and "auto"): the spec's MuJoCo model; "first_order": a first-order servo response."""
     if kind == "first_order":
         return FirstOrderPlant(q0)

@@ -8,18 +8,25 @@ problem is one line that names the servo, the joint and what was expected, so it
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from dexspec.hardware import protocol as P
+from dexspec.hardware.section import hardware_section
 from dexspec.schema.catalog import ROBOTS
+
+if TYPE_CHECKING:
+    from dexspec.hardware.bus import DynamixelBus
+    from dexspec.hardware.safety import Limits
+    from dexspec.schema import Spec
 
 RANGE_SLACK = 0.05  # rad: a joint resting this close outside its commanded range still passes (encoder noise)
 RESET_SETTLE_S = 0.5
 OBJECT_RESET_SPEED = 1.5  # rad/s the object servo turns the object back at
 
 
-def estimate_reset_s(spec: object) -> float:
+def estimate_reset_s(spec: Spec) -> float:
     """Seconds of one scripted reset: lift, object back over the goal distance, return, settle."""
     from dexspec.hardware.reset import CLEAR_POSE
     from dexspec.hardware.task import start_pose
@@ -32,7 +39,7 @@ def estimate_reset_s(spec: object) -> float:
     return 2 * travel / v + obj / OBJECT_RESET_SPEED + 2 * RESET_SETTLE_S
 
 
-def estimate_robot_time_s(spec: object) -> float:
+def estimate_robot_time_s(spec: Spec) -> float:
     """Robot seconds of a run: episodes x (horizon x period + reset). The episodes: training and evaluation, the
     chance level (random and initial policy, ``evaluation.confirm_rollouts`` each, unless ``evaluation.chance`` is
     false) and one confirmation run; every
@@ -47,7 +54,7 @@ def estimate_robot_time_s(spec: object) -> float:
     return episodes * (alg.horizon / spec.robot.control_rate + estimate_reset_s(spec))
 
 
-def run_preflight(spec: object, port: str | None = None) -> list[str]:
+def run_preflight(spec: Spec, port: str | None = None) -> list[str]:
     """Problems found (empty = ready). ``port`` overrides ``spec.hardware.port`` (tests pass an emulator's pty)."""
     from dexspec.hardware.bus import BusError, DynamixelBus
     from dexspec.hardware.calibration import calibration_of
@@ -81,15 +88,15 @@ def run_preflight(spec: object, port: str | None = None) -> list[str]:
             emulator.stop()
 
 
-def verify_servos(spec: object, bus: object, tries: int = 10, min_s: float = 1.0) -> list[str]:
+def verify_servos(spec: Spec, bus: DynamixelBus, tries: int = 10, min_s: float = 1.0) -> list[str]:
     """Problems with who is on the bus: a finger id that does not answer ping or reports another model number, an
     object servo that does not answer. Read-only; `SafetyLayer.start` runs it before any run enables torque, with
     retries over ``min_s`` seconds per servo so that a slow or lossy bus is not taken for a missing servo."""
     return _identify(spec, bus, tries, min_s)[0]
 
 
-def _identify(spec: object, bus: object, tries: int, min_s: float = 0.0) -> tuple[list[str], set[int]]:
-    hw = spec.hardware
+def _identify(spec: Spec, bus: DynamixelBus, tries: int, min_s: float = 0.0) -> tuple[list[str], set[int]]:
+    hw = hardware_section(spec)
     joints = ROBOTS[spec.robot.type].joint_names
     expected = hw.model_number or P.DEFAULT_MODEL_NUMBER
     names = {v: k for k, v in P.MODEL_NUMBERS.items()}
@@ -115,8 +122,8 @@ def _identify(spec: object, bus: object, tries: int, min_s: float = 0.0) -> tupl
     return problems, answered
 
 
-def _check(spec: object, bus: object, limits: object) -> list[str]:
-    hw = spec.hardware
+def _check(spec: Spec, bus: DynamixelBus, limits: Limits) -> list[str]:
+    hw = hardware_section(spec)
     joints = ROBOTS[spec.robot.type].joint_names
     problems, answered = _identify(spec, bus, tries=3)
     for k, dxl_id in enumerate(hw.motor_ids):

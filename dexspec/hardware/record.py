@@ -13,13 +13,18 @@ import queue
 import sys
 import threading
 from pathlib import Path
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from dexspec.core.actions import ACCEL_TIME
 from dexspec.core.terms import BatchState
 from dexspec.hardware.reset import errors_until_ok, read_until_ok
+
+if TYPE_CHECKING:
+    from dexspec.demos.format import DemoEpisode
+    from dexspec.hardware.task import HardwareTask
+    from dexspec.schema import Spec
 
 
 class Operator(Protocol):
@@ -76,7 +81,7 @@ class ScriptedOperator:
         return step + 1 >= self.steps
 
 
-def actions_from_poses(task: object, q: np.ndarray) -> np.ndarray:
+def actions_from_poses(task: HardwareTask, q: np.ndarray) -> np.ndarray:
     """(T+1, n) recorded poses -> (T, n) normalized actions whose command is the next pose, per action mode."""
     m = task.core.mapper
     dt = task.control_period
@@ -93,7 +98,7 @@ def actions_from_poses(task: object, q: np.ndarray) -> np.ndarray:
     return np.clip(a, -1.0, 1.0)
 
 
-def record_episode(task: object, index: int, operator: Operator, max_steps: int) -> object:
+def record_episode(task: HardwareTask, index: int, operator: Operator, max_steps: int) -> DemoEpisode:
     """One demo on the robot: reset, torque off, record until the operator stops; returns a DemoEpisode."""
     from dexspec.demos.format import DemoEpisode
 
@@ -101,18 +106,18 @@ def record_episode(task: object, index: int, operator: Operator, max_steps: int)
     task.reset(seed=task.spec.seed * 1000 + index)
     bus.set_torque(bus.ids, False)
     task.timer.restart()
-    qs, vs, angles = [], [], []
-    first = read_until_ok(bus, safety)
-    qs.append(first.positions), vs.append(first.velocities), angles.append(first.object_angle)
+    readings = [read_until_ok(bus, safety)]
     for step in range(max_steps):
         task.timer.wait()
         r = read_until_ok(bus, safety)
         safety.check(r, errors_until_ok(bus, safety))  # temperatures and error bits still stop a demo
-        qs.append(r.positions), vs.append(r.velocities), angles.append(r.object_angle)
+        readings.append(r)
         if operator.should_stop(index, step):
             break
-    safety.sync_to(qs[-1])  # the next torque-on starts from where the person left the fingers
-    q, v, ang = np.array(qs), np.array(vs), np.array(angles)
+    safety.sync_to(readings[-1].positions)  # the next torque-on starts from where the person left the fingers
+    q = np.array([r.positions for r in readings])
+    v = np.array([r.velocities for r in readings])
+    ang = np.array([r.object_angle for r in readings])
     actions = actions_from_poses(task, q)
     T = len(actions)
     prev = np.vstack([np.zeros((1, actions.shape[1])), actions[:-1]])
@@ -148,13 +153,13 @@ def record_episode(task: object, index: int, operator: Operator, max_steps: int)
 
 
 def record_demos(
-    spec: object,
+    spec: Spec,
     n: int,
     out: str | Path,
     operator: Operator | None = None,
-    task: object = None,
+    task: HardwareTask | None = None,
     max_steps: int | None = None,
-) -> list:
+) -> list[DemoEpisode]:
     """Record up to ``n`` demos into ``out`` (MCAP); returns the episodes. Torque is off when it returns."""
     from dexspec.demos.format import write_demos
     from dexspec.hardware.task import HardwareTask
@@ -163,7 +168,7 @@ def record_demos(
     task = task or HardwareTask(spec)
     operator = operator or KeyboardOperator()
     max_steps = max_steps or spec.algorithm.horizon
-    episodes = []
+    episodes: list[DemoEpisode] = []
     try:
         for i in range(n):
             if not operator.wait_start(i, n):
@@ -178,7 +183,7 @@ def record_demos(
     return episodes
 
 
-def record_demos_interactive(spec: object, n: int, out: str | Path) -> int:
+def record_demos_interactive(spec: Spec, n: int, out: str | Path) -> int:
     """`dexspec demos record`: keyboard operator, demos of up to 3 horizons each; returns how many were written."""
     episodes = record_demos(spec, n, out, operator=KeyboardOperator(), max_steps=3 * spec.algorithm.horizon)
     return len(episodes)

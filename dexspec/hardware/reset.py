@@ -13,11 +13,16 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from dexspec.hardware.bus import DynamixelBus, Reading
 from dexspec.hardware.safety import SafetyLayer, SafetyStop
+from dexspec.hardware.section import hardware_section
+
+if TYPE_CHECKING:
+    from dexspec.schema import Spec
 
 # Fingers raised away from the object: base centred, mid joint folded back, tip straight (D'Claw joint order).
 CLEAR_POSE = (0.0, -1.2, 0.0)
@@ -58,7 +63,7 @@ def errors_until_ok(bus: DynamixelBus, safety: SafetyLayer, max_tries: int = 100
 
 class Resetter:
     def __init__(
-        self, spec: object, bus: DynamixelBus, safety: SafetyLayer, start_pose: np.ndarray, wait: Callable[[], None]
+        self, spec: Spec, bus: DynamixelBus, safety: SafetyLayer, start_pose: np.ndarray, wait: Callable[[], object]
     ):
         self.spec = spec
         self.bus = bus
@@ -66,23 +71,25 @@ class Resetter:
         self.start_pose = np.clip(start_pose, safety.limits.low, safety.limits.high)
         n_fingers = len(start_pose) // 3
         self.clear_pose = np.clip(np.tile(CLEAR_POSE, n_fingers), safety.limits.low, safety.limits.high)
-        self.tolerance = float(spec.hardware.safety.reset_tolerance)
-        self.retries = int(spec.hardware.safety.reset_retries)
+        self.hw_safety = hardware_section(spec).safety  # the spec's hardware.safety
+        self.tolerance = float(self.hw_safety.reset_tolerance)
+        self.retries = int(self.hw_safety.reset_retries)
         self.wait = wait  # sleeps until the next control tick
         self.attempts_log: list[str] = []
 
     def move_to(self, pose: np.ndarray, settle_steps: int = 3) -> Reading:
         """Walk the goals to ``pose`` at the safety layer's rate; returns the reading once settled (or timed out)."""
         reading = read_until_ok(self.bus, self.safety)
-        if self.safety.last_command is None:
-            self.safety.sync_to(reading.positions)
-        max_steps = int(np.max(np.abs(pose - self.safety.last_command)) / self.safety.limits.max_step) + 1
+        last = self.safety.last_command
+        if last is None:
+            last = self.safety.sync_to(reading.positions)
+        max_steps = int(np.max(np.abs(pose - last)) / self.safety.limits.max_step) + 1
         for _ in range(max_steps + settle_steps + 20):
             self.safety.command(pose)
             self.wait()
             reading = read_until_ok(self.bus, self.safety)
             self.safety.check(reading, errors_until_ok(self.bus, self.safety))
-            arrived = np.allclose(self.safety.last_command, pose)
+            arrived = np.allclose(self.safety.reference(), pose)
             if arrived and np.max(np.abs(reading.positions - pose)) < self.tolerance:
                 settle_steps -= 1
                 if settle_steps <= 0:
@@ -121,9 +128,8 @@ class Resetter:
                 )
             # torque-on makes a servo jump to its Goal Position register: set it to where the finger is first
             reading = read_until_ok(self.bus, self.safety)
-            self.safety.sync_to(reading.positions)
-            self.bus.write_goals(self.safety.last_command)
-            refused = self.bus.set_profile_velocity(self.spec.hardware.safety.max_velocity)
+            self.bus.write_goals(self.safety.sync_to(reading.positions))
+            refused = self.bus.set_profile_velocity(self.hw_safety.max_velocity)
             refused += self.bus.set_torque(self.bus.ids, True)
             if refused:
                 failures.append(f"attempt {attempt}: servos {refused} refused torque")

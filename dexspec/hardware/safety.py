@@ -24,12 +24,17 @@ import logging
 import threading
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from dexspec.core.task import TaskError
 from dexspec.hardware import protocol as P
 from dexspec.hardware.bus import BusError, DynamixelBus, Reading
+from dexspec.hardware.section import hardware_section
+
+if TYPE_CHECKING:
+    from dexspec.schema import Spec
 
 log = logging.getLogger("dexspec.hardware")
 
@@ -58,7 +63,7 @@ class Limits:
         return 0.5 * (self.low + self.high)
 
 
-def limits_of(spec: object) -> Limits:
+def limits_of(spec: Spec) -> Limits:
     """Physical range (catalogue) intersected with the spec's commanded range; hardware.safety for the rest."""
     from dexspec.schema.catalog import ROBOTS
 
@@ -77,7 +82,7 @@ def limits_of(spec: object) -> Limits:
                 f"[{low[i]:.3f}, {high[i]:.3f}] of the {spec.robot.type}"
             )
         low[i], high[i] = lo, hi
-    s = spec.hardware.safety
+    s = hardware_section(spec).safety
     period = 1.0 / spec.robot.control_rate
     return Limits(
         low=low,
@@ -149,7 +154,7 @@ class Watchdog:
 class SafetyLayer:
     """Owns the last command; every goal goes through `command`, every reading through `check`."""
 
-    def __init__(self, spec: object, bus: DynamixelBus, over_current_s: float = OVER_CURRENT_S):
+    def __init__(self, spec: Spec, bus: DynamixelBus, over_current_s: float = OVER_CURRENT_S):
         self.spec = spec
         self.bus = bus
         self.limits = limits_of(spec)
@@ -205,20 +210,26 @@ class SafetyLayer:
     def stop(self) -> None:
         self.watchdog.stop()
 
-    def sync_to(self, positions: np.ndarray) -> None:
-        """Take the measured pose as the rate limiter's reference (after a reset or torque-on)."""
+    def sync_to(self, positions: np.ndarray) -> np.ndarray:
+        """Take the measured pose as the rate limiter's reference (after a reset or torque-on); returns it."""
         self.last_command = np.clip(np.nan_to_num(positions, nan=0.0), self.limits.low, self.limits.high)
+        return self.last_command
+
+    def reference(self) -> np.ndarray:
+        """The last command, the rate limiter's reference (`SafetyStop` while the robot has not been read)."""
+        if self.last_command is None:
+            raise SafetyStop("no reference pose: read the robot before commanding it")
+        return self.last_command
 
     def command(self, target: np.ndarray) -> np.ndarray:
         """Clamp ``target`` (rad) and send it; returns what was sent."""
         self.ensure_armed()
-        if self.last_command is None:
-            raise SafetyStop("no reference pose: read the robot before commanding it")
-        cmd = clamp_command(np.asarray(target, dtype=float), self.last_command, self.limits)
+        last = self.reference()
+        cmd = clamp_command(np.asarray(target, dtype=float), last, self.limits)
         if self._measured is not None and self._over.any():
             # current limiting: an over-current joint may not be asked to push further than BACKOFF rad
             near = np.clip(cmd, self._measured - BACKOFF_RAD, self._measured + BACKOFF_RAD)
-            near = np.clip(near, self.last_command - self.limits.max_step, self.last_command + self.limits.max_step)
+            near = np.clip(near, last - self.limits.max_step, last + self.limits.max_step)
             cmd = np.clip(np.where(self._over > 0, near, cmd), self.limits.low, self.limits.high)
         self.bus.write_goals(cmd)
         self.last_command = cmd

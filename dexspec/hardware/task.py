@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import logging
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -22,8 +23,13 @@ from dexspec.core.task_core import TaskCore
 from dexspec.hardware.bus import BusError, DynamixelBus, Reading
 from dexspec.hardware.reset import Resetter, errors_until_ok, read_until_ok
 from dexspec.hardware.safety import SafetyLayer, SafetyStop
+from dexspec.hardware.section import hardware_section
 from dexspec.hardware.timing import LoopTimer
 from dexspec.schema.catalog import ROBOTS
+
+if TYPE_CHECKING:
+    from dexspec.hardware.emulator import Emulator
+    from dexspec.schema import Spec
 
 log = logging.getLogger("dexspec.hardware")
 
@@ -35,15 +41,16 @@ def is_emulator_port(port: str) -> bool:
     return port == "emulator" or port.startswith("emulator://")
 
 
-def start_port(spec: object) -> tuple[str, float | None, object | None]:
+def start_port(spec: Spec) -> tuple[str, float | None, Emulator | None]:
     """(device path, adapter latency ms, emulator or None) for ``spec.hardware.port``."""
-    port = spec.hardware.port
+    hw = hardware_section(spec)
+    port = hw.port
     if not is_emulator_port(port):
         return port, None, None
     from dexspec.hardware.emulator import Emulator
     from dexspec.hardware.faults import parse_emulator_url
 
-    plant, faults, lockstep = parse_emulator_url(port, [*spec.hardware.motor_ids, spec.hardware.object_motor_id])
+    plant, faults, lockstep = parse_emulator_url(port, [*hw.motor_ids, hw.object_motor_id])
     emu = Emulator(
         spec,
         plant=plant,
@@ -56,14 +63,14 @@ def start_port(spec: object) -> tuple[str, float | None, object | None]:
     return emu.start(), EMULATOR_LATENCY_MS, emu
 
 
-def start_pose(spec: object) -> np.ndarray:
+def start_pose(spec: Spec) -> np.ndarray:
     """The pose a reset puts the fingers in: the simulation's default pose (robot module), clamped to limits."""
     from dexspec.compile.model import build
 
     return np.asarray(build(spec).robot.default_qpos, dtype=float)
 
 
-def check_supported(spec: object) -> None:
+def check_supported(spec: Spec) -> None:
     robot = ROBOTS[spec.robot.type]
     if not robot.hardware_available:
         raise BusError(f"robot.type '{spec.robot.type}': the hardware backend is not available yet (D'Claw only)")
@@ -86,7 +93,7 @@ class HardwareTask:
 
     num_envs = 1
 
-    def __init__(self, spec: object, port: str | None = None, emulator: object | None = None):
+    def __init__(self, spec: Spec, port: str | None = None, emulator: Emulator | None = None):
         from dexspec.compile.model import build
 
         check_supported(spec)
@@ -153,7 +160,7 @@ class HardwareTask:
         # the runtime charges reset_duration per reset: keep the running mean of what resets really cost
         self.reset_duration += (took - self.reset_duration) / self.resets
         self.core.initial[:] = reading.object_angle  # the angle the station really reached
-        self.core.start_controls(self.safety.last_command)
+        self.core.start_controls(self.safety.reference())
         self.timer.restart()
         self._reading = reading
         return self.core.observe(self.core.state(reading.positions, reading.velocities, reading.object_angle))
@@ -194,10 +201,9 @@ class HardwareTask:
         off = [i for i in self.bus.ids if not self.bus.torque_flags.get(i, True)]
         for dxl_id in off:
             k = self.bus.ids.index(dxl_id)
-            self.safety.last_command[k] = np.clip(
-                reading.positions[k], self.safety.limits.low[k], self.safety.limits.high[k]
-            )
-            self.bus.write_goals(self.safety.last_command)
+            last = self.safety.reference()
+            last[k] = np.clip(reading.positions[k], self.safety.limits.low[k], self.safety.limits.high[k])
+            self.bus.write_goals(last)
             if self.bus.set_torque([dxl_id], True):
                 self.safety.emergency_stop(f"servo {dxl_id} rebooted and refuses torque; torque is off")
             self.reboots.append(dxl_id)
@@ -207,7 +213,7 @@ class HardwareTask:
 _OPEN: dict[str, list] = {}  # hardware.port -> [task, users]: one robot is one task, however often it is asked for
 
 
-def build_hardware_task(spec: object) -> HardwareTask:
+def build_hardware_task(spec: Spec) -> HardwareTask:
     """The task factory's entry for ``backend: hardware``; raises `BusError`/`SafetyStop` with the reason.
 
     The runtime asks for a training and an evaluation task; on hardware both must be the same robot (one port, one
