@@ -68,7 +68,7 @@ class SimVectorTask:
 
     # ------------------------------------------------------------ protocol
 
-    def reset(self, seed: int, init_angle: float | None = None) -> np.ndarray:
+    def reset(self, seed: int, init_angle: float | np.ndarray | None = None) -> np.ndarray:
         randomize = self.randomizer.apply if self.randomizer.active else None
         angle = self.core.begin_episode(seed, init_angle, randomize)
         self._state_rows[:] = self._state0

@@ -43,10 +43,11 @@ class VectorTask(Protocol):
     reward_term_names: tuple[str, ...]
     observation_names: tuple[str, ...]  # one label per observation dimension, for logs
 
-    def reset(self, seed: int, init_angle: float | None = None) -> np.ndarray:
+    def reset(self, seed: int, init_angle: float | np.ndarray | None = None) -> np.ndarray:
         """Start new episodes in every env; deterministic given seed. Returns (N, obs_dim).
 
-        ``init_angle`` overrides the spec's initial object angle distribution (robustness sweeps).
+        ``init_angle`` overrides the spec's initial object angle distribution (robustness sweeps): one angle for
+        every env, or (N,) one per env.
         """
         ...
 

@@ -150,7 +150,7 @@ class HardwareTask:
 
     # ------------------------------------------------------------ VectorTask
 
-    def reset(self, seed: int, init_angle: float | None = None) -> np.ndarray:
+    def reset(self, seed: int, init_angle: float | np.ndarray | None = None) -> np.ndarray:
         angle = float(self.core.begin_episode(seed, init_angle)[0])
         t0 = time.monotonic()
         self.timer.restart()

@@ -73,6 +73,8 @@ class GaussianMLPPolicy(nn.Module):
 class ValueBaseline(nn.Module):
     """V(s, t): regression of the return-to-go, refitted every iteration (mjrl's MLP baseline)."""
 
+    return_scale: torch.Tensor  # a registered buffer (saved with the weights), declared for type checkers
+
     def __init__(self, obs_dim: int, hidden_sizes: list[int], horizon: int, lr: float):
         super().__init__()
         self.net = mlp([obs_dim + 1, *hidden_sizes, 1])
