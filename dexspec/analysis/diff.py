@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import subprocess
 import tempfile
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -170,7 +171,7 @@ def consensus(specs: list[dict]) -> tuple[dict[str, object], dict[str, list]]:
 
 
 def diff_flat(
-    a: dict[str, object], b: dict[str, object], skip: set[str] = frozenset(), include_meta: bool = False
+    a: dict[str, object], b: dict[str, object], skip: AbstractSet[str] = frozenset(), include_meta: bool = False
 ) -> list[Change]:
     changes = []
     for path in sorted(set(a) | set(b)):
@@ -207,8 +208,8 @@ def _collapse(changes: list[Change], a: dict[str, object], b: dict[str, object])
                 if key not in merged:
                     merged[key] = Change(root, UNSET if added else {}, {} if added else UNSET)
                     out.append(merged[key])
-                tree = merged[key].new if added else merged[key].old
-                node = tree
+                node = merged[key].new if added else merged[key].old
+                assert isinstance(node, dict), "the {} made above for this root"
                 rest = change.path[len(root) + 1 :].split(".")
                 for part in rest[:-1]:
                     node = node.setdefault(part, {})

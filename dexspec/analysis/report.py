@@ -224,8 +224,7 @@ CHANCE_STYLES = (("random", "--", "random actions"), ("initial", ":", "initial p
 
 def chance_level(runs: list[Run], policy: str) -> float | None:
     """Mean over runs of the chance-level success rate (summary ``chance.<policy>.success``), or None."""
-    values = [r.summary_value(f"chance.{policy}.success") for r in runs]
-    values = [float(v) for v in values if v is not None]
+    values = [v for r in runs if (v := r.summary_number(f"chance.{policy}.success")) is not None]
     return float(np.mean(values)) if values else None
 
 
@@ -296,7 +295,7 @@ def training_time(groups: dict[str, list[Run]], out: Path) -> list[list]:
     for g, runs in groups.items():
         row: list = [g, len(runs), sum(bool(r.summary.get("trained")) for r in runs)]
         for key, _ in TIME_METRICS:
-            median, low, high, _n = median_spread([r.summary_value(key) for r in runs])
+            median, low, high, _n = median_spread([r.summary_number(key) for r in runs])
             row += [median, low, high]
         row.append(median_spread([r.summary.get("final_eval_success") for r in runs])[0])
         row += [_reached(runs, "paper_criterion_at.env_steps"), _reached(runs, "hold_at.env_steps")]

@@ -17,6 +17,7 @@ import json
 import math
 import os
 import sys
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -80,12 +81,18 @@ class Run:
             value = value.get(part) if isinstance(value, dict) else None
         return value
 
+    def summary_number(self, key: str) -> float | None:
+        """`summary_value` as a float (None where absent); a value that is not a number is a one-line error."""
+        value = self.summary_value(key)
+        if value is None or isinstance(value, (int, float)):
+            return None if value is None else float(value)
+        raise folder_error(self.path / "summary.json", f"{key} is {value!r}, expected a number")
+
     def metric_values(self) -> dict[str, float | None]:
         """The per-run numbers `diff` compares: summary metrics plus the final value of every reward term."""
         out: dict[str, float | None] = {}
         for name, (key, _) in SUMMARY_METRICS.items():
-            value = self.summary_value(key)
-            out[name] = None if value is None else float(value)
+            out[name] = self.summary_number(key)
         for term in self.reward_terms:
             out[f"reward.{term}"] = self.final_term(term)
         return out
@@ -256,7 +263,7 @@ def flatten(data: object, prefix: str = "") -> dict[str, object]:
     return {prefix: data}
 
 
-def group_label(run: Run, varying: list[str], shared: set[str] = frozenset()) -> str:
+def group_label(run: Run, varying: list[str], shared: AbstractSet[str] = frozenset()) -> str:
     """What distinguishes this run's group: its non-seed overrides not shared by every run, else the varying
     non-seed spec fields."""
     if run.overrides:

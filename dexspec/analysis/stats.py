@@ -45,7 +45,10 @@ def clean(values: Sequence[float | None]) -> np.ndarray:
 
 
 def bootstrap_ci(
-    values: Sequence[float], confidence: float = 0.95, resamples: int = RESAMPLES, seed: int = BOOTSTRAP_SEED
+    values: Sequence[float] | np.ndarray,
+    confidence: float = 0.95,
+    resamples: int = RESAMPLES,
+    seed: int = BOOTSTRAP_SEED,
 ) -> tuple[float, float]:
     """Percentile bootstrap interval of the mean (scipy.stats.bootstrap)."""
     data = np.asarray(values, dtype=float)
@@ -105,7 +108,7 @@ def compare(a: Sequence[float | None], b: Sequence[float | None], confidence: fl
             (x, y),
             statistic,
             permutation_type="independent",
-            n_resamples=np.inf if splits <= EXACT_LIMIT else RESAMPLES,
+            n_resamples=np.inf if splits <= EXACT_LIMIT else RESAMPLES,  # pyright: ignore[reportArgumentType] (inf: exact)
             alternative="two-sided",
             rng=0,
         )

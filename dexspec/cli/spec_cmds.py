@@ -10,8 +10,12 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
+
+if TYPE_CHECKING:
+    from dexspec.schema import Spec
 
 VALIDATE_HELP = """Check spec files: syntax, types, units, term names, and the semantic rules (observations a
 reward needs, demos, joint ranges, hardware bus). Every problem is reported as FILE:LINE:COL: field.path: message.
@@ -106,14 +110,14 @@ def validate(
         raise typer.Exit(1)
 
 
-def _robot_time(spec: object) -> float:
+def _robot_time(spec: Spec) -> float:
     """The robot time a run of this spec costs on hardware (training, evaluation and resets), seconds."""
     from dexspec.hardware.preflight import estimate_robot_time_s
 
     return float(estimate_robot_time_s(spec))
 
 
-def _preflight(spec: object, spec_path: str) -> list:
+def _preflight(spec: Spec, spec_path: str) -> list:
     """`dexspec.hardware.preflight.run_preflight(spec) -> list[str]` as problems of the spec file."""
     from dexspec.hardware.preflight import run_preflight
     from dexspec.schema.errors import Problem

@@ -299,9 +299,12 @@ def launch(spec_path: Path, overrides: Sequence[str], multirun: bool, quiet: boo
             returns = [r for batch in results for r in batch]
         else:
             returns = [hydra.run(config_name=spec_path.stem, task_function=task, overrides=args)]
+        out: list[Path] = []
         for job in returns:
             _ = job.return_value  # re-raises a job's exception
-        return [Path(job.hydra_cfg.hydra.runtime.output_dir) for job in returns]
+            assert job.hydra_cfg is not None, "Hydra records the config of every job it ran"
+            out.append(Path(job.hydra_cfg.hydra.runtime.output_dir))
+        return out
     except Exception:
         for folder in folders.values():  # Hydra failed before using the folder made for it: leave no empty folder
             try:

@@ -41,6 +41,17 @@ def test_a_file_that_is_not_utf8_is_one_error_naming_it(two_runs, name: str) -> 
     assert str(a / name) in single_error(report)
 
 
+def test_a_summary_metric_that_is_not_a_number_is_one_error_naming_the_file_and_key(two_runs) -> None:
+    import json
+
+    a, b = two_runs
+    summary = json.loads((a / "summary.json").read_text())
+    summary["final_return"] = "n/a"  # hand-edited, or written by another tool
+    (a / "summary.json").write_text(json.dumps(summary))
+    line = single_error(CliRunner().invoke(app, ["diff", str(a), str(b)]))
+    assert str(a / "summary.json") in line and "final_return is 'n/a', expected a number" in line
+
+
 @pytest.mark.slow
 def test_a_metrics_file_cut_mid_row_is_read_to_its_last_complete_row_with_a_warning(two_runs, tmp_path) -> None:
     a, b = two_runs
