@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dexspec.compile.robots.base import RobotParts, commanded_ranges, position_servo_hand
+from dexspec.compile.robots.base import RobotParts, position_servo_hand
 from dexspec.schema.catalog import ROBOTS
 
 if TYPE_CHECKING:
@@ -149,7 +149,6 @@ def build(spec: Spec) -> RobotParts:
     from dm_control import mjcf
 
     info = ROBOTS["allegro"]
-    names = info.joint_names
     ranges = {j.name: (j.low, j.high) for j in info.joints}
     root: Any = mjcf.RootElement(model="allegro")  # Any: MJCF children are made at runtime
     root.compiler.angle = "radian"
@@ -188,13 +187,10 @@ def build(spec: Spec) -> RobotParts:
         _finger(palm, finger, SPACING * (1 - i), ranges)
     _thumb(palm, ranges)
 
-    default_range = np.array([(j.low, j.high) for j in info.joints])
-    ctrl = commanded_ranges(spec, names, default_range)
     return position_servo_hand(
         root,
-        names,
-        ctrl,
         spec,
+        info.joints,
         (KP, KD, MAX_TORQUE, MAX_VELOCITY),
         np.array(FINGER_POSE * 3 + THUMB_POSE),
         fingertip_sites=tuple(f"{f}_tip_site" for f in (*FINGERS, "thumb")),

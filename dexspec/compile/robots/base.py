@@ -35,6 +35,7 @@ import numpy as np
 
 if TYPE_CHECKING:
     from dexspec.schema import Spec
+    from dexspec.schema.catalog import JointInfo
 
 WRIST_SITE = "wrist"
 # Collision bits: every geom collides through bit 1 (MuJoCo's default); robot geoms also carry bit 2, so an object
@@ -123,18 +124,20 @@ def add_position_servos(
 
 def position_servo_hand(
     root: Any,  # mjcf.RootElement
-    names: tuple[str, ...],
-    ctrl: np.ndarray,
     spec: Spec,
+    joints: tuple[JointInfo, ...],
     servo: tuple[float, float, float, float],
     pose: np.ndarray,
     **layout: object,
 ) -> RobotParts:
-    """The `RobotParts` of a hand whose every joint is one position servo of the same model.
+    """The `RobotParts` of a hand whose every joint (``joints``, the catalogue's, in order) is one position servo of
+    the same model, commanded over the physical range narrowed by ``spec.robot.joint_limits``.
 
     ``servo`` is (kp, kd, max torque, max velocity) of that model; the spec's gains override kp and kd. ``layout``
     passes the hand's own fields on (fingertip sites, sites, attachment frame).
     """
+    names = tuple(j.name for j in joints)
+    ctrl = commanded_ranges(spec, names, np.array([(j.low, j.high) for j in joints]))
     default_kp, default_kd, max_torque, max_velocity = servo
     kp, kd = add_position_servos(root, names, ctrl, spec, default_kp, default_kd, max_torque)
     n = len(names)

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dexspec.compile.robots.base import ROBOT_COLLISION_BITS, RobotParts, commanded_ranges, position_servo_hand
+from dexspec.compile.robots.base import ROBOT_COLLISION_BITS, RobotParts, position_servo_hand
 from dexspec.schema.catalog import ROBOTS
 
 if TYPE_CHECKING:
@@ -123,7 +123,6 @@ def build(spec: Spec) -> RobotParts:
     from dm_control import mjcf
 
     info = ROBOTS["dclaw"]
-    names = info.joint_names
     root: Any = mjcf.RootElement(model="dclaw")  # Any: MJCF children are made at runtime
     root.default.joint.damping = JOINT_DAMPING
     root.default.joint.armature = ARMATURE
@@ -145,13 +144,10 @@ def build(spec: Spec) -> RobotParts:
     )
     for i in range(3):
         _finger(root.worldbody, i, info)
-    default_range = np.array([(j.low, j.high) for j in info.joints])
-    ctrl = commanded_ranges(spec, names, default_range)
     return position_servo_hand(
         root,
-        names,
-        ctrl,
         spec,
+        info.joints,
         (KP, KD, MAX_TORQUE, MAX_VELOCITY),
         np.tile(DEFAULT_POSE, 3),
         fingertip_sites=tuple(f"f{i}_tip_site" for i in range(3)),
