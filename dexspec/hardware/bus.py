@@ -23,6 +23,7 @@ import numpy as np
 from dexspec.core.task import TaskError
 from dexspec.hardware import protocol as P
 from dexspec.hardware.calibration import Calibration, calibration_of
+from dexspec.hardware.sdk import make_packet_handler, make_port_handler
 
 if TYPE_CHECKING:
     from dynamixel_sdk import PortHandler, Protocol2PacketHandler
@@ -53,75 +54,6 @@ class Reading:
     @property
     def ok(self) -> bool:
         return not self.missing
-
-
-def _make_port_handler(port: str, latency_ms: float) -> PortHandler:
-    from dynamixel_sdk import PortHandler
-
-    class _Port(PortHandler):
-        """SDK port whose reply timeout assumes the adapter's real latency timer (the SDK assumes 16 ms)."""
-
-        def setPacketTimeout(self, packet_length: int) -> None:  # noqa: N802 (SDK name)
-            self.packet_start_time = self.getCurrentTime()
-            self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * latency_ms + 2.0
-
-        def setupPort(self, cflag_baud: int) -> bool:  # noqa: N802 (SDK name)
-            if not str(self.port_name).startswith("inproc://"):
-                return super().setupPort(cflag_baud)
-            from dexspec.hardware.link import open_link  # an in-process emulator (lockstep): no serial device
-
-            self.ser = open_link(self.port_name)
-            self.is_open = True
-            self.tx_time_per_byte = (1000.0 / self.baudrate) * 10.0
-            return True
-
-    return _Port(port)
-
-
-def _make_packet_handler(bus: DynamixelBus) -> Protocol2PacketHandler:
-    from dynamixel_sdk import COMM_RX_CORRUPT, COMM_SUCCESS, Protocol2PacketHandler
-
-    class _Checked(Protocol2PacketHandler):
-        """The SDK's handler, but a status packet must carry exactly the bytes that were asked for.
-
-        The SDK slices ``length`` bytes out of whatever status packet of the right id comes next; after a timeout
-        that can be the late reply to an earlier, different read (a 21-byte state block read as a 7-byte flag
-        block, say). Such a packet is reported as corrupt instead, and the caller retries.
-
-        A torque-on packet (and each retry of it) goes out only after the safety latch has been checked under
-        ``bus.arm_lock``, the lock the watchdog holds while it trips.
-        """
-
-        def txPacket(self, port, txpacket):  # noqa: N802 (SDK name)
-            if not bus._arming:
-                return super().txPacket(port, txpacket)
-            with bus.arm_lock:
-                bus.check_before_torque_on()
-                return super().txPacket(port, txpacket)
-
-        def readRx(self, port, dxl_id, length):  # noqa: N802 (SDK name)
-            while True:
-                rxpacket, result = self.rxPacket(port, False)
-                if result != COMM_SUCCESS or rxpacket[4] == dxl_id:
-                    break
-            if result != COMM_SUCCESS:
-                return [], result, 0
-            if (rxpacket[5] | (rxpacket[6] << 8)) != length + 4:  # INST + ERR + params + CRC
-                return [], COMM_RX_CORRUPT, 0
-            return list(rxpacket[9 : 9 + length]), result, rxpacket[8]
-
-        def readTxRx(self, port, dxl_id, address, length):  # noqa: N802 (SDK name)
-            tx = [0] * 14
-            tx[4], tx[5], tx[6], tx[7] = dxl_id, 7, 0, 0x02  # READ: address (2), length (2)
-            tx[8:12] = [address & 0xFF, address >> 8, length & 0xFF, length >> 8]
-            rxpacket, result, error = self.txRxPacket(port, tx)
-            if result != COMM_SUCCESS:
-                return [], result, error
-            if rxpacket is None or (rxpacket[5] | (rxpacket[6] << 8)) != length + 4:  # None: a broadcast read
-                return [], COMM_RX_CORRUPT, 0
-            return list(rxpacket[9 : 9 + length]), result, error
-
-    return _Checked()
 
 
 class DynamixelBus:
@@ -157,14 +89,14 @@ class DynamixelBus:
     # ------------------------------------------------------------ port
 
     def open(self) -> None:
-        port = _make_port_handler(self.port_name, self.latency_ms)
+        port = make_port_handler(self.port_name, self.latency_ms)
         try:
             opened = port.openPort() and port.setBaudRate(self.baud)
         except Exception as exc:  # pyserial raises SerialException/OSError subclasses
             raise BusError(f"cannot open port {self.port_name}: {exc}") from None
         if not opened:
             raise BusError(f"cannot open port {self.port_name} at {self.baud} baud (unsupported baud rate?)")
-        self._port, self._ph = port, _make_packet_handler(self)
+        self._port, self._ph = port, make_packet_handler(self)
         self.last_reply = time.monotonic()
 
     def close(self) -> None:
