@@ -50,17 +50,22 @@ def _mlp_factory(hidden: tuple[int, ...] = (64, 64)):
     return factory
 
 
+def _json_or_title(result: dict, as_json: bool, title: str) -> bool:
+    """``--json``: the whole result as one JSON object (and True: nothing more to print); else the table's title."""
+    typer.echo(json.dumps(result, indent=2) if as_json else title)
+    return as_json
+
+
 def _bench_train(spec, iterations: int, threads: int | None, repeats: int, as_json: bool) -> None:
     from dexspec.launch.bench_train import run
 
     result = run(spec, iterations, threads, repeats)
-    if as_json:
-        typer.echo(json.dumps(result, indent=2))
-        return
-    typer.echo(
+    title = (
         f"{result['spec']}: {result['iterations']} training iterations of {result['envs']} x {result['horizon']}"
         f" steps, {result['threads']} threads; start-up {result['startup_s']:.2f} s, loop {result['loop_s']:.2f} s"
     )
+    if _json_or_title(result, as_json, title):
+        return
     for name, seconds in result["phases_s"].items():
         typer.echo(f"  {name:18s} {seconds:8.3f} s  {100 * result['phases_share'][name]:5.1f} %")
     typer.echo(f"  training, end to end      {result['train_env_steps_per_s']:10.0f} env steps/s")
@@ -93,13 +98,12 @@ def bench(
     threads = threads or spec.sim.threads or available_cores()
 
     result = run(spec, envs, steps, threads, None if no_policy else _mlp_factory(), repeats)
-    if as_json:
-        typer.echo(json.dumps(result, indent=2))
-        return
-    typer.echo(
+    title = (
         f"{result['spec']}: {envs} envs x {steps} steps, {threads} threads, frame skip {result['frame_skip']}"
         f" (timestep {result['timestep'] * 1e3:.2f} ms), best of {repeats}"
     )
+    if _json_or_title(result, as_json, title):
+        return
     typer.echo(f"  mujoco.rollout baseline   {result['rollout_steps_per_s']:10.0f} control steps/s")
     typer.echo(
         f"  batched, random actions   {result['random_steps_per_s']:10.0f} control steps/s"
