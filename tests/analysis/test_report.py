@@ -119,6 +119,7 @@ def test_each_run_is_zeroed_on_its_own_random_policy(tmp_path: Path, valve_dump:
     assert scores[("action=torque", "2")] == pytest.approx(1.0)
 
 
+@pytest.mark.slow
 def test_a_stopped_run_ends_at_its_stop_and_chance_is_drawn(tmp_path: Path, valve_dump: dict) -> None:
     import json
 

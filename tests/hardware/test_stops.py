@@ -55,6 +55,7 @@ def test_a_watchdog_trip_during_a_reset_is_latched_and_the_retry_enables_no_torq
     assert not any(emu.stop().values())
 
 
+@pytest.mark.slow
 def test_a_latched_stop_survives_resets_until_a_person_clears_it():
     task = HardwareTask(hw_spec())
     emu = task.emulator
@@ -118,6 +119,7 @@ def _policy_crash(task):
 @pytest.mark.parametrize(
     "path", [_normal_end, _watchdog, _hardware_error, _impossible_reading, _reset_failed, _policy_crash]
 )
+@pytest.mark.slow
 def test_every_stop_path_ends_with_torque_off_on_every_servo(path):
     task = HardwareTask(hw_spec("+hardware.safety.reset_retries=0"))
     emu = task.emulator
@@ -159,6 +161,7 @@ def test_stop_handles_every_byte_the_host_sent_before_reporting_the_final_torque
     assert final == emu.final_torque == emu.torque_enabled()
 
 
+@pytest.mark.slow
 def test_lockstep_emulation_is_immune_to_a_starved_host():
     """Another thread holding the interpreter for 20 ms at a time (a loaded host, for the emulator's replies) does
     not make a fault-free lockstep run fail: no reply waits on a thread to be scheduled."""

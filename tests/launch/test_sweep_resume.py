@@ -81,6 +81,7 @@ def test_a_sweep_killed_in_its_second_job_resumes_to_the_uninterrupted_metrics(t
     assert (killed / "2" / ".hydra" / "overrides.yaml").is_file()  # report and diff label the job as Hydra would
 
 
+@pytest.mark.slow
 def test_a_resume_with_a_changed_override_is_refused_naming_it(tmp_path: Path) -> None:
     sweep = tmp_path / "sweep"
     args = sweep_args(sweep, seeds="0,1")
@@ -91,6 +92,7 @@ def test_a_resume_with_a_changed_override_is_refused_naming_it(tmp_path: Path) -
     assert "new override 'seed=0,1,3'" in refused.output and "override 'seed=0,1' left out" in refused.output
 
 
+@pytest.mark.slow
 def test_a_resume_after_the_spec_file_changed_is_refused_naming_the_field(tmp_path: Path) -> None:
     specs = tmp_path / "specs"
     import shutil

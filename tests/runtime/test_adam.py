@@ -6,6 +6,7 @@ import copy
 import subprocess
 import sys
 
+import pytest
 import torch
 
 from dexspec.runtime.adam import FlatAdam
@@ -22,6 +23,7 @@ def _fit_with(optimizer_factory, steps: int = 60) -> ValueBaseline:
     return baseline
 
 
+@pytest.mark.slow
 def test_flat_adam_fit_is_bit_identical_to_torch_adam():
     ours = _fit_with(lambda b: FlatAdam(list(b.net.parameters()), lr=3e-3))
     torch_ref = _fit_with(lambda b: torch.optim.Adam(b.net.parameters(), lr=3e-3, foreach=False))
@@ -46,6 +48,7 @@ def test_flat_adam_state_resumes_in_torch_layout():
         assert torch.equal(a, b)
 
 
+@pytest.mark.slow
 def test_the_runtime_networks_do_not_import_torch_dynamo():
     """torch.optim's first optimizer imports torch._dynamo (seconds of start-up); the runtime's networks must not."""
     code = (

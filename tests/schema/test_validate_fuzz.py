@@ -114,6 +114,7 @@ def specs(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @given(header=HEADER, sections=st.lists(SECTIONS, max_size=4))
 @example(header="defaults:\n  - valve_npg\n  - _self_\n", sections=["a0: &a0 [x, x, x, x, x, x, x, x, x]\n" + "".join(
     f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]\n" for i in range(1, 9))])  # fmt: skip
+@pytest.mark.slow
 @example(header="", sections=["name: deep\nx: " + "[" * 1000 + "]" * 1000 + "\n"])
 @example(header="defaults:\n  - valve_npg\n  - _self_\n", sections=["algorithm: {step_size: .nan}\n"])
 @example(header="defaults:\n  - valve_npg\n  - _self_\n", sections=["algorithm: {horizon: 1000000000}\n"])
