@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 HANDLE_SITE = "handle"
+HINGE = "hinge"  # every object's state joint is named so (``ObjectParts.joint``)
 
 
 @dataclass
@@ -39,3 +40,31 @@ class ObjectParts:
     option: dict[str, str] = field(default_factory=dict)  # <option> attributes the object requires
     max_timestep: float = 0.01  # seconds
     angle_range: tuple[float, float] = (-3.1416, 3.1416)  # one servo revolution: noise is a fraction of it
+
+
+def add_state_hinge(
+    body: Any,  # mjcf body element
+    axis: tuple[float, float, float],
+    *,
+    damping: float,
+    frictionloss: float,
+    armature: float,
+    **extra: object,
+) -> None:
+    """Add the object's state hinge ``HINGE`` to ``body``: the sensing servo's axis, bearing damping and friction.
+
+    One place for the joint every object shares, so the ``damping`` randomization and the reset always find the same
+    attributes. ``extra`` holds the rest (a door's ``range``/``limited``/``stiffness``); without it the hinge is
+    unlimited (a valve or a box turns freely).
+    """
+    attributes: dict[str, object] = {"limited": False, **extra}
+    body.add(
+        "joint",
+        name=HINGE,
+        type="hinge",
+        axis=axis,
+        damping=damping,
+        frictionloss=frictionloss,
+        armature=armature,
+        **attributes,
+    )

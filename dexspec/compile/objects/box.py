@@ -9,11 +9,11 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
+from dexspec.compile.objects.base import HINGE, ObjectParts, add_state_hinge
+
 if TYPE_CHECKING:
-    from dexspec.compile.objects.base import ObjectParts
     from dexspec.schema import Spec
 
-HINGE = "hinge"
 AXIS_HEIGHT = 0.045  # m above the floor
 HALF_SIZE = (0.08, 0.03, 0.02)  # long axis x, width y, height z
 DAMPING = 0.02
@@ -24,8 +24,6 @@ MAX_TIMESTEP = 0.005  # s: rolling over the corners needs finer contact resoluti
 def build(spec: Spec) -> ObjectParts:
     """The box station's MJCF, root frame on the floor under the box centre."""
     from dm_control import mjcf
-
-    from dexspec.compile.objects.base import ObjectParts
 
     root: Any = mjcf.RootElement(model="box")  # Any: MJCF children are made at runtime
     for side in (-1, 1):
@@ -41,16 +39,7 @@ def build(spec: Spec) -> ObjectParts:
             conaffinity=0,
         )
     body = root.worldbody.add("body", name="box", pos=(0, 0, AXIS_HEIGHT))
-    body.add(
-        "joint",
-        name=HINGE,
-        type="hinge",
-        axis=(1, 0, 0),
-        damping=DAMPING,
-        frictionloss=FRICTIONLOSS,
-        armature=2e-4,
-        limited=False,
-    )
+    add_state_hinge(body, (1, 0, 0), damping=DAMPING, frictionloss=FRICTIONLOSS, armature=2e-4)
     body.add(
         "geom",
         name="box",

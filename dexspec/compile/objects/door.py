@@ -21,12 +21,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dexspec.compile.objects.base import HANDLE_SITE, ObjectParts
+from dexspec.compile.objects.base import HANDLE_SITE, HINGE, ObjectParts, add_state_hinge
 
 if TYPE_CHECKING:
     from dexspec.schema import Spec
 
-HINGE = "hinge"
 DOOR_WIDTH = 0.36  # hinge to free edge
 DOOR_HEIGHT = 0.40
 DOOR_THICKNESS = 0.02
@@ -79,17 +78,15 @@ def build(spec: Spec) -> ObjectParts:
     )
 
     leaf = wb.add("body", name="leaf")
-    leaf.add(
-        "joint",
-        name=HINGE,
-        type="hinge",
-        axis=(0, 0, -1),
-        range=(0.0, OPEN_LIMIT),
-        limited=True,
+    add_state_hinge(
+        leaf,
+        (0, 0, -1),
         damping=0.4,
-        stiffness=0.15,
         frictionloss=0.02,
         armature=0.005,
+        range=(0.0, OPEN_LIMIT),
+        limited=True,
+        stiffness=0.15,  # the sensing servo's back-drive spring
     )
     leaf.add(
         "geom",

@@ -12,11 +12,11 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
+from dexspec.compile.objects.base import HINGE, ObjectParts, add_state_hinge
+
 if TYPE_CHECKING:
-    from dexspec.compile.objects.base import ObjectParts
     from dexspec.schema import Spec
 
-HINGE = "hinge"
 SPOKE_LENGTH = 0.11  # m, hinge axis -> spoke end
 SPOKE_HALF_HEIGHT = 0.02
 SPOKE_HALF_THICKNESS = 0.007
@@ -37,7 +37,6 @@ def build(spec: Spec) -> ObjectParts:
     """The valve's MJCF (rigid or foam), its root frame on the floor at the hinge axis."""
     from dm_control import mjcf
 
-    from dexspec.compile.objects.base import ObjectParts
     from dexspec.schema.bodies import Valve
 
     valve = spec.object
@@ -55,16 +54,7 @@ def build(spec: Spec) -> ObjectParts:
         conaffinity=0,
     )
     rotor = root.worldbody.add("body", name="rotor", pos=(0, 0, SPOKE_CENTRE_HEIGHT))
-    rotor.add(
-        "joint",
-        name=HINGE,
-        type="hinge",
-        axis=(0, 0, 1),
-        damping=DAMPING,
-        frictionloss=FRICTIONLOSS,
-        armature=ARMATURE,
-        limited=False,
-    )
+    add_state_hinge(rotor, (0, 0, 1), damping=DAMPING, frictionloss=FRICTIONLOSS, armature=ARMATURE)
     rotor.add(
         "geom",
         name="hub",
