@@ -53,6 +53,7 @@ MOUNT_HEIGHT = 0.17  # m, palm centre above the floor
 KNUCKLE_X = -0.005  # m, knuckle line relative to the object's axis (palm centre is PALM_LENGTH / 2 behind it)
 
 FINGERS = ("index", "middle", "ring")
+BLACK, WHITE = (0.12, 0.12, 0.12, 1.0), (0.92, 0.92, 0.92, 1.0)  # links, fingertips
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 2, 1  # collide with the world (contype 1) but not with each other
 
 
@@ -73,8 +74,23 @@ def _link(body, name: str, length: float, radius: float, mass: float, rgba) -> N
     )
 
 
+def _tip(distal, finger: str, length: float) -> None:
+    """The fingertip sphere just past the distal link's end (``length``), with the site scripts and renders track."""
+    x = length + 0.005
+    distal.add(
+        "geom",
+        name=f"{finger}_tip",
+        type="sphere",
+        size=(TIP_RADIUS,),
+        pos=(x, 0, 0),
+        mass=0.01,
+        rgba=WHITE,
+        friction=(1.0, 0.01, 0.0005),
+    )
+    distal.add("site", name=f"{finger}_tip_site", pos=(x, 0, 0), size=(0.004,), rgba=(1, 1, 0, 1))
+
+
 def _finger(palm, name: str, y: float, ranges: dict[str, tuple[float, float]]) -> None:
-    black, white = (0.12, 0.12, 0.12, 1.0), (0.92, 0.92, 0.92, 1.0)
     base = palm.add("body", name=f"{name}_base", pos=(PALM_LENGTH / 2, y, 0.0))
     base.add("joint", name=f"{name}_j0", axis=(0, 0, 1), range=ranges[f"{name}_j0"])
     base.add(
@@ -84,32 +100,21 @@ def _finger(palm, name: str, y: float, ranges: dict[str, tuple[float, float]]) -
         size=(LINK0 / 2, 0.012, 0.012),
         pos=(LINK0 / 2, 0, 0),
         mass=0.01,
-        rgba=black,
+        rgba=BLACK,
     )
     prox = base.add("body", name=f"{name}_proximal", pos=(LINK0, 0, 0))
     prox.add("joint", name=f"{name}_j1", axis=(0, 1, 0), range=ranges[f"{name}_j1"])
-    _link(prox, f"{name}_l1", LINK1, 0.012, 0.065, black)
+    _link(prox, f"{name}_l1", LINK1, 0.012, 0.065, BLACK)
     mid = prox.add("body", name=f"{name}_middle", pos=(LINK1, 0, 0))
     mid.add("joint", name=f"{name}_j2", axis=(0, 1, 0), range=ranges[f"{name}_j2"])
-    _link(mid, f"{name}_l2", LINK2, 0.011, 0.035, black)
+    _link(mid, f"{name}_l2", LINK2, 0.011, 0.035, BLACK)
     dist = mid.add("body", name=f"{name}_distal", pos=(LINK2, 0, 0))
     dist.add("joint", name=f"{name}_j3", axis=(0, 1, 0), range=ranges[f"{name}_j3"])
-    _link(dist, f"{name}_l3", LINK3, 0.011, 0.02, black)
-    dist.add(
-        "geom",
-        name=f"{name}_tip",
-        type="sphere",
-        size=(TIP_RADIUS,),
-        pos=(LINK3 + 0.005, 0, 0),
-        mass=0.01,
-        rgba=white,
-        friction=(1.0, 0.01, 0.0005),
-    )
-    dist.add("site", name=f"{name}_tip_site", pos=(LINK3 + 0.005, 0, 0), size=(0.004,), rgba=(1, 1, 0, 1))
+    _link(dist, f"{name}_l3", LINK3, 0.011, 0.02, BLACK)
+    _tip(dist, name, LINK3)
 
 
 def _thumb(palm, ranges: dict[str, tuple[float, float]]) -> None:
-    black, white = (0.12, 0.12, 0.12, 1.0), (0.92, 0.92, 0.92, 1.0)
     # Local frame: x along the thumb (initially the hand's +y), y = hand -x, z = hand +z.
     base = palm.add(
         "body",
@@ -119,29 +124,19 @@ def _thumb(palm, ranges: dict[str, tuple[float, float]]) -> None:
     )
     base.add("joint", name="thumb_j0", axis=(0, 1, 0), range=ranges["thumb_j0"])
     base.add(
-        "geom", name="thumb_block", type="box", size=(0.012, 0.012, 0.012), pos=(0.01, 0, 0), mass=0.02, rgba=black
+        "geom", name="thumb_block", type="box", size=(0.012, 0.012, 0.012), pos=(0.01, 0, 0), mass=0.02, rgba=BLACK
     )
     l0, l1, l2 = THUMB_LINKS
     rot = base.add("body", name="thumb_rotator", pos=(0.012, 0, 0))
     rot.add("joint", name="thumb_j1", axis=(0, 0, -1), range=ranges["thumb_j1"])
-    _link(rot, "thumb_l1", l0 + 0.008, 0.012, 0.02, black)
+    _link(rot, "thumb_l1", l0 + 0.008, 0.012, 0.02, BLACK)
     prox = rot.add("body", name="thumb_proximal", pos=(l0 + 0.008, 0, 0))
     prox.add("joint", name="thumb_j2", axis=(0, 1, 0), range=ranges["thumb_j2"])
-    _link(prox, "thumb_l2", l1, 0.012, 0.06, black)
+    _link(prox, "thumb_l2", l1, 0.012, 0.06, BLACK)
     dist = prox.add("body", name="thumb_distal", pos=(l1, 0, 0))
     dist.add("joint", name="thumb_j3", axis=(0, 1, 0), range=ranges["thumb_j3"])
-    _link(dist, "thumb_l3", l2, 0.011, 0.035, black)
-    dist.add(
-        "geom",
-        name="thumb_tip",
-        type="sphere",
-        size=(TIP_RADIUS,),
-        pos=(l2 + 0.005, 0, 0),
-        mass=0.01,
-        rgba=white,
-        friction=(1.0, 0.01, 0.0005),
-    )
-    dist.add("site", name="thumb_tip_site", pos=(l2 + 0.005, 0, 0), size=(0.004,), rgba=(1, 1, 0, 1))
+    _link(dist, "thumb_l3", l2, 0.011, 0.035, BLACK)
+    _tip(dist, "thumb", l2)
 
 
 def build(spec: Spec) -> RobotParts:

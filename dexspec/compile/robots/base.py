@@ -106,20 +106,35 @@ def add_position_servos(
     kp = spec.robot.gains.kp or default_kp
     kd = default_kd if spec.robot.gains.kd is None else spec.robot.gains.kd
     for j, name in enumerate(joint_names):
-        root.actuator.add(
-            "general",
-            name=name,
-            joint=name,
-            ctrllimited=True,
-            ctrlrange=ctrl_range[j],
-            forcelimited=True,
-            forcerange=(-max_torque, max_torque),
-            gaintype="fixed",
-            gainprm=(kp,),
-            biastype="affine",
-            biasprm=(0, -kp, -kd),
-        )
+        add_position_servo(root, name, ctrl_range[j], kp, kd, max_torque)
     return kp, kd
+
+
+def add_position_servo(
+    root: Any,  # mjcf.RootElement
+    joint: str,
+    ctrl_range: np.ndarray,
+    kp: float,
+    kd: float,
+    max_force: float,
+) -> None:
+    """One PD position servo named after its ``joint``: force ``kp (ctrl - q) - kd dq``, clipped to ``max_force``.
+
+    The one actuator form the simulated task knows how to rewrite per action mode; hands and arms use it alike.
+    """
+    root.actuator.add(
+        "general",
+        name=joint,
+        joint=joint,
+        ctrllimited=True,
+        ctrlrange=ctrl_range,
+        forcelimited=True,
+        forcerange=(-max_force, max_force),
+        gaintype="fixed",
+        gainprm=(kp,),
+        biastype="affine",
+        biasprm=(0, -kp, -kd),
+    )
 
 
 def position_servo_hand(

@@ -50,6 +50,16 @@ def _quat_z(angle: float) -> tuple[float, float, float, float]:
     return (math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2))
 
 
+def _box(half: tuple[float, float, float], rgba: tuple[float, ...], mass: float) -> dict[str, object]:
+    """A finger link's box hanging below its joint axis (the base link's servo bracket)."""
+    return {"type": "box", "size": half, "pos": (0, 0, -half[2]), "rgba": rgba, "mass": mass}
+
+
+def _capsule(radius: float, end: float, rgba: tuple[float, ...], mass: float) -> dict[str, object]:
+    """A finger link's capsule along -z, from just below its joint axis down to ``end``."""
+    return {"type": "capsule", "size": (radius,), "fromto": (0, 0, -0.012, 0, 0, -end), "rgba": rgba, "mass": mass}
+
+
 def _finger(parent, i: int, info) -> None:
     a = finger_azimuth(i)
     prefix = f"f{i}"
@@ -71,39 +81,19 @@ def _finger(parent, i: int, info) -> None:
         mass=0.08,
     )
     ranges = {j.name: (j.low, j.high) for j in info.joints}
-    link1 = mount.add("body", name=f"{prefix}_link1")
-    link1.add("joint", name=f"{prefix}_base", type="hinge", axis=(1, 0, 0), range=ranges[f"{prefix}_base"])
-    link1.add(
-        "geom",
-        name=f"{prefix}_l1",
-        type="box",
-        size=(0.014, 0.017, LINK1 / 2),
-        pos=(0, 0, -LINK1 / 2),
-        rgba=(0.2, 0.2, 0.22, 1),
-        mass=0.09,
+    # Per link: its joint, the joint's axis, the offset below the previous axis, and the link's geom (a servo
+    # bracket box on the base joint, then capsules that stop short of the next axis so neighbours do not overlap).
+    links = (
+        ("base", (1, 0, 0), 0.0, _box((0.014, 0.017, LINK1 / 2), (0.2, 0.2, 0.22, 1), 0.09)),
+        ("mid", (0, 1, 0), LINK1, _capsule(0.012, LINK2 - 0.012, (0.25, 0.25, 0.3, 1), 0.09)),
+        ("tip", (0, 1, 0), LINK2, _capsule(0.009, LINK3 - 0.005, (0.7, 0.7, 0.75, 1), 0.025)),
     )
-    link2 = link1.add("body", name=f"{prefix}_link2", pos=(0, 0, -LINK1))
-    link2.add("joint", name=f"{prefix}_mid", type="hinge", axis=(0, 1, 0), range=ranges[f"{prefix}_mid"])
-    link2.add(
-        "geom",
-        name=f"{prefix}_l2",
-        type="capsule",
-        size=(0.012,),
-        fromto=(0, 0, -0.012, 0, 0, -LINK2 + 0.012),
-        rgba=(0.25, 0.25, 0.3, 1),
-        mass=0.09,
-    )
-    link3 = link2.add("body", name=f"{prefix}_link3", pos=(0, 0, -LINK2))
-    link3.add("joint", name=f"{prefix}_tip", type="hinge", axis=(0, 1, 0), range=ranges[f"{prefix}_tip"])
-    link3.add(
-        "geom",
-        name=f"{prefix}_l3",
-        type="capsule",
-        size=(0.009,),
-        fromto=(0, 0, -0.012, 0, 0, -LINK3 + 0.005),
-        rgba=(0.7, 0.7, 0.75, 1),
-        mass=0.025,
-    )
+    body = mount
+    for k, (joint, axis, offset, geom) in enumerate(links, start=1):
+        body = body.add("body", name=f"{prefix}_link{k}", pos=(0, 0, -offset) if offset else None)
+        body.add("joint", name=f"{prefix}_{joint}", type="hinge", axis=axis, range=ranges[f"{prefix}_{joint}"])
+        body.add("geom", name=f"{prefix}_l{k}", **geom)
+    link3 = body
     link3.add(
         "geom",
         name=f"{prefix}_tip",

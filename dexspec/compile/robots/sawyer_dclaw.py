@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dexspec.compile.robots import dclaw
-from dexspec.compile.robots.base import WRIST_SITE, RobotParts, commanded_ranges
+from dexspec.compile.robots.base import WRIST_SITE, RobotParts, add_position_servo, commanded_ranges
 from dexspec.schema.catalog import ROBOTS
 
 if TYPE_CHECKING:
@@ -45,6 +45,7 @@ ARM_ARMATURE = 0.02  # kg m^2, reflected rotor inertia of the arm's gearboxes
 # kg: reflected inertia of the arm's drives along the set-point axis. A light carriage under the servo's damping
 # (kd * dt / m >> 1) chatters between the force limits; with ~1 kg the servo sees the arm's own inertia scale.
 CARRIAGE_INERTIA = 1.0
+ARM_RGBA = (0.75, 0.1, 0.1, 1.0)  # Sawyer red
 IK_DEGREE = 4  # MuJoCo joint equalities take up to quartic polynomials
 
 
@@ -89,6 +90,21 @@ def _arm_hinge(body: Any, name: str, ref: float, limits: tuple[float, float]) ->
     )
 
 
+def _arm_link(body: Any, name: str, radius: float, mass: float) -> None:
+    """An arm link's capsule along the body's +x, ``LINK`` long: mass and looks, no contacts (like the pedestal)."""
+    body.add(
+        "geom",
+        name=name,
+        type="capsule",
+        size=(radius,),
+        fromto=(0, 0, 0, LINK, 0, 0),
+        rgba=ARM_RGBA,
+        mass=mass,
+        contype=0,
+        conaffinity=0,
+    )
+
+
 def build(spec: Spec) -> RobotParts:
     """Arm + claw MJCF; the claw's joints keep their names under the ``hand/`` scope."""
     from dm_control import mjcf
@@ -104,7 +120,6 @@ def build(spec: Spec) -> RobotParts:
 
     root: Any = mjcf.RootElement(model="sawyer_dclaw")  # Any: MJCF children are made at runtime
     root.compiler.angle = "radian"
-    arm_rgba = (0.75, 0.1, 0.1, 1.0)  # Sawyer red
     dark = (0.2, 0.2, 0.22, 1.0)
     wb = root.worldbody
     wb.add(
@@ -137,30 +152,10 @@ def build(spec: Spec) -> RobotParts:
     # The arm, written in its default pose (joint refs = the IK of DEFAULT_X), links along each body's +x.
     upper = wb.add("body", name="upper_arm", pos=SHOULDER, quat=_quat_y(q0), gravcomp=1.0)
     _arm_hinge(upper, "shoulder", q0, (0.05, 1.5))
-    upper.add(
-        "geom",
-        name="upper_link",
-        type="capsule",
-        size=(0.04,),
-        fromto=(0, 0, 0, LINK, 0, 0),
-        rgba=arm_rgba,
-        mass=2.0,
-        contype=0,
-        conaffinity=0,
-    )
+    _arm_link(upper, "upper_link", 0.04, 2.0)
     fore = upper.add("body", name="forearm", pos=(LINK, 0, 0), quat=_quat_y(-2 * q0), gravcomp=1.0)
     _arm_hinge(fore, "elbow", -2 * q0, (-3.0, -0.1))
-    fore.add(
-        "geom",
-        name="fore_link",
-        type="capsule",
-        size=(0.035,),
-        fromto=(0, 0, 0, LINK, 0, 0),
-        rgba=arm_rgba,
-        mass=1.5,
-        contype=0,
-        conaffinity=0,
-    )
+    _arm_link(fore, "fore_link", 0.035, 1.5)
     mount = fore.add("body", name="hand_mount", pos=(LINK, 0, 0), quat=_quat_y(q0), gravcomp=1.0)
     _arm_hinge(mount, "wrist", q0, (0.05, 1.5))
     mount.add(
@@ -197,19 +192,7 @@ def build(spec: Spec) -> RobotParts:
     )
 
     # Actuators: the claw's own (already in its attached model), then the arm's wrist_x servo.
-    root.actuator.add(
-        "general",
-        name="wrist_x",
-        joint="wrist_x",
-        ctrllimited=True,
-        ctrlrange=x_range,
-        forcelimited=True,
-        forcerange=(-WRIST_MAX_FORCE, WRIST_MAX_FORCE),
-        gaintype="fixed",
-        gainprm=(WRIST_KP,),
-        biastype="affine",
-        biasprm=(0, -WRIST_KP, -WRIST_KD),
-    )
+    add_position_servo(root, "wrist_x", x_range, WRIST_KP, WRIST_KD, WRIST_MAX_FORCE)
     hand_names = tuple(f"hand/{n}" for n in claw.joint_names)
     return RobotParts(
         mjcf_root=root,
