@@ -84,8 +84,9 @@ def suggest(name: str, known: typing.Iterable[str]) -> str:
     return f"; did you mean '{close[0]}'?" if close else ""
 
 
-def unwrap_type(tp: Any) -> Any:
-    """Strip ``Optional``/``Annotated``/unions down to the one non-None type (None if ambiguous)."""
+def unwrap_type(tp: Any, keep_ambiguous: bool = False) -> Any:
+    """Strip ``Optional``/``Annotated``/unions down to the one non-None type; for a union of several types, None (or,
+    with ``keep_ambiguous``, that union itself)."""
     while True:
         origin = typing.get_origin(tp)
         if origin is typing.Annotated:
@@ -93,7 +94,7 @@ def unwrap_type(tp: Any) -> Any:
         elif origin is typing.Union or origin is types.UnionType:
             args = [a for a in typing.get_args(tp) if a is not type(None)]
             if len(args) != 1:
-                return None
+                return tp if keep_ambiguous else None
             tp = args[0]
         else:
             return tp

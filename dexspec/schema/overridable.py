@@ -18,6 +18,7 @@ from typing import Any
 from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 
+from dexspec.schema.errors import unwrap_type
 from dexspec.schema.models import Range, Spec
 from dexspec.schema.units import format_angle, format_frequency, parse_angle, parse_duration, parse_frequency
 
@@ -131,17 +132,7 @@ def _walk(model: type[BaseModel], prefix: str, values: list[Any] | None) -> Iter
 
 def _plain(tp: Any) -> Any:
     """Annotated/Optional stripped (the type a value of the field has when set)."""
-    while True:
-        origin = typing.get_origin(tp)
-        if origin is typing.Annotated:
-            tp = typing.get_args(tp)[0]
-        elif origin is typing.Union or str(origin) == "<class 'types.UnionType'>":
-            args = [a for a in typing.get_args(tp) if a is not type(None)]
-            if len(args) != 1:
-                return tp
-            tp = args[0]
-        else:
-            return tp
+    return unwrap_type(tp, keep_ambiguous=True)
 
 
 def _model_of(tp: Any) -> type[BaseModel] | None:
