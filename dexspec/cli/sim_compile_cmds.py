@@ -91,17 +91,6 @@ def compile_cmd(
         typer.echo(_info_text(data))
 
 
-def _choose_gl_backend() -> None:
-    """Headless Linux renders through EGL unless the user chose a backend; elsewhere MuJoCo's default (GLFW on
-    macOS and Windows, where EGL does not exist) stays. Must run before MuJoCo first creates a context."""
-    import os
-    import sys
-
-    display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
-    if sys.platform.startswith("linux") and not display:
-        os.environ.setdefault("MUJOCO_GL", "egl")
-
-
 def render_cmd(
     args: list[str] = typer.Argument(..., metavar="SPEC [KEY=VALUE...]", help="spec file, then overrides"),
     out: str = typer.Option(..., "--out", metavar="FILE.mp4", help="video file to write"),
@@ -117,7 +106,9 @@ def render_cmd(
         help="with --policy RUN_DIR: render under SPEC although the policy was trained on another",
     ),
 ) -> None:
-    _choose_gl_backend()
+    from dexspec.compile.gl import choose_gl_backend
+
+    choose_gl_backend()
     run_dir = Path(policy)
     if policy not in ("scripted", "random") and not (run_dir / "spec.yaml").is_file():
         typer.echo(f"error: --policy must be 'scripted', 'random' or a run folder, got '{policy}'", err=True)

@@ -13,6 +13,10 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from dexspec.compile.gl import choose_gl_backend
+
+choose_gl_backend()  # before anything imports dm_control or MuJoCo's renderer (see gl.py)
+
 if TYPE_CHECKING:
     from dexspec.schema.models import Spec
 
