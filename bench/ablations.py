@@ -108,7 +108,7 @@ def sim2real_eval(sweeps: list[Path], out: Path, rollouts: int) -> list[dict]:
     import torch
 
     from dexspec.analysis.runs import find_runs, group_runs
-    from dexspec.compile import make_task
+    from dexspec.launch.tasks import make_task
     from dexspec.runtime.evaluate import load_run
     from dexspec.runtime.sampler import collect
     from dexspec.schema.models import Range
@@ -123,25 +123,19 @@ def sim2real_eval(sweeps: list[Path], out: Path, rollouts: int) -> list[dict]:
             for key, value in REAL_VARIANT.items():
                 setattr(real.randomization, key, Range(low=value, high=value))
             for variant, variant_spec in (("sim (nominal)", nominal), ("held-out real variant", real)):
-                task = make_task(variant_spec, num_envs=rollouts)
-                try:
-                    det = collect(
-                        task,
-                        policy,
-                        rollouts,
-                        spec.algorithm.horizon,
-                        seed=10_007 + run.seed,
-                        deterministic=True,
-                        generator=torch.Generator().manual_seed(0),
-                    )
-                    sto = collect(
-                        task,
-                        policy,
-                        rollouts,
-                        spec.algorithm.horizon,
-                        seed=20_011 + run.seed,
-                        deterministic=False,
-                        generator=torch.Generator().manual_seed(1),
+                task = make_task(variant_spec, rollouts)
+                try:  # the deterministic policy (the paper's protocol) and the stochastic one, each its own seeds
+                    det, sto = (
+                        collect(
+                            task,
+                            policy,
+                            rollouts,
+                            spec.algorithm.horizon,
+                            seed=base + run.seed,
+                            deterministic=deterministic,
+                            generator=torch.Generator().manual_seed(k),
+                        )
+                        for k, (base, deterministic) in enumerate(((10_007, True), (20_011, False)))
                     )
                 finally:
                     task.close()
