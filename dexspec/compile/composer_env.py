@@ -28,7 +28,7 @@ from dexspec.compile.model import ModelInfo, build, task_core
 from dexspec.compile.objects.base import ObjectParts
 from dexspec.compile.randomize import Randomizer
 from dexspec.compile.robots.base import RobotParts
-from dexspec.core.actions import PD_MODES, configure_actuators
+from dexspec.core.actions import PD_MODES, ProfileVelocity, configure_actuators
 from dexspec.core.terms import OBSERVATION_TERMS, BatchState
 
 if TYPE_CHECKING:
@@ -173,9 +173,13 @@ class SpecTask(composer.Task):
         self.obj_qpos = int(m.jnt_qposadr[m.joint(self.info.object_joint).id])
         self.site_ids = {r: m.site(self.info.sites[r]).id for r in self._roles}
         configure_actuators(
-            m, self.act_ids, self.spec.action.mode, parts.ctrl_range, parts.kp, parts.kd, parts.max_torque
+            m, self.act_ids, self.spec.action.mode, parts.ctrl_range, parts.kp, parts.kd, parts.max_torque,
+            parts.no_load_speed,
         )
         self.randomizer = Randomizer(self.spec, m, _OneModel(m), self.act_ids, self.spec.action.mode in PD_MODES)
+        self.profile = ProfileVelocity(parts.profile_velocity, self.info.timestep, 1)  # as SimVectorTask
+        self._ramp = self.spec.action.mode in PD_MODES and self.profile.active
+        self._goal = np.zeros((1, len(self.act_ids)))
         self._default_qpos = m.qpos0.copy()
         self._default_qpos[self.qpos_idx] = parts.default_qpos
 
@@ -209,13 +213,20 @@ class SpecTask(composer.Task):
         d.qpos[self.obj_qpos] = angle[0]
         d.ctrl[:] = 0.0
         d.ctrl[self.act_ids] = self.core.start_controls(d.qpos[self.qpos_idx])[0]
+        self.profile.reset(d.ctrl[self.act_ids][None])
         self._state = None
         self.reward_terms = np.zeros(len(self.reward_term_names))
         self.success_signals = []
 
     def before_step(self, physics, action, random_state) -> None:
         self._pending, controls = self.core.act(action)
-        physics.data.ctrl[self.act_ids] = controls[0]
+        self._goal[:] = controls
+        if not self._ramp:
+            physics.data.ctrl[self.act_ids] = controls[0]
+
+    def before_substep(self, physics, action, random_state) -> None:
+        if self._ramp:  # the servos' set points ramp at their profile velocity, one physics step at a time
+            physics.data.ctrl[self.act_ids] = self.profile.substeps(self._goal, 1)[0, 0]
 
     def after_step(self, physics, random_state) -> None:
         import mujoco

@@ -13,7 +13,7 @@ import numpy as np
 
 from dexspec.compile.model import ModelInfo, build, compile_model, joint_dof_index, joint_qpos_index, task_core
 from dexspec.compile.randomize import Randomizer
-from dexspec.core.actions import PD_MODES, configure_actuators
+from dexspec.core.actions import PD_MODES, ProfileVelocity, configure_actuators
 from dexspec.core.resources import available_cores
 from dexspec.core.task import StepResult
 
@@ -42,7 +42,13 @@ class SimVectorTask:
         self.dof_idx = joint_dof_index(m, self.info.joint_names)
         self.obj_qpos = int(joint_qpos_index(m, (self.info.object_joint,))[0])
         self.mode = spec.action.mode
-        configure_actuators(m, self.act_ids, self.mode, parts.ctrl_range, parts.kp, parts.kd, parts.max_torque)
+        configure_actuators(
+            m, self.act_ids, self.mode, parts.ctrl_range, parts.kp, parts.kd, parts.max_torque, parts.no_load_speed
+        )
+        # the servos' set points ramp at their profile velocity on every physics step (PD modes of robots with one)
+        self.profile = ProfileVelocity(parts.profile_velocity, self.info.timestep, num_envs)
+        self._ramp = self.mode in PD_MODES and self.profile.active
+        self._ctrl_spec = int(mujoco.mjtState.mjSTATE_CTRL)
         self.core = task_core(spec, self.info, num_envs)
         # Threads: the caller's, else the spec's sim.threads, else every core this process may run on. Each env is
         # stepped by one thread alone, so the count changes speed, never results.
@@ -75,14 +81,25 @@ class SimVectorTask:
         self._qpos[:, self.obj_qpos] = angle
         self._ctrl[:] = 0.0
         self._ctrl[:, self.act_ids] = self.core.start_controls(self._qpos[:, self.qpos_idx])
+        self.profile.reset(self._ctrl[:, self.act_ids])
         if self._stage != 0:
             self.batch.forward(stage=self._stage)
         return self.core.observe(self.core.state(*self._readings()))
 
     def step(self, action: np.ndarray) -> StepResult:
         a, controls = self.core.act(action)
-        self._ctrl[:, self.act_ids] = controls
         info: dict[str, np.ndarray] = {}
+        if self._ramp:
+            # every physics step's set point in one batched call (no Python per substep)
+            ctrl = np.repeat(self._ctrl[:, None, :], self.frame_skip, axis=1)
+            ctrl[:, :, self.act_ids] = self.profile.substeps(controls, self.frame_skip)
+            trace = self.batch.rollout(self.frame_skip, control=ctrl, control_spec=self._ctrl_spec, record=("qpos",))["qpos"]
+            if self._stage != 0:
+                self.batch.forward(stage=self._stage)
+            if self._record_substeps:
+                info["joint_angles_substeps"] = trace[:, :, self.qpos_idx]
+            return self.core.finish_step(a, *self._readings(), info=info)
+        self._ctrl[:, self.act_ids] = controls
         if self._record_substeps and self._stage == 0:
             # the same substeps as Batch.step, with the joint angles after each (for vibration analysis)
             trace = self.batch.rollout(self.frame_skip, record=("qpos",))["qpos"]

@@ -10,6 +10,12 @@ mode never changes the MJCF structure.
   zeroed where the target hits a limit).
 - torque: ``tau = a * max_torque``.
 - torque_rate: ``tau += a * scale * max_torque / TORQUE_RISE_TIME * dt`` (clipped to the force limit).
+
+In the PD modes the result is the servo's goal; a servo with a Profile Velocity (the D'Claw's Dynamixels) does not
+jump to it but moves its set point towards it at that speed. `ProfileVelocity` is that trajectory generator for a
+simulation, one set point per physics step; on hardware the servo's firmware runs it. Torque modes have no set point:
+there the motor's torque-speed line limits the joint speed (``configure_actuators``' ``no_load_speed``: back-EMF
+damping ``max_torque / no_load_speed``, so a full +-1 action drives a free joint at most at the no-load speed).
 """
 
 from __future__ import annotations
@@ -29,8 +35,12 @@ def configure_actuators(
     kp: np.ndarray,
     kd: np.ndarray,
     max_torque: np.ndarray,
+    no_load_speed: np.ndarray | None = None,
 ) -> None:
-    """Write the mode's actuator gains and control ranges into the compiled model."""
+    """Write the mode's actuator gains and control ranges into the compiled model.
+
+    ``no_load_speed`` (rad/s per joint, None or inf: no back-EMF) gives torque modes the motor's torque-speed line.
+    """
     model.actuator_gainprm[act_ids, :] = 0.0
     model.actuator_biasprm[act_ids, :] = 0.0
     model.actuator_ctrllimited[act_ids] = 1
@@ -44,6 +54,8 @@ def configure_actuators(
     elif mode in ("torque", "torque_rate"):
         model.actuator_gainprm[act_ids, 0] = 1.0
         model.actuator_ctrlrange[act_ids] = np.stack([-max_torque, max_torque], axis=1)
+        if no_load_speed is not None:
+            model.actuator_biasprm[act_ids, 2] = -np.asarray(max_torque) / np.asarray(no_load_speed, dtype=float)
     else:
         raise ValueError(f"unknown action mode '{mode}'")
 
@@ -101,3 +113,33 @@ class ActionMapper:
             np.clip(self.torque, -self.max_torque, self.max_torque, out=self.torque)
             return self.torque
         raise ValueError(f"unknown action mode '{mode}'")
+
+
+class ProfileVelocity:
+    """A servo's trajectory generator (Dynamixel Profile Velocity, Profile Acceleration 0), for N simulations.
+
+    The set point moves from where it is towards the goal at ``max_velocity`` and stops on it; ``substeps`` returns
+    the set point of every physics step of a control step at once, so a batched simulator steps them in one call.
+    Joints with an infinite ``max_velocity`` jump to the goal, as a plain PD set point does.
+    """
+
+    def __init__(self, max_velocity: np.ndarray, timestep: float, num_envs: int):
+        self.max_step = np.asarray(max_velocity, dtype=float) * timestep  # (n,) rad per physics step
+        self.setpoint = np.zeros((num_envs, len(self.max_step)))
+
+    @property
+    def active(self) -> bool:
+        """Whether any joint has a finite profile velocity (otherwise controls are the goals themselves)."""
+        return bool(np.isfinite(self.max_step).any())
+
+    def reset(self, setpoint: np.ndarray) -> None:
+        self.setpoint[:] = setpoint
+
+    def substeps(self, goal: np.ndarray, n: int) -> np.ndarray:
+        """(N, n, joints): the set point before each of the next ``n`` physics steps, heading for ``goal`` (N, joints)."""
+        k = np.arange(1, n + 1, dtype=float)[None, :, None]
+        delta = np.asarray(goal, dtype=float) - self.setpoint
+        limit = k * self.max_step
+        out = self.setpoint[:, None, :] + np.clip(delta[:, None, :], -limit, limit)
+        self.setpoint[:] = out[:, -1]
+        return out

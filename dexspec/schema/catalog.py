@@ -9,6 +9,7 @@ that exists only on paper cannot slip through.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,12 +23,23 @@ class JointInfo:
     high: float
 
 
+# The D'Claw's joint ranges are ROBEL's (``robel/dclaw/base_env.py``, the ``qpos_range`` of the dclaw group): base
+# +-0.48 rad ("~27.5 degrees for top servos"), middle +-pi/3, tip +-pi/2. Both frames put 0 where ROBEL's does: the
+# servo horn centred, the finger hanging straight down (ROBEL's reset pose [0, -pi/3, pi/3] is dexspec's knee-out
+# pose, same signs). ROBEL's ranges are symmetric about that zero, so they map onto dexspec's joints unchanged
+# whatever the direction of each axis (dexspec: base about the finger's radial x axis, positive swings the tip
+# counter-clockwise; mid/tip about the swung y axis, positive curls the tip inwards).
+DCLAW_BASE_RANGE = (-0.48, 0.48)
+DCLAW_MID_RANGE = (-math.pi / 3, math.pi / 3)
+DCLAW_TIP_RANGE = (-math.pi / 2, math.pi / 2)
+
+
 def _dclaw_joints(prefix: str = "") -> tuple[JointInfo, ...]:
     joints = []
     for finger in range(3):
-        joints.append(JointInfo(f"{prefix}f{finger}_base", -0.45, 1.35))
-        joints.append(JointInfo(f"{prefix}f{finger}_mid", -2.0, 2.0))
-        joints.append(JointInfo(f"{prefix}f{finger}_tip", -2.0, 2.0))
+        joints.append(JointInfo(f"{prefix}f{finger}_base", *DCLAW_BASE_RANGE))
+        joints.append(JointInfo(f"{prefix}f{finger}_mid", *DCLAW_MID_RANGE))
+        joints.append(JointInfo(f"{prefix}f{finger}_tip", *DCLAW_TIP_RANGE))
     return tuple(joints)
 
 
@@ -43,11 +55,40 @@ def _allegro_joints() -> tuple[JointInfo, ...]:
 
 
 @dataclass(frozen=True)
+class ServoProfile:
+    """What one joint servo of a robot can do: the one set of numbers the simulation and the hardware task read.
+
+    The simulation builds its actuators from it and moves their set points at most at ``max_velocity`` (the servo's
+    Profile Velocity); the hardware task programs the same Profile Velocity and clamps goals with it, and a spec's
+    ``hardware.safety`` may only tighten it (``dexspec validate`` says so otherwise).
+    """
+
+    kp: float  # N m / rad, position gain of the simulated servo loop
+    kd: float  # N m s / rad, its damping (on the joint velocity)
+    max_torque: float  # N m, the force limit (torque modes map +-1 onto it)
+    max_velocity: float  # rad/s, the joint speed limit: the servos' profile velocity, also a unit velocity action
+    no_load_speed: float  # rad/s, the motor's own top speed (back-EMF): what limits torque modes
+
+
+# Dynamixel XM430-W210-T/R at 12 V (ROBOTIS e-manual): stall torque 3.0 N m, no-load speed 77 rpm = 8.06 rad/s.
+# Joint speed limit: ROBEL's D'Claw safety limit, qvel_range +-2 pi / 3 rad/s (robel/dclaw/base_env.py).
+# kp/kd: not the firmware's gains (Position P Gain 800 is PWM per encoder tick, not a torque) but the softest PD that
+# still tracks ROBEL-speed motion: the finger's joint inertia is 0.004-0.0065 kg m^2 (mostly the geared rotor's
+# armature), so kp 4 N m/rad with kd 0.3 (+ 0.05 joint damping) is over-critically damped at every joint and pose
+# (zeta 1.1-1.4): a free finger settles within 0.02 rad of a goal 0.1-0.2 s (1-2 control steps at 10 Hz) after the
+# profile has brought the set point there, overshooting it by < 1 mm, and its speed does not outrun the set point's
+# by more than a few per cent (joint coupling and gravity). The old kp 8 tracked twice as stiffly; docs/dclaw.md has
+# the measured step responses.
+DCLAW_SERVO = ServoProfile(kp=4.0, kd=0.30, max_torque=3.0, max_velocity=2 * math.pi / 3, no_load_speed=77 * 2 * math.pi / 60)
+
+
+@dataclass(frozen=True)
 class RobotInfo:
     name: str
     joints: tuple[JointInfo, ...]
     hardware_available: bool
     default_motor_ids: tuple[int, ...] = ()
+    servo: ServoProfile | None = None  # the joint servos' profile, for robots whose joints are all one servo model
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -55,7 +96,7 @@ class RobotInfo:
 
 
 ROBOTS: dict[str, RobotInfo] = {
-    "dclaw": RobotInfo("dclaw", _dclaw_joints(), True, (10, 11, 12, 20, 21, 22, 30, 31, 32)),
+    "dclaw": RobotInfo("dclaw", _dclaw_joints(), True, (10, 11, 12, 20, 21, 22, 30, 31, 32), DCLAW_SERVO),
     "allegro": RobotInfo("allegro", _allegro_joints(), False),
     # The hand's 9 joints plus the commanded horizontal wrist position (metres) of the arm.
     "sawyer_dclaw": RobotInfo("sawyer_dclaw", _dclaw_joints() + (JointInfo("wrist_x", -0.10, 0.30),), False),

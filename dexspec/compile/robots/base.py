@@ -18,6 +18,11 @@ in the compiled model). Rules the rest of the compiler relies on:
 - ``kp``/``kd`` are the default PD gains (``spec.robot.gains`` overrides them), ``max_torque`` the force limit of
   each actuator (torque modes map [-1, 1] onto +-max_torque), ``max_velocity`` the joint speed that a normalized
   velocity action of 1 (times ``spec.action.scale``) commands.
+- ``profile_velocity`` is the fastest the servo's own set point moves towards a commanded goal (a Dynamixel's
+  Profile Velocity), rad/s per joint; ``inf`` where the real controller jumps to the goal. In PD modes the batched
+  task ramps the actuator's control at that speed on every physics step, as the servo firmware does.
+- ``no_load_speed`` is the motor's top speed, rad/s per joint (``inf``: not modelled): torque modes give the
+  actuators the back-EMF damping ``max_torque / no_load_speed`` of a DC motor's torque-speed line.
 - Joints with extra passive degrees of freedom that are not commanded (an arm's unused joints) may exist but must
   be held by their own actuators or equality constraints, never left limp; list them nowhere.
 - Site names (unprefixed) the term functions look up: ``sites["wrist"]`` (arm robots: the point whose position is
@@ -62,6 +67,8 @@ class RobotParts:
     attach_pos: tuple[float, float, float] = (0.0, 0.0, 0.0)  # robot root frame in the world
     attach_quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
     max_timestep: float = 0.01  # s: the largest physics step the robot's servos and contacts are stable at
+    profile_velocity: np.ndarray | None = None  # (n,) rad/s set point speed limit in PD modes; None: inf (no profile)
+    no_load_speed: np.ndarray | None = None  # (n,) rad/s the motor's top speed (torque modes' back-EMF); None: inf
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
@@ -73,6 +80,9 @@ class RobotParts:
                 raise ValueError(f"RobotParts.{name} must have shape ({n},), got {value.shape}")
             setattr(self, name, value)
         self.ctrl_range = np.asarray(self.ctrl_range, dtype=float).reshape(n, 2)
+        for name in ("profile_velocity", "no_load_speed"):
+            value = getattr(self, name)
+            setattr(self, name, np.broadcast_to(np.asarray(np.inf if value is None else value, dtype=float), (n,)).copy())
 
 
 def commanded_ranges(spec: Spec, joint_names: tuple[str, ...], defaults: np.ndarray) -> np.ndarray:
@@ -143,13 +153,17 @@ def position_servo_hand(
     joints: tuple[JointInfo, ...],
     servo: tuple[float, float, float, float],
     pose: np.ndarray,
+    profile_velocity: float = np.inf,
+    no_load_speed: float = np.inf,
     **layout: object,
 ) -> RobotParts:
     """The `RobotParts` of a hand whose every joint (``joints``, the catalogue's, in order) is one position servo of
     the same model, commanded over the physical range narrowed by ``spec.robot.joint_limits``.
 
-    ``servo`` is (kp, kd, max torque, max velocity) of that model; the spec's gains override kp and kd. ``layout``
-    passes the hand's own fields on (fingertip sites, sites, attachment frame).
+    ``servo`` is (kp, kd, max torque, max velocity) of that model; the spec's gains override kp and kd.
+    ``profile_velocity`` is the speed the servo's set point ramps at, ``no_load_speed`` the motor's top speed
+    (``inf``: none). ``layout`` passes the hand's own
+    fields on (fingertip sites, sites, attachment frame).
     """
     names = tuple(j.name for j in joints)
     ctrl = commanded_ranges(spec, names, np.array([(j.low, j.high) for j in joints]))
@@ -166,5 +180,7 @@ def position_servo_hand(
         max_torque=np.full(n, max_torque),
         max_velocity=np.full(n, max_velocity),
         default_qpos=np.clip(pose, ctrl[:, 0], ctrl[:, 1]),
+        profile_velocity=np.full(n, profile_velocity),
+        no_load_speed=np.full(n, no_load_speed),
         **layout,  # type: ignore[arg-type]
     )

@@ -7,9 +7,11 @@ finger tip counter-clockwise around the object; mid and tip joints turn about th
 curl the tip inwards and up. With all joints at 0 the finger hangs straight down, its tip ``FINGER_LENGTH`` below
 the base axis.
 
-Servo model: a general actuator per joint, PD in position mode (gain ``KP``, damping ``KD``, force limit
-``MAX_TORQUE`` like an XM430 at 12 V), joint armature for the geared rotor's reflected inertia, some joint damping
-and friction loss.
+Servo model: the robot profile ``catalog.DCLAW_SERVO`` (the one the hardware task reads too: ROBEL's joint ranges
+and speed limit, the XM430-W210's torque): a general actuator per joint, PD in position mode (gain ``KP``, damping
+``KD``, force limit ``MAX_TORQUE``) whose set point moves towards the goal at most at ``MAX_VELOCITY``, as the servo's
+Profile Velocity moves it (``RobotParts.profile_velocity``; the batched task applies it on every physics step);
+joint armature for the geared rotor's reflected inertia, some joint damping and friction loss.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dexspec.compile.robots.base import ROBOT_COLLISION_BITS, RobotParts, position_servo_hand
-from dexspec.schema.catalog import ROBOTS
+from dexspec.schema.catalog import DCLAW_SERVO, ROBOTS
 
 if TYPE_CHECKING:
     from dexspec.schema import Spec
@@ -31,14 +33,14 @@ LINK2 = 0.07  # m, mid axis -> tip axis
 LINK3 = 0.08  # m, tip axis -> fingertip centre
 TIP_RADIUS = 0.011
 FINGER_LENGTH = LINK1 + LINK2 + LINK3
-KP = 8.0  # N m / rad
-KD = 0.35  # N m s / rad
-MAX_TORQUE = 3.0  # N m
-MAX_VELOCITY = 6.0  # rad/s, the servo's no-load speed
-ARMATURE = 0.004  # kg m^2
+KP = DCLAW_SERVO.kp  # N m / rad (the values and their sources: schema/catalog.py)
+KD = DCLAW_SERVO.kd  # N m s / rad
+MAX_TORQUE = DCLAW_SERVO.max_torque  # N m
+MAX_VELOCITY = DCLAW_SERVO.max_velocity  # rad/s, the joint speed limit = the servos' profile velocity
+ARMATURE = 0.004  # kg m^2, XM430 rotor through its 212.6:1 gear train
 JOINT_DAMPING = 0.05
 FRICTIONLOSS = 0.005
-DEFAULT_POSE = (0.0, -0.9, 1.6)  # base, mid, tip: knee out, tip curled up ~6 cm above the floor at the mount radius
+DEFAULT_POSE = (0.0, -1.0, 1.5)  # base, mid, tip: knee out, tip curled up ~5.5 cm above the floor, 8 cm from the axis
 
 
 def finger_azimuth(i: int) -> float:
@@ -140,6 +142,8 @@ def build(spec: Spec) -> RobotParts:
         info.joints,
         (KP, KD, MAX_TORQUE, MAX_VELOCITY),
         np.tile(DEFAULT_POSE, 3),
+        profile_velocity=MAX_VELOCITY,
+        no_load_speed=DCLAW_SERVO.no_load_speed,
         fingertip_sites=tuple(f"f{i}_tip_site" for i in range(3)),
         attach_pos=(0.0, 0.0, FINGER_LENGTH + TIP_RADIUS + 0.002),  # a straight finger just clears the floor
     )

@@ -204,6 +204,8 @@ def build(spec: Spec) -> RobotParts:
         max_torque=np.append(claw.max_torque, WRIST_MAX_FORCE),
         max_velocity=np.append(claw.max_velocity, WRIST_MAX_SPEED),
         default_qpos=np.append(claw.default_qpos, x0),
+        profile_velocity=np.append(claw.profile_velocity, np.inf),  # the claw's servos ramp; the arm's set point jumps
+        no_load_speed=np.append(claw.no_load_speed, np.inf),
         fingertip_sites=tuple(f"hand/{s}" for s in claw.fingertip_sites),
         sites={"wrist": WRIST_SITE},
         attach_pos=(0.0, 0.0, 0.0),
