@@ -173,7 +173,13 @@ class SpecTask(composer.Task):
         self.obj_qpos = int(m.jnt_qposadr[m.joint(self.info.object_joint).id])
         self.site_ids = {r: m.site(self.info.sites[r]).id for r in self._roles}
         configure_actuators(
-            m, self.act_ids, self.spec.action.mode, parts.ctrl_range, parts.kp, parts.kd, parts.max_torque,
+            m,
+            self.act_ids,
+            self.spec.action.mode,
+            parts.ctrl_range,
+            parts.kp,
+            parts.kd,
+            parts.max_torque,
             parts.no_load_speed,
         )
         self.randomizer = Randomizer(self.spec, m, _OneModel(m), self.act_ids, self.spec.action.mode in PD_MODES)

@@ -93,7 +93,9 @@ class SimVectorTask:
             # every physics step's set point in one batched call (no Python per substep)
             ctrl = np.repeat(self._ctrl[:, None, :], self.frame_skip, axis=1)
             ctrl[:, :, self.act_ids] = self.profile.substeps(controls, self.frame_skip)
-            trace = self.batch.rollout(self.frame_skip, control=ctrl, control_spec=self._ctrl_spec, record=("qpos",))["qpos"]
+            trace = self.batch.rollout(self.frame_skip, control=ctrl, control_spec=self._ctrl_spec, record=("qpos",))[
+                "qpos"
+            ]
             if self._stage != 0:
                 self.batch.forward(stage=self._stage)
             if self._record_substeps:

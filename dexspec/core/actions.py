@@ -136,7 +136,7 @@ class ProfileVelocity:
         self.setpoint[:] = setpoint
 
     def substeps(self, goal: np.ndarray, n: int) -> np.ndarray:
-        """(N, n, joints): the set point before each of the next ``n`` physics steps, heading for ``goal`` (N, joints)."""
+        """(N, n, joints): the set point before each of the next ``n`` physics steps, heading for ``goal``."""
         k = np.arange(1, n + 1, dtype=float)[None, :, None]
         delta = np.asarray(goal, dtype=float) - self.setpoint
         limit = k * self.max_step

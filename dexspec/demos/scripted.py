@@ -102,29 +102,34 @@ class _PositionController:
 
 
 class ValveGait(_PositionController):
-    """Finger gait for the D'Claw valve (any spoke count)."""
+    """Finger gait for the D'Claw valve (any spoke count).
+
+    Each stage (lift and move over to behind the next spoke, lower, push) lasts as many control steps as the servos
+    need to get there at the claw's joint speed limit (profile velocity), plus one to settle: the gait is as fast as
+    the real claw can follow, never faster.
+    """
 
     RADIUS = 0.07  # m, contact circle around the hinge
-    LOW, HIGH = 0.045, 0.09  # m, tip height pushing / moving over the spokes
+    LOW, HIGH = 0.045, 0.082  # m, tip height pushing / moving over the spokes (top 6 cm + tip radius 1.1 cm)
     BEHIND = math.radians(22)  # how far behind (clockwise of) a spoke a tip is lowered
     REACH = math.radians(85)  # the tips move within +-REACH of their finger's azimuth
-    PUSH_STEPS = 3
     CONTACT = math.radians(15)  # tip + spoke half-widths, as an angle on the contact circle
     DONE = math.radians(4)  # stop pushing this close to the goal
+    SETTLE = 1  # control steps a stage waits after the set points have arrived
 
     def __init__(self, spec):
         super().__init__(spec)
         from dexspec.compile.objects.valve import spoke_offset
+        from dexspec.schema.catalog import DCLAW_SERVO
 
         self.n_spokes = spec.object.spokes
         self.offset = spoke_offset(self.n_spokes)
-        self.alpha = np.zeros(0)
-        self.start = np.zeros(0)
-        self.end = np.zeros(0)
+        self.max_step = DCLAW_SERVO.max_velocity / spec.robot.control_rate  # rad a joint moves in a control step
+        self._n = -1
 
     def reset(self, seed: int) -> None:
         super().reset(seed)
-        self.alpha = np.zeros(0)
+        self._n = -1
 
     def _spoke_to_push(self, theta: np.ndarray) -> np.ndarray:
         """Relative azimuth (to each finger, the same for all by symmetry) of the spoke to push next, (N,)."""
@@ -135,34 +140,52 @@ class ValveGait(_PositionController):
         rel = np.where(rel >= lowest, rel, np.inf)
         return rel.min(axis=1)
 
+    def _pose(self, alpha: np.ndarray, height: np.ndarray) -> np.ndarray:
+        az = alpha[:, None] + np.array([dclaw.finger_azimuth(i) for i in range(3)])[None, :]
+        n = alpha.shape[0]
+        q = dclaw.inverse_kinematics(az, np.full((n, 3), self.RADIUS), np.repeat(height[:, None], 3, axis=1))
+        return np.clip(q, self.low, self.high)
+
+    def _steps(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.ceil(np.abs(b - a).max(axis=1) / self.max_step - 1e-9).astype(int) + self.SETTLE
+
     def act(self, observation: np.ndarray, t: int) -> np.ndarray:
         n = observation.shape[0]
         theta = object_angle_from(observation, self.spec, self.slices)
-        if self.alpha.shape != (n,):
-            self.alpha = np.zeros(n)
-            self.start = np.zeros(n)
+        if self._n != n:  # a new batch: every finger starts by lifting where it is
+            self._n = n
+            self.stage = np.full(n, -1)
+            self.left = np.zeros(n, dtype=int)
+            self.total = np.ones(n, dtype=int)
+            # (azimuth, height) of the tips where the stage starts and ends; the reset pose is about above alpha 0
+            self.way = np.tile(np.array([0.0, self.HIGH, 0.0, self.HIGH]), (n, 1))
             self.end = np.zeros(n)
-        cycle = 3 + self.PUSH_STEPS
-        phase = t % cycle
-        height = np.full(n, self.LOW)
-        if phase == 0:  # lift where the last push ended
-            height[:] = self.HIGH
-        elif phase == 1:  # move behind the next spoke
-            self.start = self._spoke_to_push(theta) - self.BEHIND
-            remaining = np.maximum(self.spec.goal.angle - theta, 0.0)
-            self.end = np.minimum(self.REACH, self.start + self.BEHIND - self.CONTACT + remaining)
-            self.alpha = self.start.copy()
-            height[:] = self.HIGH
-        elif phase == 2:  # lower behind it
-            self.alpha = self.start.copy()
-        else:  # push, in equal angle increments up to the reach
-            k = phase - 2
-            self.alpha = self.start + (self.end - self.start) * k / self.PUSH_STEPS
+        for i in np.nonzero(self.left <= 0)[0]:  # stage i's fingers have arrived: plan the next stage
+            stage = (self.stage[i] + 1) % 3
+            self.stage[i] = stage
+            alpha, height = self.way[i, 2], self.way[i, 3]
+            if stage == 0:  # lift where the push ended and move over to behind the next spoke (passed at the end)
+                start = self._spoke_to_push(theta[i : i + 1])[0] - self.BEHIND
+                remaining = max(self.spec.goal.angle - theta[i], 0.0)
+                self.end[i] = min(self.REACH, start + self.BEHIND - self.CONTACT + remaining)
+                target = (start, self.HIGH)
+            elif stage == 1:  # lower behind it
+                target = (alpha, self.LOW)
+            else:  # push it round to the end of the push
+                target = (self.end[i], self.LOW)
+            self.way[i] = (alpha, height, *target)
+            a = self._pose(self.way[i, [0, 2]], self.way[i, [1, 3]])
+            self.total[i] = self.left[i] = self._steps(a[:1], a[1:])[0]
+        # every stage moves the tips on a straight line in (azimuth, height): over the spokes, along the circle
+        f = np.minimum(1.0, (self.total - self.left + 1) / np.maximum(self.total - self.SETTLE, 1))
+        alpha = self.way[:, 0] + (self.way[:, 2] - self.way[:, 0]) * f
+        # a lift rises over the first third of its move, before the tips reach a spoke they pass over
+        rise = np.where(self.stage == 0, np.minimum(1.0, 3.0 * f), f)
+        height = self.way[:, 1] + (self.way[:, 3] - self.way[:, 1]) * rise
+        self.left -= 1
         done = theta > self.spec.goal.angle - self.DONE
         height[done] = self.HIGH
-        az = self.alpha[:, None] + np.array([dclaw.finger_azimuth(i) for i in range(3)])[None, :]
-        q = dclaw.inverse_kinematics(az, np.full((n, 3), self.RADIUS), np.repeat(height[:, None], 3, axis=1))
-        return self.normalize(q)
+        return self.normalize(self._pose(alpha, height))
 
 
 class BoxPush(_PositionController):

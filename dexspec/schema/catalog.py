@@ -79,7 +79,9 @@ class ServoProfile:
 # profile has brought the set point there, overshooting it by < 1 mm, and its speed does not outrun the set point's
 # by more than a few per cent (joint coupling and gravity). The old kp 8 tracked twice as stiffly; docs/dclaw.md has
 # the measured step responses.
-DCLAW_SERVO = ServoProfile(kp=4.0, kd=0.30, max_torque=3.0, max_velocity=2 * math.pi / 3, no_load_speed=77 * 2 * math.pi / 60)
+DCLAW_SERVO = ServoProfile(
+    kp=4.0, kd=0.30, max_torque=3.0, max_velocity=2 * math.pi / 3, no_load_speed=77 * 2 * math.pi / 60
+)
 
 
 @dataclass(frozen=True)

@@ -82,7 +82,9 @@ class RobotParts:
         self.ctrl_range = np.asarray(self.ctrl_range, dtype=float).reshape(n, 2)
         for name in ("profile_velocity", "no_load_speed"):
             value = getattr(self, name)
-            setattr(self, name, np.broadcast_to(np.asarray(np.inf if value is None else value, dtype=float), (n,)).copy())
+            setattr(
+                self, name, np.broadcast_to(np.asarray(np.inf if value is None else value, dtype=float), (n,)).copy()
+            )
 
 
 def commanded_ranges(spec: Spec, joint_names: tuple[str, ...], defaults: np.ndarray) -> np.ndarray:

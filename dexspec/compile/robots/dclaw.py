@@ -40,7 +40,10 @@ MAX_VELOCITY = DCLAW_SERVO.max_velocity  # rad/s, the joint speed limit = the se
 ARMATURE = 0.004  # kg m^2, XM430 rotor through its 212.6:1 gear train
 JOINT_DAMPING = 0.05
 FRICTIONLOSS = 0.005
-DEFAULT_POSE = (0.0, -1.0, 1.5)  # base, mid, tip: knee out, tip curled up ~5.5 cm above the floor, 8 cm from the axis
+# m, floor -> a straight finger's tip: high enough that a finger folded within ROBEL's mid/tip ranges lifts its tip
+# over the valve's spokes (top 6 cm + tip radius), as the real claw's mount does (the old 2 mm could not, in range)
+MOUNT_CLEARANCE = 0.03
+DEFAULT_POSE = (0.0, -0.9, 1.5)  # base, mid, tip: knee out, tip curled up above the spokes, inside ROBEL's ranges
 
 
 def finger_azimuth(i: int) -> float:
@@ -145,13 +148,14 @@ def build(spec: Spec) -> RobotParts:
         profile_velocity=MAX_VELOCITY,
         no_load_speed=DCLAW_SERVO.no_load_speed,
         fingertip_sites=tuple(f"f{i}_tip_site" for i in range(3)),
-        attach_pos=(0.0, 0.0, FINGER_LENGTH + TIP_RADIUS + 0.002),  # a straight finger just clears the floor
+        attach_pos=(0.0, 0.0, base_height()),
     )
 
 
 def base_height() -> float:
-    """World height of the base joint axes (the robot frame) when attached at ``attach_pos``."""
-    return FINGER_LENGTH + TIP_RADIUS + 0.002
+    """World height of the base joint axes (the robot frame) when attached at ``attach_pos``: a straight finger
+    hangs ``MOUNT_CLEARANCE`` above the floor."""
+    return FINGER_LENGTH + TIP_RADIUS + MOUNT_CLEARANCE
 
 
 def inverse_kinematics(azimuth: np.ndarray, radius: np.ndarray, height: np.ndarray) -> np.ndarray:
