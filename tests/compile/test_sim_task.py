@@ -155,7 +155,7 @@ def test_action_noise_perturbs_the_commanded_targets_within_bounds():
     task.reset(0)
     task.step(np.zeros((32, task.action_size)))
     lo, hi = task.info.robot.ctrl_range[:, 0], task.info.robot.ctrl_range[:, 1]
-    target = task._ctrl[:, task.act_ids]
+    target = task.core.mapper.target  # the goal; the actuators' set points ramp towards it (profile velocity)
     mid = (lo + hi) / 2
     deviation = np.abs(target - mid) / (hi - lo)  # fraction of the range
     assert deviation.max() <= 0.1 + 1e-12 and deviation.max() > 0.05
