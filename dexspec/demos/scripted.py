@@ -104,18 +104,21 @@ class _PositionController:
 class ValveGait(_PositionController):
     """Finger gait for the D'Claw valve (any spoke count).
 
-    Each stage (lift and move over to behind the next spoke, lower, push) lasts as many control steps as the servos
-    need to get there at the claw's joint speed limit (profile velocity), plus one to settle: the gait is as fast as
-    the real claw can follow, never faster.
+    Two stages repeat: return (lift, move over to behind the next spoke, lower) and push (along the contact circle).
+    Each stage follows its tip path at the claw's joint speed limit (the servos' profile velocity): the path is
+    sampled, every piece gets the time its fastest-moving joint needs, and the stage lasts that long plus one control
+    step to settle. The gait is as fast as the real claw can follow, never faster, and no joint lags its path (a
+    lagging fold joint would swing a low tip back into a spoke).
     """
 
     RADIUS = 0.07  # m, contact circle around the hinge
-    LOW, HIGH = 0.045, 0.082  # m, tip height pushing / moving over the spokes (top 6 cm + tip radius 1.1 cm)
+    LOW, HIGH = 0.045, 0.076  # m, tip height pushing / moving over the spokes (top 6 cm + tip radius 1.1 cm + 5 mm)
     BEHIND = math.radians(22)  # how far behind (clockwise of) a spoke a tip is lowered
-    REACH = math.radians(85)  # the tips move within +-REACH of their finger's azimuth
+    REACH = math.radians(92)  # the tips move within +-REACH of their finger's azimuth
     CONTACT = math.radians(15)  # tip + spoke half-widths, as an angle on the contact circle
     DONE = math.radians(4)  # stop pushing this close to the goal
     SETTLE = 1  # control steps a stage waits after the set points have arrived
+    SAMPLES = 12  # path samples per piece of a stage
 
     def __init__(self, spec):
         super().__init__(spec)
@@ -131,14 +134,12 @@ class ValveGait(_PositionController):
         super().reset(seed)
         self._n = -1
 
-    def _spoke_to_push(self, theta: np.ndarray) -> np.ndarray:
-        """Relative azimuth (to each finger, the same for all by symmetry) of the spoke to push next, (N,)."""
+    def _spoke_to_push(self, theta: float) -> float:
+        """Relative azimuth (to each finger, the same for all by symmetry) of the spoke to push next."""
         k = np.arange(self.n_spokes)
-        rel = self.offset + theta[:, None] + 2 * np.pi * k[None, :] / self.n_spokes
-        rel = (rel + np.pi) % (2 * np.pi) - np.pi
-        lowest = -self.REACH + self.BEHIND
-        rel = np.where(rel >= lowest, rel, np.inf)
-        return rel.min(axis=1)
+        rel = (self.offset + theta + 2 * np.pi * k / self.n_spokes + np.pi) % (2 * np.pi) - np.pi
+        rel = rel[rel >= -self.REACH + self.BEHIND]
+        return float(rel.min()) if rel.size else -self.REACH + self.BEHIND
 
     def _pose(self, alpha: np.ndarray, height: np.ndarray) -> np.ndarray:
         az = alpha[:, None] + np.array([dclaw.finger_azimuth(i) for i in range(3)])[None, :]
@@ -146,43 +147,55 @@ class ValveGait(_PositionController):
         q = dclaw.inverse_kinematics(az, np.full((n, 3), self.RADIUS), np.repeat(height[:, None], 3, axis=1))
         return np.clip(q, self.low, self.high)
 
-    def _steps(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        return np.ceil(np.abs(b - a).max(axis=1) / self.max_step - 1e-9).astype(int) + self.SETTLE
+    def _timed(self, corners: list[tuple[float, float]]) -> tuple[np.ndarray, np.ndarray]:
+        """A polyline in (azimuth, height) through ``corners``: its samples (K, 2) and the control step each is
+        reached at when the fastest joint of every piece moves at the speed limit (K,)."""
+        f = np.linspace(0.0, 1.0, self.SAMPLES + 1)[1:, None]
+        points = [np.array(corners[0])[None]]
+        for a, b in zip(corners[:-1], corners[1:], strict=True):
+            points.append(np.array(a) + (np.array(b) - np.array(a)) * f)
+        path = np.concatenate(points)
+        q = self._pose(path[:, 0], path[:, 1])
+        dt = np.abs(np.diff(q, axis=0)).max(axis=1) / self.max_step
+        return path, np.concatenate([[0.0], np.cumsum(dt)])
+
+    def _plan(self, i: int, theta: float) -> None:
+        stage = (self.stage[i] + 1) % 2
+        self.stage[i] = stage
+        alpha, height = self.tip[i]
+        if stage == 0:  # lift where the push ended, move over to behind the next spoke (passed at the end), lower
+            start = self._spoke_to_push(theta) - self.BEHIND
+            remaining = max(self.spec.goal.angle - theta, 0.0)
+            self.end[i] = min(self.REACH, start + self.BEHIND - self.CONTACT + remaining)
+            corners = [(alpha, height), (alpha, self.HIGH), (start, self.HIGH), (start, self.LOW)]
+        else:  # push the spoke round to the end of the push
+            corners = [(alpha, height), (self.end[i], self.LOW)]
+        self.path[i], self.clock[i] = self._timed(corners)
+        self.elapsed[i] = 0
+        self.left[i] = int(math.ceil(self.clock[i][-1] - 1e-9)) + self.SETTLE
 
     def act(self, observation: np.ndarray, t: int) -> np.ndarray:
         n = observation.shape[0]
         theta = object_angle_from(observation, self.spec, self.slices)
-        if self._n != n:  # a new batch: every finger starts by lifting where it is
+        if self._n != n:  # a new batch: every finger starts by lifting where it is (the reset pose: above alpha 0)
             self._n = n
             self.stage = np.full(n, -1)
             self.left = np.zeros(n, dtype=int)
-            self.total = np.ones(n, dtype=int)
-            # (azimuth, height) of the tips where the stage starts and ends; the reset pose is about above alpha 0
-            self.way = np.tile(np.array([0.0, self.HIGH, 0.0, self.HIGH]), (n, 1))
+            self.elapsed = np.zeros(n, dtype=int)
+            self.tip = np.tile(np.array([0.0, self.HIGH]), (n, 1))  # (azimuth, height) where the stage ends
             self.end = np.zeros(n)
-        for i in np.nonzero(self.left <= 0)[0]:  # stage i's fingers have arrived: plan the next stage
-            stage = (self.stage[i] + 1) % 3
-            self.stage[i] = stage
-            alpha, height = self.way[i, 2], self.way[i, 3]
-            if stage == 0:  # lift where the push ended and move over to behind the next spoke (passed at the end)
-                start = self._spoke_to_push(theta[i : i + 1])[0] - self.BEHIND
-                remaining = max(self.spec.goal.angle - theta[i], 0.0)
-                self.end[i] = min(self.REACH, start + self.BEHIND - self.CONTACT + remaining)
-                target = (start, self.HIGH)
-            elif stage == 1:  # lower behind it
-                target = (alpha, self.LOW)
-            else:  # push it round to the end of the push
-                target = (self.end[i], self.LOW)
-            self.way[i] = (alpha, height, *target)
-            a = self._pose(self.way[i, [0, 2]], self.way[i, [1, 3]])
-            self.total[i] = self.left[i] = self._steps(a[:1], a[1:])[0]
-        # every stage moves the tips on a straight line in (azimuth, height): over the spokes, along the circle
-        f = np.minimum(1.0, (self.total - self.left + 1) / np.maximum(self.total - self.SETTLE, 1))
-        alpha = self.way[:, 0] + (self.way[:, 2] - self.way[:, 0]) * f
-        # a lift rises over the first third of its move, before the tips reach a spoke they pass over
-        rise = np.where(self.stage == 0, np.minimum(1.0, 3.0 * f), f)
-        height = self.way[:, 1] + (self.way[:, 3] - self.way[:, 1]) * rise
-        self.left -= 1
+            self.path: list[np.ndarray] = [np.zeros((1, 2))] * n
+            self.clock: list[np.ndarray] = [np.zeros(1)] * n
+        alpha, height = np.zeros(n), np.zeros(n)
+        for i in range(n):
+            if self.left[i] <= 0:  # the fingers have arrived: plan the next stage
+                self._plan(i, float(theta[i]))
+            self.elapsed[i] += 1
+            clock, path = self.clock[i], self.path[i]
+            alpha[i] = np.interp(self.elapsed[i], clock, path[:, 0])
+            height[i] = np.interp(self.elapsed[i], clock, path[:, 1])
+            self.tip[i] = path[-1]
+            self.left[i] -= 1
         done = theta > self.spec.goal.angle - self.DONE
         height[done] = self.HIGH
         return self.normalize(self._pose(alpha, height))
