@@ -16,7 +16,7 @@ hardware:
   motor_ids: [10, 11, 12, 20, 21, 22, 30, 31, 32]   # finger servos, base -> tip, fingers 1-3
   object_motor_id: 50                               # the valve's sensing-and-reset servo
   safety:
-    max_velocity: 4.0          # rad/s per joint, enforced below the policy
+    max_velocity: 2.094        # rad/s per joint (servo Profile Velocity): the D'Claw profile's 2pi/3, as in sim
     max_current_ma: 1200
     max_temperature_c: 70
     watchdog_timeout: 200ms    # torque off when the bus stops answering this long

@@ -31,20 +31,24 @@ def generate(
     n: int = typer.Option(20, "--n", help="number of successful demos to keep"),
     out: Path = typer.Option(..., "--out", help="output .mcap file"),
     seed: int = typer.Option(0, help="seed of the initial states"),
+    horizon: int = typer.Option(0, "--horizon", help="control steps per demo (0: the spec's algorithm.horizon)"),
 ) -> None:
     """Roll the task's scripted controller (slow, suboptimal, successful) and save N demos.
 
-    Example: dexspec demos generate specs/valve_dapg_wide.yaml --n 20 --out specs/demos/valve_wide_20.mcap
+    Example: dexspec demos generate specs/valve_dapg_wide.yaml --n 20 --horizon 60 --out specs/demos/valve_wide_20.mcap
     """
     from dexspec.demos.format import DemoFileError, write_demos
     from dexspec.demos.generate import generate_demos
 
     loaded = _load(spec, overrides or [], require_demos=False)  # the demos are what we are about to make
     try:
-        episodes = generate_demos(loaded, n, seed=seed)
+        if horizon < 0:
+            raise DemoFileError(f"--horizon: expected a number of control steps >= 1 (0: the spec's), got {horizon}")
+        episodes = generate_demos(loaded, n, seed=seed, horizon=horizon or None)
     except DemoFileError as error:
         _fail(str(error))
-    write_demos(out, loaded, episodes, source=f"scripted controller, seed {seed}")
+    length = horizon or loaded.algorithm.horizon
+    write_demos(out, loaded, episodes, source=f"scripted controller, seed {seed}, {length} steps a demo")
     typer.echo(f"wrote {len(episodes)} demos ({sum(len(e.actions) for e in episodes)} steps) to {out}")
 
 

@@ -126,6 +126,7 @@ class ProfileVelocity:
     def __init__(self, max_velocity: np.ndarray, timestep: float, num_envs: int):
         self.max_step = np.asarray(max_velocity, dtype=float) * timestep  # (n,) rad per physics step
         self.setpoint = np.zeros((num_envs, len(self.max_step)))
+        self.last_substeps = self.setpoint[:, None, :]  # (N, n, joints): the set points of the last control step
 
     @property
     def active(self) -> bool:
@@ -142,4 +143,5 @@ class ProfileVelocity:
         limit = k * self.max_step
         out = self.setpoint[:, None, :] + np.clip(delta[:, None, :], -limit, limit)
         self.setpoint[:] = out[:, -1]
+        self.last_substeps = out
         return out

@@ -18,16 +18,26 @@ from dexspec.schema import Spec
 
 
 def generate_demos(
-    spec: Spec, n: int, seed: int = 0, execution_noise: float = 0.1, max_attempts_factor: int = 4
+    spec: Spec,
+    n: int,
+    seed: int = 0,
+    execution_noise: float = 0.1,
+    max_attempts_factor: int = 4,
+    horizon: int | None = None,
 ) -> list[DemoEpisode]:
     """Roll the task's scripted controller from the spec's initial states; keep the first ``n`` successes.
+
+    ``horizon`` (control steps, default the spec's) may be longer than the learner's: the paper's kinesthetic demos
+    are "slow and suboptimal", and on the faithful claw the gait needs up to 40 steps to bring a valve started at
+    -15 to -45 deg within 20 deg of the goal. Behaviour cloning and DAPG's demo term use (state, action) pairs, so a
+    longer demo teaches the same task; success is the spec's criterion over the demo's own length.
 
     The executed action is the controller's plus Gaussian noise (std ``execution_noise``), and the recorded label is
     the controller's own action: a person's demonstrations never repeat exactly, and twenty identical episodes
     would teach behaviour cloning one trajectory with no idea how to recover from a small deviation (noise
     injection in the style of DART).
     """
-    horizon = spec.algorithm.horizon
+    horizon = horizon or spec.algorithm.horizon
     task = SimVectorTask(spec, num_envs=n)
     controller = make_scripted_controller(spec)
     kept: list[DemoEpisode] = []

@@ -14,7 +14,7 @@ import numpy as np
 
 from dexspec.hardware import protocol as P
 from dexspec.hardware.section import hardware_section
-from dexspec.schema.catalog import ROBOTS
+from dexspec.schema.catalog import DCLAW_SERVO, ROBOTS
 
 if TYPE_CHECKING:
     from dexspec.hardware.bus import DynamixelBus
@@ -34,7 +34,7 @@ def estimate_reset_s(spec: Spec) -> float:
     start = start_pose(spec)
     clear = np.tile(CLEAR_POSE, len(start) // 3)
     travel = float(np.max(np.abs(clear - start)))
-    v = spec.hardware.safety.max_velocity if spec.hardware else 4.0
+    v = spec.hardware.safety.max_velocity if spec.hardware else DCLAW_SERVO.max_velocity
     obj = abs(spec.goal.angle - 0.5 * (spec.object.initial_angle.low + spec.object.initial_angle.high))
     return 2 * travel / v + obj / OBJECT_RESET_SPEED + 2 * RESET_SETTLE_S
 

@@ -25,7 +25,7 @@ if TYPE_CHECKING:
     from dexspec.schema import Spec
 
 # Fingers raised away from the object: base centred, mid joint folded back, tip straight (D'Claw joint order).
-CLEAR_POSE = (0.0, -1.2, 0.0)
+CLEAR_POSE = (0.0, -1.0, 0.0)  # tips 5 cm over the spokes, inside ROBEL's middle-joint range (+-pi/3)
 OBJECT_TOLERANCE = 0.05  # rad: how close the object servo must bring the object
 OBJECT_TIMEOUT = 4.0  # s
 CONTACT_SLACK = 0.5  # rad: how far from its start angle a finger held off by the object may rest

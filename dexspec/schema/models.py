@@ -257,7 +257,11 @@ class Calibration(StrictModel):
 
 
 class Safety(StrictModel):
-    max_velocity: PositiveFloat = Field(default=4.0, description="rad/s per joint")
+    max_velocity: PositiveFloat = Field(
+        default=2.094,
+        description="rad/s per joint: the servos' Profile Velocity and the command rate limit; at most the robot "
+        "profile's joint speed limit (the D'Claw's 2pi/3, ROBEL), which the simulation enforces too",
+    )
     max_current_ma: PositiveFloat = 1200.0
     max_temperature_c: PositiveFloat = 70.0
     watchdog_timeout: Duration = Field(

@@ -218,6 +218,12 @@ def _hardware(spec: Spec) -> Iterator[Issue]:
         yield Issue(("hardware", "motor_ids"), f"motor ids must be unique, repeated: {_names(dupes)}")
     if hw.object_motor_id in hw.motor_ids:
         yield Issue(("hardware", "object_motor_id"), f"id {hw.object_motor_id} is also a finger motor id")
+    if robot.servo is not None and hw.safety.max_velocity > robot.servo.max_velocity + 1e-9:
+        yield Issue(
+            ("hardware", "safety", "max_velocity"),
+            f"{hw.safety.max_velocity:g} rad/s is looser than the {robot.name} profile's joint speed limit "
+            f"{robot.servo.max_velocity:.4g} rad/s, which the simulation trains under; expected at most that",
+        )
     for part in ("scale", "offset"):
         values = getattr(hw.calibration, part)
         if values is not None and len(values) != n:

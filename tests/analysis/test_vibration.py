@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from conftest import REPO
@@ -35,6 +37,7 @@ def test_random_action_trajectories_from_the_sim_task() -> None:
     assert fine.shape == (2, 16 * substeps, 9) and substeps > 1
     # The same episodes: the physics trace ends each control period where the control-rate observation is.
     assert np.abs(fine[:, substeps - 1 :: substeps, :] - coarse).max() < 1e-9
-    moves = np.abs(np.diff(fine, axis=1))
-    # A new PD target every period: the joints move fastest right after it and settle towards the period's end.
-    assert moves[:, 0::substeps].mean() > moves[:, substeps - 2 :: substeps].mean()
+    # The servos ramp their set points at the joint speed limit: the physics-rate trace moves, but at servo speed.
+    dt = spec.control_period / substeps
+    speed = np.abs(np.diff(fine, axis=1)) / dt
+    assert speed.mean() > 0.05 and np.percentile(speed, 95) < 2 * math.pi / 3 * 1.1

@@ -37,7 +37,7 @@ def test_joint_limits_override_the_commanded_range():
     spec = load("valve_npg.yaml", "+robot.joint_limits.f1_mid=[-30deg,45deg]")
     parts = dclaw.build(spec)
     np.testing.assert_allclose(parts.ctrl_range[4], [-math.pi / 6, math.pi / 4])
-    np.testing.assert_allclose(parts.ctrl_range[1], [-2.0, 2.0])
+    np.testing.assert_allclose(parts.ctrl_range[1], [-math.pi / 3, math.pi / 3])  # ROBEL's middle-joint range
 
 
 def test_unknown_joint_in_joint_limits_is_a_clear_error():
@@ -74,10 +74,11 @@ def test_inverse_kinematics_reaches_its_targets(valve_spec):
     m = model.compile_model(info)
     d = mujoco.MjData(m)
     qi = model.joint_qpos_index(m, info.joint_names)
-    az = np.array([[dclaw.finger_azimuth(i) + math.radians(a) for i, a in enumerate((-60, 10, 80))]])
-    q = dclaw.inverse_kinematics(az, np.full((1, 3), 0.07), np.array([[0.045, 0.06, 0.09]]))
+    az = np.array([[dclaw.finger_azimuth(i) + math.radians(a) for i, a in enumerate((-25, 10, 25))]])
+    q = dclaw.inverse_kinematics(az, np.full((1, 3), 0.07), np.array([[0.045, 0.06, 0.075]]))
+    assert np.all(np.abs(q[0]) <= np.tile([0.48, math.pi / 3, math.pi / 2], 3))  # targets inside ROBEL's ranges
     d.qpos[qi] = q[0]
     mujoco.mj_kinematics(m, d)
-    for i, (a, h) in enumerate(zip(az[0], (0.045, 0.06, 0.09), strict=True)):
+    for i, (a, h) in enumerate(zip(az[0], (0.045, 0.06, 0.075), strict=True)):
         p = d.site(info.fingertip_sites[i]).xpos
         np.testing.assert_allclose(p, [0.07 * math.cos(a), 0.07 * math.sin(a), h], atol=1e-9)

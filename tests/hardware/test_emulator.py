@@ -146,10 +146,11 @@ def test_profile_velocity_caps_the_servo_speed_whatever_the_goal_jump(emulator):
     import time
 
     port, ph = _open(emulator)
-    speed_units = 100  # 100 x 0.229 rpm = 2.4 rad/s
+    speed_units = 20  # 20 x 0.229 rpm = 0.48 rad/s
     assert ph.write4ByteTxRx(port, 11, P.XTable.PROFILE_VELOCITY.address, speed_units) == (COMM_SUCCESS, 0)
     ph.write1ByteTxRx(port, 11, P.XTable.TORQUE_ENABLE.address, 1)
-    ph.write4ByteTxRx(port, 11, P.XTable.GOAL_POSITION.address, 2048 + 1000)  # a 1.53 rad jump
+    # a 0.46 rad jump, inside the base joint's +-0.48 rad (a goal outside the EEPROM limits is refused)
+    assert ph.write4ByteTxRx(port, 11, P.XTable.GOAL_POSITION.address, 2048 + 300) == (COMM_SUCCESS, 0)
     t0 = time.monotonic()
     time.sleep(0.2)
     ticks, result, _ = ph.read4ByteTxRx(port, 11, P.XTable.PRESENT_POSITION.address)
@@ -157,6 +158,6 @@ def test_profile_velocity_caps_the_servo_speed_whatever_the_goal_jump(emulator):
     elapsed = time.monotonic() - t0
     assert result == COMM_SUCCESS
     # + 0.1 s: physics time between the goal's packet and t0 (the write's reply round trip, longer on a busy host);
-    # an uncapped servo would have moved the whole 1.53 rad
-    assert 0.05 < moved <= speed_units * P.RAD_S_PER_VELOCITY_UNIT * (elapsed + 0.1)
+    # an uncapped servo would have moved the whole 0.46 rad
+    assert 0.02 < moved <= speed_units * P.RAD_S_PER_VELOCITY_UNIT * (elapsed + 0.1)
     port.closePort()

@@ -23,7 +23,8 @@ def _person(emu, start: np.ndarray):
         if not t_off:
             t_off.append(t)
         s = t - t_off[0]
-        return start + 0.3 * np.sin(2 * np.pi * s / 1.5), obj + 0.05
+        # swing every joint inside ROBEL's ranges (the start pose's tip joint is 0.07 rad from its limit)
+        return start + np.tile([0.3, 0.14, 0.06], 3) * np.sin(2 * np.pi * s / 1.5), obj + 0.05
 
     return move
 

@@ -25,7 +25,7 @@ def test_spec_can_only_narrow_the_physical_range():
     wide = hw_spec()  # validation already refuses a wider range; the safety layer must hold even if bypassed
     wide.robot.joint_limits["f1_base"] = AngleRange.model_construct(low=-3.0, high=3.0)
     lim = limits_of(wide)
-    assert (lim.low[3], lim.high[3]) == (-0.45, 1.35)  # catalogue range of the base joint wins
+    assert (lim.low[3], lim.high[3]) == (-0.48, 0.48)  # catalogue (ROBEL) range of the base joint wins
     assert (LIMITS.low[1], LIMITS.high[1]) == (-1.0, 0.5)
 
 
@@ -173,7 +173,7 @@ def test_over_current_backs_off_then_stops_when_sustained():
     blocked = np.zeros(9)  # the finger is stuck against the valve at 0 rad
     safety.check(_reading(blocked, 500.0))
     safety.command(np.full(9, 1.0))
-    assert np.allclose(bus.goals[-1], 0.4)  # normal: rate-limited towards the target
+    assert np.allclose(bus.goals[-1], spec.hardware.safety.max_velocity / 10)  # normal: rate-limited towards it
     safety.check(_reading(blocked, 2000.0))  # pushing at stall current
     safety.command(np.full(9, 1.0))
     assert np.all(bus.goals[-1] <= BACKOFF_RAD + 1e-12)  # backed off to just past where it is stuck
