@@ -38,10 +38,13 @@ def smoothness(vibration: float) -> float:
 
 
 def random_action_joint_angles(
-    spec, episodes: int = 16, horizon: int = 200, seed: int = 0, physics_rate: bool = True
+    spec, episodes: int = 16, horizon: int = 200, seed: int = 0, physics_rate: bool = True, scale: float = 1.0
 ) -> np.ndarray:
     """Joint angles of the sim task under uniform random actions (one per control period): (episodes,
-    horizon * frame_skip, joints) from the physics-rate trace, or (episodes, horizon, joints) at the control rate."""
+    horizon * frame_skip, joints) from the physics-rate trace, or (episodes, horizon, joints) at the control rate.
+
+    ``scale`` shrinks the actions to U(-scale, scale): `matched_scale` uses it to give every action mode the same
+    motion amplitude, so that a vibration comparison is not an amplitude comparison."""
     from dexspec.compile.sim_task import SimVectorTask
 
     task = SimVectorTask(spec, num_envs=episodes)
@@ -55,8 +58,61 @@ def random_action_joint_angles(
         task.reset(seed=seed)
         chunks = []
         for _ in range(horizon):
-            step = task.step(rng.uniform(-1.0, 1.0, size=(episodes, task.action_size)))
+            step = task.step(scale * rng.uniform(-1.0, 1.0, size=(episodes, task.action_size)))
             chunks.append(step.info["joint_angles_substeps"] if physics_rate else step.observation[:, None, joints])
         return np.concatenate(chunks, axis=1)
     finally:
         task.close()
+
+
+def rms_motion(angles: np.ndarray) -> np.ndarray:
+    """(episodes, T, joints) -> (episodes,): RMS of the mean-removed joint angles (rad), the motion's amplitude."""
+    x = np.asarray(angles, dtype=float)
+    return np.sqrt(((x - x.mean(axis=1, keepdims=True)) ** 2).mean(axis=(1, 2)))
+
+
+def high_band_share(angles: np.ndarray, dt: float, cutoff_hz: float = 2.0) -> np.ndarray:
+    """(episodes, T, joints) sampled every ``dt`` s -> (episodes,): the share of the mean-removed joint-angle
+    spectrum's energy above ``cutoff_hz``. Dimensionless, so two motions of different amplitude compare on shape."""
+    x = np.asarray(angles, dtype=float)
+    x = x - x.mean(axis=1, keepdims=True)
+    power = np.abs(np.fft.rfft(x, axis=1)) ** 2  # (episodes, bins, joints)
+    freqs = np.fft.rfftfreq(x.shape[1], dt)
+    total = power[:, 1:, :].sum(axis=(1, 2))
+    high = power[:, freqs > cutoff_hz, :].sum(axis=(1, 2))
+    return np.divide(high, total, out=np.zeros_like(high), where=total > 0)
+
+
+def jerk_rms(angles: np.ndarray, dt: float) -> np.ndarray:
+    """(episodes, T, joints) -> (episodes,): RMS of the third finite difference of the joint angles / dt^3 (rad/s^3)."""
+    x = np.asarray(angles, dtype=float)
+    return np.sqrt((np.diff(x, n=3, axis=1) ** 2).mean(axis=(1, 2))) / dt**3
+
+
+def peak_speed(x: np.ndarray, dt: float) -> np.ndarray:
+    """(episodes, T[, joints]) -> (episodes,): the largest |finite-difference speed| of any joint or of the object."""
+    v = np.abs(np.diff(np.asarray(x, dtype=float), axis=1)) / dt
+    return v.reshape(v.shape[0], -1).max(axis=1)
+
+
+def action_smoothness(actions: np.ndarray) -> np.ndarray:
+    """(episodes, T, actions) normalized actions -> (episodes,): mean |a_t - a_(t-1)| (0 = constant commands)."""
+    a = np.clip(np.asarray(actions, dtype=float), -1.0, 1.0)
+    return np.abs(np.diff(a, axis=1)).mean(axis=(1, 2))
+
+
+def matched_scale(spec, target_rms: float, episodes: int = 16, horizon: int = 40, seed: int = 0) -> float:
+    """The random-action scale in (0, 1] at which the spec's action mode moves the joints with RMS ``target_rms``
+    (bisection on `rms_motion` of the control-rate joint angles; 1.0 where even full-scale actions move less)."""
+
+    def amplitude(scale: float) -> float:
+        angles = random_action_joint_angles(spec, episodes, horizon, seed, physics_rate=False, scale=scale)
+        return float(rms_motion(angles).mean())
+
+    if amplitude(1.0) <= target_rms:
+        return 1.0
+    low, high = 0.0, 1.0
+    for _ in range(12):  # 1/4096 of the scale: well below the episode-to-episode spread of the amplitude
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if amplitude(mid) < target_rms else (low, mid)
+    return 0.5 * (low + high)

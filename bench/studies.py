@@ -1,0 +1,311 @@
+"""The paper's findings, one command per study, at the specs' full budget over 5 seeds (docs/results/).
+
+    python bench/studies.py reward       # r1 / r2 / r3
+    python bench/studies.py action       # position / velocity / acceleration / torque / torque_rate + vibration
+    python bench/studies.py sim2real     # A / B / C on held-out plants
+    python bench/studies.py robustness   # NPG vs DAPG: initial valve angle and noise sweeps
+    python bench/studies.py gentleness   # NPG vs DAPG: peak speeds, action smoothness
+    python bench/studies.py readme       # docs/results/README.md's verdict table from every findings.json
+
+A study trains its sweep with `dexspec run -m` into outputs/studies/<study> (a finished sweep is reused, an
+unfinished one resumed), computes the metrics registered in docs/results/PREREGISTRATION.md (before any result was
+read), compares configurations with `dexspec.analysis.verdicts.judge` and writes docs/results/<study>/: README.md,
+findings.json, runs.csv and `dexspec report`'s plots. robustness and gentleness read the valve_npg / valve_dapg runs of
+`python bench/training_times.py --specs valve_npg valve_dapg --seeds 0 1 2 3 4` (outputs/bench/).
+Committed files hold paths relative to the repository.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import study_metrics as sm
+
+from dexspec.analysis.report import build_report
+from dexspec.analysis.verdicts import Finding, findings_from_dicts, judge, markdown_table
+
+REPO = Path(__file__).resolve().parents[1]
+COMMON = ["++evaluation.stop_on=hold", "sim.threads=1"]
+SWEEPS = {  # study -> (spec, swept key, values, the paper's claim)
+    "reward": ("valve_npg", "reward", ["r1", "r2", "r3"]),
+    "action": ("valve_npg", "action", ["position", "velocity", "acceleration", "torque", "torque_rate"]),
+    "sim2real": ("valve_npg", "sim2real", ["A", "B", "C"]),
+}
+SEEDS = [0, 1, 2, 3, 4]
+
+
+def rel(path: Path | str) -> str:
+    """A path as committed: relative to the repository where it lies inside it."""
+    p = Path(path).resolve()
+    return str(p.relative_to(REPO)) if p.is_relative_to(REPO) else str(path)
+
+
+def sweep_command(study: str, seeds: list[int], jobs: int) -> list[str]:
+    spec, key, values = SWEEPS[study]
+    return [
+        "dexspec",
+        "run",
+        f"specs/{spec}.yaml",
+        "-m",
+        f"{key}={','.join(values)}",
+        f"seed={','.join(map(str, seeds))}",
+        *COMMON,
+        "hydra/launcher=joblib",
+        f"hydra.launcher.n_jobs={jobs}",
+        f"hydra.sweep.dir=outputs/studies/{study}",
+        "--quiet",
+    ]
+
+
+def run_sweep(study: str, seeds: list[int], jobs: int) -> Path:
+    """Train the study's sweep, or finish it, or reuse it when every job has finished."""
+    folder = REPO / "outputs" / "studies" / study
+    runs = read_sweep(study) if (folder / "sweep.json").exists() else []
+    expected = len(SWEEPS[study][2]) * len(seeds)
+    if len(runs) == expected and all(r.summary.get("finished") for r in runs):
+        return folder
+    command = ["dexspec", "run", "--resume", str(folder)] if runs else sweep_command(study, seeds, jobs)
+    print("$", " ".join(command), flush=True)
+    subprocess.run(command, cwd=REPO, check=True)
+    return folder
+
+
+def read_sweep(study: str) -> list[sm.StudyRun]:
+    """The sweep's jobs with their swept value, from sweep.json (job order = folder number)."""
+    folder = REPO / "outputs" / "studies" / study
+    key = SWEEPS[study][1]
+    jobs = json.loads((folder / "sweep.json").read_text())["jobs"]
+    runs = []
+    for i, job in enumerate(jobs):
+        summary_path = folder / str(i) / "summary.json"
+        if not summary_path.exists():
+            continue
+        values = dict(o.split("=", 1) for o in job["overrides"] if "=" in o)
+        runs.append(
+            sm.StudyRun(values[key], int(values.get("seed", 0)), folder / str(i), json.loads(summary_path.read_text()))
+        )
+    return runs
+
+
+def bench_runs(spec_name: str, seeds: list[int]) -> list[sm.StudyRun]:
+    """bench/training_times.py's runs of one spec (outputs/bench/<spec>/seed<k>)."""
+    out = []
+    for seed in seeds:
+        path = REPO / "outputs" / "bench" / spec_name / f"seed{seed}"
+        if (path / "summary.json").exists():
+            out.append(sm.StudyRun(spec_name, seed, path, json.loads((path / "summary.json").read_text())))
+    return out
+
+
+def reward_findings(runs: list[sm.StudyRun]) -> list[Finding]:
+    g = sm.by_label(runs)
+    claim = "r1 and r2 learn faster than r3"
+    out = [sm.learning_finding("reward", claim, g, a, "r3") for a in ("r1", "r2")]
+    per_run = sm.trained_policy_metrics(runs)
+    for a in ("r1", "r2"):
+        out.append(
+            judge(
+                "reward",
+                "r3's control cost gives smoother policies",
+                "RMS joint jerk of the trained policy (rad/s^3)",
+                (a, sm.metric_values(g[a], per_run, "jerk")),
+                ("r3", sm.metric_values(g["r3"], per_run, "jerk")),
+                "lower",
+            )
+        )
+    return out
+
+
+def action_findings(runs: list[sm.StudyRun]) -> tuple[list[Finding], dict]:
+    from dexspec.schema.loader import load_spec
+
+    g = sm.by_label(runs)
+    modes = SWEEPS["action"][2]
+    out = [sm.learning_finding("action", "position learns best", g, "position", m) for m in modes[1:]]
+    specs = {m: load_spec(REPO / "specs" / "valve_npg.yaml", [f"action={m}"]) for m in modes}
+    random = sm.random_action_vibration(specs)
+    per_run = sm.trained_policy_metrics(runs)
+    for metric, label in (("high_band_share", "high-band (>2 Hz) share of joint motion"), ("jerk", "RMS joint jerk")):
+        for m in modes[1:]:
+            out.append(
+                judge(
+                    "action",
+                    "position induces the fewest vibrations",
+                    f"{label}, random actions at matched amplitude",
+                    ("position", random["position"][metric]),
+                    (m, random[m][metric]),
+                    "higher",
+                    unit_of_n="episodes",
+                    note=f"action scale {random[m]['scale']:.3f} matches position's RMS motion",
+                )
+            )
+            out.append(
+                judge(
+                    "action",
+                    "position induces the fewest vibrations",
+                    f"{label}, trained policies",
+                    ("position", sm.metric_values(g["position"], per_run, metric)),
+                    (m, sm.metric_values(g[m], per_run, metric)),
+                    "higher",
+                )
+            )
+    return out, {"random_actions": random, "trained_policies": per_run}
+
+
+def npg_dapg_findings(study: str, seeds: list[int]) -> tuple[list[Finding], dict]:
+    npg, dapg = bench_runs("valve_npg", seeds), bench_runs("valve_dapg", seeds)
+    if study == "gentleness":
+        per_run = sm.trained_policy_metrics(npg + dapg)
+        out = []
+        for key, label in (
+            ("peak_object_speed", "peak valve speed (rad/s)"),
+            ("peak_joint_speed", "peak joint speed (rad/s, physics rate)"),
+            ("action_change", "mean |a_t - a_(t-1)|"),
+        ):
+            out.append(
+                judge(
+                    "gentleness",
+                    "DAPG's policies are more gentle",
+                    f"{label}, trained policy",
+                    ("NPG", sm.metric_values(npg, per_run, key)),
+                    ("DAPG", sm.metric_values(dapg, per_run, key)),
+                    "lower",
+                )
+            )
+        return out, per_run
+    from dexspec.launch.tasks import make_task
+    from dexspec.runtime.evaluate import evaluate_run, parse_sweep
+
+    curves: dict = {}
+    for sweep in ("init_angle=-45deg:45deg:7", "noise=0:0.2:5"):
+        name = sweep.split("=")[0]
+        for run in npg + dapg:
+            if not run.trained:
+                continue
+            rows = evaluate_run(
+                run.path, make_task, 30, [parse_sweep(sweep)], modes=("deterministic",), checkpoint="trained"
+            )
+            curves.setdefault(name, {})[rel(run.path)] = [(r["value"], r["success_rate"]) for r in rows]
+    out = []
+    for name, claim, expect in (
+        ("init_angle", "DAPG is more robust to the initial valve angle", "higher"),
+        ("noise", "DAPG is less robust to observation and action noise", "lower"),
+    ):
+        auc = {rel(p): sum(s for _, s in c) / len(c) for p, c in curves.get(name, {}).items()}
+        out.append(
+            judge(
+                "robustness",
+                claim,
+                f"mean success over the {name} sweep (30 rollouts a point)",
+                ("NPG", [auc[rel(r.path)] for r in npg if rel(r.path) in auc]),
+                ("DAPG", [auc[rel(r.path)] for r in dapg if rel(r.path) in auc]),
+                expect,  # pyright: ignore[reportArgumentType]
+            )
+        )
+    return out, curves
+
+
+def write_study(study: str, findings: list[Finding], runs: list[sm.StudyRun], extra: dict, command: str) -> None:
+    out = REPO / "docs" / "results" / study
+    out.mkdir(parents=True, exist_ok=True)
+    commits = sorted({(r.summary.get("code_version") or {}).get("git_commit", "?")[:7] for r in runs})
+    (out / "findings.json").write_text(
+        json.dumps(
+            {"command": command, "code_versions": commits, "findings": [f.to_dict() for f in findings], "data": extra},
+            indent=1,
+            default=float,
+        )
+        + "\n"
+    )
+    with (out / "runs.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(
+            [
+                "config",
+                "seed",
+                "folder",
+                "trained",
+                "env_steps_to_trained",
+                "hold_env_steps",
+                "env_steps",
+                "iterations",
+                "wall_s",
+                "commit",
+            ]
+        )
+        for r in runs:
+            s = r.summary
+            w.writerow(
+                [
+                    r.label,
+                    r.seed,
+                    rel(r.path),
+                    s.get("trained"),
+                    s.get("env_steps_to_trained"),
+                    (s.get("hold_at") or {}).get("env_steps"),
+                    s.get("env_steps"),
+                    s.get("iterations"),
+                    round(s.get("wall_s") or 0, 1),
+                    (s.get("code_version") or {}).get("git_commit", "?")[:7],
+                ]
+            )
+    lines = [
+        f"# {study}",
+        "",
+        f"Command: `{command}` (code {', '.join(commits)}).",
+        "",
+        "Metrics and test registered in docs/results/PREREGISTRATION.md before the results were read.",
+        "",
+        markdown_table(findings),
+    ]
+    (out / "README.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("study", choices=[*SWEEPS, "robustness", "gentleness", "readme"])
+    parser.add_argument("--seeds", type=int, nargs="+", default=SEEDS)
+    parser.add_argument("--jobs", type=int, default=2, help="joblib processes (x sim.threads=1 each)")
+    args = parser.parse_args()
+    command = "python bench/studies.py " + " ".join(sys.argv[1:])
+    if args.study == "readme":
+        return readme()
+    if args.study in SWEEPS:
+        folder = run_sweep(args.study, args.seeds, args.jobs)
+        runs = read_sweep(args.study)
+        build_report([folder], REPO / "docs" / "results" / args.study)
+        extra: dict = {}
+        if args.study == "reward":
+            findings = reward_findings(runs)
+        elif args.study == "action":
+            findings, extra = action_findings(runs)
+        else:
+            from held_out import sim2real_findings
+
+            findings, extra = sim2real_findings(runs)
+    else:
+        findings, extra = npg_dapg_findings(args.study, args.seeds)
+        runs = bench_runs("valve_npg", args.seeds) + bench_runs("valve_dapg", args.seeds)
+    write_study(args.study, findings, runs, extra, command)
+
+
+def readme() -> None:
+    """docs/results/VERDICTS.md: every study's findings in one table (the README links it)."""
+    rows: list[Finding] = []
+    for path in sorted((REPO / "docs" / "results").glob("*/findings.json")):
+        rows += findings_from_dicts(json.loads(path.read_text())["findings"])
+    text = markdown_table(rows)
+    (REPO / "docs" / "results" / "VERDICTS.md").write_text(
+        "# Verdicts\n\nGenerated by `python bench/studies.py readme`.\n\n" + text
+    )
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
