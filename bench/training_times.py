@@ -28,8 +28,26 @@ from dexspec.runtime.trainer import train
 from dexspec.schema.loader import load_spec
 
 ROOT = Path(__file__).resolve().parents[1]
-PAPER_HOURS = {"valve_npg": 7.4, "valve_dapg": 3.0, "box_npg": 4.1, "box_dapg": 1.5, "door_npg": 15.6}
-ROWS = [("Valve", "valve_npg", "valve_dapg"), ("Box", "box_npg", "box_dapg"), ("Door", "door_npg", None)]
+# The paper's hours to its criterion (Fig. "training times"); the specs it has no figure for print "-".
+PAPER_HOURS: dict[str, float | None] = {
+    "valve_npg": 7.4,
+    "valve_dapg": 3.0,
+    "valve_dapg_wide": None,
+    "foam_valve_npg": None,
+    "box_npg": 4.1,
+    "box_dapg": 1.5,
+    "door_npg": 15.6,
+    "allegro_valve_npg": None,
+}
+ROWS = [
+    ("Valve", "valve_npg", "valve_dapg"),
+    ("Valve, starts in [-45, 45] deg", None, "valve_dapg_wide"),
+    ("Foam valve", "foam_valve_npg", None),
+    ("Box", "box_npg", "box_dapg"),
+    ("Door (Sawyer + D'Claw)", "door_npg", None),
+    ("Valve, Allegro hand", "allegro_valve_npg", None),
+]
+BEFORE = ROOT / "docs" / "results" / "training_times_before_claw.json"  # the same table on the v0.1 claw (c9e5396)
 RECHECK_ROLLOUTS = 100
 RECHECK_SEED = 7  # `dexspec eval --seed`: an evaluation seed of its own, disjoint from the confirmations
 
@@ -113,7 +131,7 @@ def table(results: dict, seeds: list[int]) -> str:
                 f"| {median_spread([_get(r, 'hold_at.env_steps') for r in runs])} "
                 f"| {'min ' + format(min(rechecks), '.2f') if rechecks else '-'} "
                 f"| {statistics.median(c[0] for c in chance):.2f} / {statistics.median(c[1] for c in chance):.2f} "
-                f"| {PAPER_HOURS[name]} |"
+                f"| {PAPER_HOURS.get(name) or '-'} |"
             )
     ratios = []
     for task, npg_name, dapg_name in ROWS:
@@ -130,7 +148,40 @@ def table(results: dict, seeds: list[int]) -> str:
         "deterministic rollouts. Robot-hours = env steps x control period (+ evaluation and confirmation "
         "rollouts), simulated.\n"
     )
-    return "\n".join(lines) + "\n" + ("\n" + "\n".join(f"- {r}" for r in ratios) + "\n" if ratios else "") + note
+    return (
+        "\n".join(lines)
+        + "\n"
+        + ("\n" + "\n".join(f"- {r}" for r in ratios) + "\n" if ratios else "")
+        + note
+        + before_after(results)
+    )
+
+
+def before_after(results: dict) -> str:
+    """What the faithful claw changed: env steps to trained, median over seeds, v0.1 claw vs this one."""
+    if not BEFORE.exists():
+        return ""
+    before = json.loads(BEFORE.read_text())
+    lines = [
+        "",
+        "## Before and after the faithful claw",
+        "",
+        "Env steps to confirmed trained, median [min-max] (trained k/n). Before: the v0.1 claw (stiffer, wider joint "
+        "ranges, no joint speed limit; `training_times_before_claw.md`, code c9e5396). After: this table.",
+        "",
+        "| Spec | before | after |",
+        "|---|---|---|",
+    ]
+    for name in PAPER_HOURS:
+        if name in before or name in results:
+            cells = []
+            for runs in (before.get(name, []), results.get(name, [])):
+                k = sum(r["trained"] for r in runs)
+                cells.append(
+                    f"{median_spread([r['env_steps_to_trained'] for r in runs])} ({k}/{len(runs)})" if runs else "-"
+                )
+            lines.append(f"| {name} | {cells[0]} | {cells[1]} |")
+    return "\n".join(lines) + "\n"
 
 
 def main() -> None:
