@@ -201,72 +201,6 @@ class ValveGait(_PositionController):
         return self.normalize(self._pose(alpha, height))
 
 
-class BoxPush(_PositionController):
-    """Finger 0 (the one on the box's long axis: its base joint swings it across the box) rolls the box.
-
-    The tip travels on circles around the box's hinge (the x axis): lift out of the corners' sweep, move over to
-    behind the next corner, go down, then sweep the corner over in the rolling direction. Fingers 1 and 2 stay
-    tucked up. Every decision is taken from the observation alone, with no clock and no memory: where the tip
-    really is (forward kinematics of the measured joint angles) picks the stage, the box angle picks the corner
-    and the direction, so a perturbed tip or box simply re-enters the right stage, and the closed loop rolls the
-    box back when it overshoots. That makes demos that survive execution noise and that a memoryless policy
-    can clone (the demo labels are a function of the observation).
-    """
-
-    PUSH_RADIUS = 0.044  # m from the hinge axis: the tip overlaps the corners (0.036) but not the faces (0.03)
-    CLEAR_HEIGHT = 0.125  # m above the floor: over the box's highest corner
-    BEHIND = math.radians(34)  # how far behind the next corner the tip goes down
-    REACH = math.radians(85)  # pushes end this far round the hinge from the top
-    END_MARGIN = math.radians(17)  # a tip this close to the reach lifts instead of pushing on
-    ADVANCE = math.radians(63)  # a pushing tip is commanded this far ahead of where it is (a stiff drag)
-    BLEND = math.radians(20)  # over this last stretch before the reach, the push blends into lifting (smooth labels)
-    RING = 0.012  # m: a tip within PUSH_RADIUS + RING of the hinge is in the corners' sweep (pushing or lifting)
-    NEAR = 0.05  # m: a raised tip goes down as it comes this close (in y) above the next push's start
-    DONE = math.radians(10)  # this close to the goal the tip waits above the box
-    X0 = 0.065  # m: finger 0's tip plane along the box (its end is at 0.08), just outside the finger's mount
-
-    def __init__(self, spec):
-        super().__init__(spec)
-        from dexspec.compile.objects import box
-
-        self.box = box
-        half_y, half_z = box.HALF_SIZE[1], box.HALF_SIZE[2]
-        c = math.atan2(half_y, half_z)
-        self.corners = np.array([c, math.pi - c, math.pi + c, 2 * math.pi - c])  # beta of each corner at angle 0
-
-    def act(self, observation: np.ndarray, t: int) -> np.ndarray:
-        """Normalized joint targets (N, 9) from the observation alone (``t`` is unused: there is no clock)."""
-        n = observation.shape[0]
-        theta = object_angle_from(observation, self.spec, self.slices)
-        error = self.spec.goal.angle - theta
-        sign = np.where(error >= 0, 1.0, -1.0)  # roll towards the goal from either side; mirror y for a negative roll
-        tip = tip_positions(observation[:, self.slices["joint_angles"]])[:, 0]
-        y, h = sign * tip[:, 1], tip[:, 2] - self.box.AXIS_HEIGHT  # finger 0's tip around the hinge, mirrored
-        r_tip, beta_tip = np.hypot(y, h), np.arctan2(-y, h)  # beta from +z towards -y, the rolling direction
-        rel = (self.corners[None, :] + sign[:, None] * theta[:, None] + np.pi) % (2 * np.pi) - np.pi
-        start = np.where(rel >= -self.REACH + self.BEHIND, rel, np.inf).min(axis=1) - self.BEHIND
-        low = r_tip < self.PUSH_RADIUS + self.RING  # in the corners' sweep: touching or about to
-        ahead = np.minimum(beta_tip + self.ADVANCE, self.REACH)
-        # in the sweep: drag the tip on round the hinge, blending into lifting straight up near the reach
-        lift = np.clip((beta_tip - self.REACH + self.END_MARGIN + self.BLEND) / self.BLEND, 0.0, 1.0)
-        low_y = (1 - lift) * -self.PUSH_RADIUS * np.sin(ahead) + lift * y
-        low_z = (1 - lift) * (self.PUSH_RADIUS * np.cos(ahead) + self.box.AXIS_HEIGHT) + lift * self.CLEAR_HEIGHT
-        # raised: move over to above the next push's start at the clear height, going down as it gets there
-        y_start, z_start = -self.PUSH_RADIUS * np.sin(start), self.PUSH_RADIUS * np.cos(start) + self.box.AXIS_HEIGHT
-        down = np.clip(1.0 - np.abs(y - y_start) / self.NEAR, 0.0, 1.0)
-        ty = np.where(low, low_y, y_start)
-        tz = np.where(low, low_z, self.CLEAR_HEIGHT + down * (z_start - self.CLEAR_HEIGHT))
-        done = np.abs(error) < self.DONE
-        ty, tz = np.where(done, y, ty), np.where(done, self.CLEAR_HEIGHT, tz)
-        y0, z0, x0 = sign * ty, tz, np.full(n, self.X0)
-        az = np.stack(
-            [np.arctan2(y0, x0), np.full(n, dclaw.finger_azimuth(1)), np.full(n, dclaw.finger_azimuth(2))], axis=1
-        )
-        radius = np.stack([np.hypot(x0, y0), np.full(n, 0.1), np.full(n, 0.1)], axis=1)
-        height = np.stack([z0, np.full(n, 0.13), np.full(n, 0.13)], axis=1)
-        return self.normalize(dclaw.inverse_kinematics(az, radius, height))
-
-
 class ScriptedController(Protocol):
     """What demo generation and renders drive: a fresh episode's seed, then one batched action per step."""
 
@@ -275,10 +209,11 @@ class ScriptedController(Protocol):
     def act(self, observation: np.ndarray, t: int) -> np.ndarray: ...
 
 
-# object type -> controller class, or "module:Class" imported on first use (the door's lives with the door code).
+# object type -> controller class, or "module:Class" imported on first use (the box's and the door's live in their
+# own modules).
 CONTROLLERS: dict[str, Callable[[Spec], ScriptedController] | str] = {
     "valve": ValveGait,
-    "box": BoxPush,
+    "box": "dexspec.demos.box_scripted:BoxPush",
     "door": "dexspec.demos.door_scripted:DoorPull",
 }
 

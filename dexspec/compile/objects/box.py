@@ -14,8 +14,8 @@ from dexspec.compile.objects.base import HINGE, ObjectParts, add_state_hinge
 if TYPE_CHECKING:
     from dexspec.schema import Spec
 
-AXIS_HEIGHT = 0.045  # m above the floor
-HALF_SIZE = (0.08, 0.03, 0.02)  # long axis x, width y, height z
+AXIS_HEIGHT = 0.039  # m above the floor
+HALF_SIZE = (0.08, 0.028, 0.019)  # long axis x, width y, height z
 DAMPING = 0.02
 FRICTIONLOSS = 0.003
 MAX_TIMESTEP = 0.005  # s: rolling over the corners needs finer contact resolution than the valve
