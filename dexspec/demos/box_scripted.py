@@ -62,8 +62,7 @@ class BoxPush(_PositionController):
     X_OUT = 0.10  # m: the tip plane for crossing over, past the box's end + tip radius (0.091)
     INSIDE, OUTSIDE = 0.085, 0.094  # m: a tip at x < INSIDE presses, at x > OUTSIDE crosses over (blended between)
     IN = (0.072, 0.078)  # m: a tip coming in hovers until x < IN[1], pressing fully from IN[0]
-    CLEAR = (0.001, 0.004)  # m: a crossing tip over the next face goes in once this clear of the box (fully at [1])
-    NEAR = (0.01, 0.025)  # m: a tip this close to the hover point (fully at NEAR[0]) is coming in
+    NEAR = (0.015, 0.035)  # m: a crossing tip goes in as it comes this close to the hover point (fully at NEAR[0])
     LIFT = 0.056  # m above the floor: a retracting tip rises to at least this (lower, x 0.10 is out of reach)
     LEAD = 0.4  # rad: the joints are commanded at most this far ahead of where they are (the servos lag ~0.2)
     DONE = math.radians(10)  # this close to the goal the tip retracts and waits outside
@@ -97,7 +96,6 @@ class BoxPush(_PositionController):
         in_box = _rotate(p, -phi)
         separation = in_box @ self.normal.T - self.dist[None, :]
         face = np.argmax(separation, axis=1)
-        clear = separation[rows, face] - dclaw.TIP_RADIUS  # at most the gap between the tip and the box
         behind = np.einsum("nk,nk->n", self.corner[face] - in_box, self.along[face])  # tip behind its face's corner
         pressed = _rotate(self._face_point(self.BACK, dclaw.TIP_RADIUS - self.PRESS)[None], phi[:, None])  # (N,4,2)
         pressed_z = pressed[..., 1] + box.AXIS_HEIGHT
@@ -109,8 +107,6 @@ class BoxPush(_PositionController):
         hover = _rotate(hovers[nxt], phi) + np.array([0.0, box.AXIS_HEIGHT])
         near = np.clip((self.NEAR[1] - np.linalg.norm(yz - hover, axis=1)) / (self.NEAR[1] - self.NEAR[0]), 0.0, 1.0)
         near[done] = 0.0
-        enter = np.clip((clear - self.CLEAR[0]) / (self.CLEAR[1] - self.CLEAR[0]), 0.0, 1.0)
-        enter *= (face == nxt) & (behind > 0.0) & ~done  # over the next face, behind its corner
         out = np.clip((x - self.INSIDE) / (self.OUTSIDE - self.INSIDE), 0.0, 1.0)  # 0 pressing .. 1 crossing over
 
         # inside the box's length: press the face under the tip round (hovering until the tip is fully in, gliding
@@ -129,9 +125,8 @@ class BoxPush(_PositionController):
         inside_x = self.X0 + retract * (self.X_OUT - self.X0)
         # outside: cross over to the next hover point (to the parking point when done), go in once close to it
         outside_yz = np.where(done[:, None], np.array(self.PARK)[None, :], hover)
-        outside_x = self.X_OUT + enter * (self.X0 - self.X_OUT)
+        outside_x = self.X_OUT + near * (self.X0 - self.X_OUT)
         goal_yz = (1 - out[:, None]) * inside_yz + out[:, None] * outside_yz
-        self._dbg = out, retract, near, face, nxt, behind, hold[:, 0], enter
         return np.stack([(1 - out) * inside_x + out * outside_x, goal_yz[:, 0], goal_yz[:, 1]], axis=1)
 
     def act(self, observation: np.ndarray, t: int) -> np.ndarray:
