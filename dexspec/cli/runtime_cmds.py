@@ -32,6 +32,9 @@ def generate(
     out: Path = typer.Option(..., "--out", help="output .mcap file"),
     seed: int = typer.Option(0, help="seed of the initial states"),
     horizon: int = typer.Option(0, "--horizon", help="control steps per demo (0: the spec's algorithm.horizon)"),
+    execution_noise: float = typer.Option(
+        0.1, "--execution-noise", help="std of the Gaussian noise on executed actions (labels stay clean)"
+    ),
 ) -> None:
     """Roll the task's scripted controller (slow, suboptimal, successful) and save N demos.
 
@@ -44,11 +47,14 @@ def generate(
     try:
         if horizon < 0:
             raise DemoFileError(f"--horizon: expected a number of control steps >= 1 (0: the spec's), got {horizon}")
-        episodes = generate_demos(loaded, n, seed=seed, horizon=horizon or None)
+        if not 0.0 <= execution_noise <= 1.0:
+            raise DemoFileError(f"--execution-noise: expected a std in [0, 1], got {execution_noise}")
+        episodes = generate_demos(loaded, n, seed=seed, horizon=horizon or None, execution_noise=execution_noise)
     except DemoFileError as error:
         _fail(str(error))
     length = horizon or loaded.algorithm.horizon
-    write_demos(out, loaded, episodes, source=f"scripted controller, seed {seed}, {length} steps a demo")
+    source = f"scripted controller, seed {seed}, {length} steps a demo, execution noise {execution_noise:g}"
+    write_demos(out, loaded, episodes, source=source)
     typer.echo(f"wrote {len(episodes)} demos ({sum(len(e.actions) for e in episodes)} steps) to {out}")
 
 

@@ -28,12 +28,13 @@ def test_shipped_demo_files_match_their_specs():
 def test_generate_writes_successful_demos_from_the_spec_initial_states(tmp_path):
     out = tmp_path / "wide.mcap"
     result = CliRunner().invoke(
-        app, ["demos", "generate", str(SPECS / "valve_dapg_wide.yaml"), "--n", "4", "--horizon", "60", "--out", str(out)]
+        app,
+        ["demos", "generate", str(SPECS / "valve_dapg_wide.yaml"), "--n", "4", "--horizon", "60", "--out", str(out)],
     )
     assert result.exit_code == 0, result.output
     meta, episodes = read_demos(out)
     assert meta["observation_size"] == 20 and len(episodes) == 4
-    assert all(len(e.actions) == 60 for e in episodes) and "60 steps a demo" in meta["source"]
+    assert all(len(e.actions) == 60 for e in episodes) and "60 steps a demo, execution noise 0.1" in meta["source"]
     starts = [e.observations[0, 9] for e in episodes]  # object_angle follows the 9 joint angles
     assert all(-0.79 <= a <= 0.79 for a in starts) and len({round(a, 6) for a in starts}) == 4
     assert all(e.success for e in episodes)

@@ -41,7 +41,7 @@ def test_same_observations_and_rewards_as_the_batched_task(case):
         np.testing.assert_allclose(m.actuator_gainprm[ids, 0], batched.batch.expand("actuator_gainprm")[0, ids, 0])
         assert not np.allclose(m.actuator_gainprm[ids, 0], batched.model.actuator_gainprm[ids, 0])
     rng = np.random.default_rng(0)
-    signals_b, rewards_c = [], []
+    signals_b, rewards_c, observations = [], [], []
     for _ in range(12):
         a = rng.uniform(-1, 1, size=batched.action_size)
         result = batched.step(a[None])
@@ -52,8 +52,10 @@ def test_same_observations_and_rewards_as_the_batched_task(case):
         assert task.success_signals[-1] == pytest.approx(result.success_signal[0], abs=1e-9)
         signals_b.append(result.success_signal)
         rewards_c.append(ts.reward)
+        observations.append(result.observation[0])
     assert task.episode_success() == bool(batched.episode_success(np.array(signals_b))[0])
-    assert np.ptp(rewards_c) > 0  # the actions did something
+    # the actions did something: the joints moved (velocity mode at the speed limit may not reach the box in 12 steps)
+    assert np.ptp(np.array(observations)[:, :9], axis=0).max() > 0.05
 
 
 @pytest.mark.slow

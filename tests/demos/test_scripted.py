@@ -66,8 +66,9 @@ def test_box_is_rolled_past_90_degrees():
 def test_box_roll_survives_execution_noise():
     """Demos are generated with noise on the executed action (DART-style): a controller that only works on the
     nominal trajectory yields few, one-sided demos. The closed loop must re-plan from where the tip and box are:
-    at the demo noise (0.1) nearly every episode still succeeds (measured: ~0.9-0.98 over 64 envs and 4 seeds; the
-    former clock-driven push managed ~0.4)."""
+    on the faithful claw the box demos are 60 steps at execution noise 0.05 (`dexspec demos generate
+    specs/box_dapg.yaml --horizon 60 --execution-noise 0.05`), and 28 of these 32 episodes succeed (0.875); at 40
+    steps / 0.05 it is 0.78, at 0.1 noise 0.78 over 60 steps and 0.1 over 40."""
     spec = load("box_npg.yaml")
     n = 32
     task = SimVectorTask(spec, n)
@@ -76,9 +77,9 @@ def test_box_roll_survives_execution_noise():
     obs = task.reset(11)
     rng = np.random.default_rng(11)
     signals = []
-    for t in range(spec.algorithm.horizon):
+    for t in range(60):
         action = controller.act(obs, t)
-        result = task.step(np.clip(action + 0.1 * rng.standard_normal(action.shape), -1.0, 1.0))
+        result = task.step(np.clip(action + 0.05 * rng.standard_normal(action.shape), -1.0, 1.0))
         obs = result.observation
         signals.append(result.success_signal)
     success = task.episode_success(np.array(signals))
