@@ -49,7 +49,7 @@ def test_writes_one_loadable_file_that_is_the_tasks_model(tmp_path: Path, case):
 def test_torque_mode_file_has_motors():
     task = SimVectorTask(load("valve_npg.yaml", "action=torque"), num_envs=1, num_threads=1)
     ids = task.act_ids
-    # so the file test above really checks a rewrite: no PD bias, only the motor's back-EMF (stall torque / no-load speed)
+    # so the file test above really checks a rewrite: no PD bias, only the motor's back-EMF (stall torque / no-load)
     assert np.all(task.model.actuator_biasprm[ids, :2] == 0)
     np.testing.assert_allclose(task.model.actuator_biasprm[ids, 2], -3.0 / (77 * 2 * np.pi / 60))
 
