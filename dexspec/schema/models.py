@@ -13,8 +13,10 @@ from typing import Annotated, Literal
 
 from pydantic import (
     Field,
+    SerializerFunctionWrapHandler,
     ValidationInfo,
     field_validator,
+    model_serializer,
     model_validator,
 )
 
@@ -280,11 +282,36 @@ class Hardware(StrictModel):
 
 
 class Sim(StrictModel):
+    """Which physics engine steps the compiled model, and on what.
+
+    ``engine: warp`` runs the same compiled MjModel, task core, randomization, resets and set-point ramp on MuJoCo
+    Warp (``pip install 'dexspec[warp]'``), so that ``device: cuda`` can step thousands of worlds on a GPU. Its
+    float32 arithmetic and its own contact pipeline make trajectories agree with the C engine's only to a
+    tolerance, which is why the engine is part of the spec (and of its hash) while ``threads`` never changes a
+    result. The engine fields are left out of the resolved spec while they hold their defaults, so a spec that
+    does not name them hashes as it did before they existed (old run folders still resume and evaluate).
+    """
+
     threads: int | None = Field(
         default=None,
         ge=1,
         description="simulation threads; null: every core this process may use (a sweep divides them among its jobs)",
     )
+    engine: Literal["mujoco", "warp"] = Field(
+        default="mujoco",
+        description="physics engine: mujoco (the C engine, float64) | warp (MuJoCo Warp, float32; CPU or GPU)",
+    )
+    device: Literal["cpu", "cuda"] = Field(
+        default="cpu", description="where engine warp runs: cpu | cuda (a GPU); the mujoco engine runs on the CPU"
+    )
+
+    @model_serializer(mode="wrap")
+    def _omit_default_engine(self, handler: SerializerFunctionWrapHandler) -> dict:
+        data = handler(self)
+        for name, default in (("engine", "mujoco"), ("device", "cpu")):
+            if data.get(name) == default:
+                data.pop(name)
+        return data
 
 
 class Logging(StrictModel):
@@ -314,7 +341,9 @@ class Spec(StrictModel):
     randomization: Randomization = Field(default_factory=Randomization)
     hardware: Hardware | None = None
     logging: Logging = Field(default_factory=Logging)
-    sim: Sim = Field(default_factory=Sim, description="simulation resources (no effect on results)")
+    sim: Sim = Field(
+        default_factory=Sim, description="physics engine and simulation resources (threads: no effect on results)"
+    )
 
     @property
     def control_period(self) -> float:

@@ -6,6 +6,7 @@ that set it, so these read like any other spec error. Nothing here imports a sim
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -31,7 +32,7 @@ class Issue:
 def check(spec: Spec, spec_dir: Path, *, require_demos: bool = True) -> list[Issue]:
     """Every semantic problem of ``spec``; demo paths are relative to ``spec_dir``."""
     issues: list[Issue] = []
-    for rule in (_observations, _terms, _success, _algorithm, _memory, _joint_limits, _hardware):
+    for rule in (_observations, _terms, _success, _algorithm, _memory, _joint_limits, _hardware, _engine):
         issues.extend(rule(spec))
     issues.extend(_demos(spec, spec_dir, require_demos))
     return issues
@@ -234,6 +235,34 @@ def _hardware(spec: Spec) -> Iterator[Issue]:
                 f"bus can serve at {hw.baud} baud with {len(hw.motor_ids) + 1} motors (at most "
                 f"{limit:.0f} Hz); lower robot.control_rate or raise hardware.baud",
             )
+
+
+def warp_installed() -> bool:
+    """Whether MuJoCo Warp can be imported (looked up, not imported: validate stays fast)."""
+    return importlib.util.find_spec("mujoco_warp") is not None
+
+
+# What a spec can ask for that MuJoCo Warp 4.0 cannot simulate: found by putting every shipped spec's compiled
+# model on it and stepping it (tests/compile/test_warp_task.py keeps each entry honest).
+FOAM_ON_WARP = (
+    "'foam' cannot run on sim.engine 'warp': MuJoCo Warp's Newton solver cannot step the foam's interpolated flex "
+    "spokes under the discrete integrator they need; use sim.engine=mujoco"
+)
+
+
+def _engine(spec: Spec) -> Iterator[Issue]:
+    sim = spec.sim
+    if sim.device == "cuda" and sim.engine != "warp":
+        yield Issue(("sim", "device"), "'cuda' needs sim.engine: warp (MuJoCo's C engine runs on the CPU only)")
+    if sim.engine != "warp":
+        return
+    if spec.backend == "hardware":
+        yield Issue(("sim", "engine"), "'warp' simulates backend 'sim' only; this spec drives hardware")
+        return
+    if not warp_installed():
+        yield Issue(("sim", "engine"), "'warp' needs MuJoCo Warp, which is not installed: pip install 'dexspec[warp]'")
+    if getattr(spec.object, "material", None) == "foam":
+        yield Issue(("object", "material"), FOAM_ON_WARP)
 
 
 def _demos(spec: Spec, spec_dir: Path, require: bool) -> Iterator[Issue]:
