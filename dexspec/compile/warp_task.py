@@ -79,7 +79,7 @@ class WarpVectorTask(BatchedTask):
         self._wp, self._mjw = wp, mjw
         self.device = device or spec.sim.device
         if self.device == "cuda" and wp.get_cuda_device_count() == 0:
-            raise TaskError("sim.device: 'cuda' but Warp finds no CUDA device (no GPU or no driver); use sim.device=cpu")
+            raise TaskError("sim.device: 'cuda' but Warp finds no CUDA device (no GPU or driver); use sim.device=cpu")
         m = self.model
         self._fields = _WorldFields(m, num_envs)
         self.randomizer = Randomizer(spec, m, self._fields, self.act_ids, self.mode in PD_MODES)

@@ -1,4 +1,4 @@
-"""The task factory: a validated spec -> its simulated (MuJoCo) or hardware `VectorTask`.
+"""The task factory: a validated spec -> its simulated (MuJoCo C engine or MuJoCo Warp) or hardware `VectorTask`.
 
 The runtime never imports a backend; whoever starts a run (the Hydra app, ``dexspec eval``, a test) hands it this
 factory, or any other callable of the same shape (``dexspec.core.task.TaskFactory``).
@@ -15,12 +15,17 @@ def make_task(spec: Spec, num_envs: int, threads: int | None = None) -> VectorTa
 
     On hardware there is one robot: the task always has ``num_envs == 1`` whatever is asked, and callers batch by
     running ``ceil(n / task.num_envs)`` rounds (as the runtime's sampler does). ``threads`` (simulation threads)
-    overrides the spec's ``sim.threads``; a sweep passes its share of the cores.
+    overrides the spec's ``sim.threads``; a sweep passes its share of the cores. ``sim.engine`` picks MuJoCo's C
+    engine or MuJoCo Warp (on ``sim.device``); both are the same `VectorTask` to the runtime.
     """
     if spec.backend == "hardware":
         from dexspec.hardware import build_hardware_task
 
         return build_hardware_task(spec)
+    if spec.sim.engine == "warp":
+        from dexspec.compile.warp_task import WarpVectorTask
+
+        return WarpVectorTask(spec, num_envs=num_envs)
     from dexspec.compile.sim_task import SimVectorTask
 
     return SimVectorTask(spec, num_envs=num_envs, num_threads=spec.sim.threads or threads)
