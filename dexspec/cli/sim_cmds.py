@@ -19,10 +19,16 @@ Examples:
   dexspec bench specs/valve_npg.yaml --envs 150 --steps 40 --json
   dexspec bench specs/foam_valve_npg.yaml action=velocity
   dexspec bench specs/valve_npg.yaml --train --iterations 5 --json
+  dexspec bench specs/valve_npg.yaml --engine warp --worlds 150,1024
+  dexspec bench specs/valve_npg.yaml sim.device=cuda --engine warp --worlds 1024,8192
 
 With --train it runs full TNPG/DAPG iterations of the spec (temporary run folder, never stopping early) and prints
 where the time goes (physics, policy inference, GAE, NPG update, baseline fit, evaluation, logging, checkpoint,
 start-up) and the end-to-end env steps/s against `mujoco.rollout` of the same model, batch and threads.
+
+With --engine warp it compares the MuJoCo Warp engine (on sim.device: cpu, or cuda for a GPU) with the C engine on
+the same spec and machine: control steps/s of the whole batched task, random actions, for each --worlds count, and
+their ratio (Warp / C). Kernel compilation is excluded (Warp caches it on disk).
 """
 
 
@@ -73,6 +79,44 @@ def _bench_train(spec, iterations: int, threads: int | None, repeats: int, as_js
     typer.echo(f"  ratio {result['train_ratio']:.2f} (physics inside training: {result['physics_ratio']:.2f})")
 
 
+def _world_counts(text: str) -> list[int]:
+    from dexspec.cli.common import fail
+
+    try:
+        counts = [int(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        counts = []
+    if not counts or min(counts) < 1:
+        fail(f"error: --worlds: expected comma-separated positive world counts (150,1024), got '{text}'", 2)
+    return counts
+
+
+def _bench_engines(spec, worlds: list[int], steps: int, threads: int, repeats: int, as_json: bool) -> None:
+    from dexspec.compile.bench import engines
+    from dexspec.core.resources import available_cores
+    from dexspec.core.task import TaskError
+
+    threads = threads or spec.sim.threads or available_cores()
+    try:
+        result = engines(spec, worlds, steps, threads, repeats)
+    except TaskError as err:
+        from dexspec.cli.common import fail
+
+        fail(f"error: {err}", 1)
+    title = (
+        f"{result['spec']}: MuJoCo Warp on {result['device']} vs the C engine on {threads} threads, {steps} steps,"
+        f" frame skip {result['frame_skip']}, best of {repeats}"
+    )
+    if _json_or_title(result, as_json, title):
+        return
+    typer.echo(f"  {'worlds':>8s} {'C steps/s':>12s} {'Warp steps/s':>13s} {'Warp / C':>9s}")
+    for row in result["worlds"]:
+        typer.echo(
+            f"  {row['worlds']:8d} {row['mujoco_steps_per_s']:12.0f} {row['warp_steps_per_s']:13.0f}"
+            f" {row['warp_ratio']:9.2f}"
+        )
+
+
 def bench(
     args: list[str] = typer.Argument(..., metavar="SPEC [KEY=VALUE...]", help="one spec file, then overrides"),
     envs: int = typer.Option(150, "--envs", min=1, help="parallel environments (the NPG batch: 150 trajectories)"),
@@ -85,10 +129,22 @@ def bench(
     repeats: int = typer.Option(3, "--repeats", min=1, help="interleaved repetitions; each path keeps its best"),
     train: bool = typer.Option(False, "--train", help="profile full training iterations instead (see above)"),
     iterations: int = typer.Option(3, "--iterations", min=1, help="training iterations for --train"),
+    engine: str = typer.Option("mujoco", "--engine", help="mujoco: the C engine's figures; warp: Warp against C"),
+    worlds: str = typer.Option("150,1024", "--worlds", help="with --engine warp: comma-separated world counts"),
 ) -> None:
-    from dexspec.cli.common import load_spec_or_exit, split_spec_args
+    from dexspec.cli.common import fail, load_spec_or_exit, split_spec_args
 
-    spec = load_spec_or_exit(*split_spec_args(args, "bench"), need_sim=True)
+    path, overrides = split_spec_args(args, "bench")
+    if engine not in ("mujoco", "warp"):
+        fail(f"error: --engine: unknown engine '{engine}' (expected mujoco or warp)", 2)
+    if engine == "warp":
+        if train:
+            fail("error: --train profiles the spec's own engine; run it with sim.engine=warp instead of --engine", 2)
+        counts = _world_counts(worlds)
+        spec = load_spec_or_exit(path, [*overrides, "sim.engine=warp"], need_sim=True)
+        _bench_engines(spec, counts, steps, threads, repeats, as_json)
+        return
+    spec = load_spec_or_exit(path, overrides, need_sim=True)
     if train:
         _bench_train(spec, iterations, threads or None, repeats, as_json)
         return

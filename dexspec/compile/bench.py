@@ -1,4 +1,5 @@
-"""Throughput of the batched task against a raw ``mujoco.rollout`` baseline of the same model, in one process.
+"""Throughput of the batched task against a raw ``mujoco.rollout`` baseline of the same model, in one process;
+``engines``: the MuJoCo Warp engine against the C engine, per world count.
 
 Kept torch-free: a policy is any callable ``(N, obs) -> (N, act)``; the CLI (``dexspec bench``) and
 ``bench/bench_sim.py`` pass a torch MLP. Figures are control steps per second (one control step = ``frame_skip``
@@ -115,3 +116,48 @@ def run(
     result["reset_ms"] = 1e3 * reset_time(task)
     task.close()
     return result
+
+
+def engines(spec, worlds: list[int], steps: int, threads: int = 2, repeats: int = 3) -> dict:
+    """Control steps/s of the MuJoCo Warp engine (on ``spec.sim.device``) against the C engine (``threads``
+    threads), random actions, for each world count; measured interleaved, best of ``repeats`` each.
+
+    The Warp task is built (and its graph captured) before timing, so kernel compilation is not counted; the C
+    engine's figure is the same ``task_throughput`` as ``run``'s, so the ratio compares the whole batched task on
+    both engines, task core and terms included.
+    """
+    from dexspec.compile.sim_task import SimVectorTask
+    from dexspec.compile.warp_task import WarpVectorTask
+
+    rows = []
+    frame_skip = 0
+    for n in worlds:
+        c = SimVectorTask(spec, n, num_threads=threads)
+        w = WarpVectorTask(spec, n)
+        w.reset(0)
+        w.step(np.zeros((n, w.action_size)))  # capture the graph before timing
+        best = {"mujoco": 0.0, "warp": 0.0}
+        for k in range(repeats):
+            best["mujoco"] = max(best["mujoco"], task_throughput(c, steps, seed=k))
+            best["warp"] = max(best["warp"], task_throughput(w, steps, seed=k))
+        frame_skip = c.frame_skip
+        rows.append(
+            {
+                "worlds": n,
+                "mujoco_steps_per_s": best["mujoco"],
+                "warp_steps_per_s": best["warp"],
+                "warp_ratio": best["warp"] / best["mujoco"],
+                "warp_warnings": w.warnings,
+            }
+        )
+        c.close()
+        w.close()
+    return {
+        "spec": spec.name,
+        "steps": steps,
+        "threads": threads,
+        "repeats": repeats,
+        "device": spec.sim.device,
+        "frame_skip": frame_skip,
+        "worlds": rows,
+    }

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from conftest import SPECS
 from typer.testing import CliRunner
 
@@ -57,3 +58,26 @@ def test_bench_train_json_splits_the_iteration_time_and_reports_the_ratio():
     assert {"logging_mcap", "checkpoint", "metrics_summary", "other"} <= set(data["phases_s"])
     assert sum(data["phases_s"].values()) <= data["loop_s"] * 1.001 and data["startup_s"] > 0
     assert data["train_ratio"] == data["train_env_steps_per_s"] / data["rollout_steps_per_s"]
+
+
+def test_bench_engine_warp_reports_both_engines_and_their_ratio_per_world_count():
+    from dexspec.schema.semantic import warp_installed
+
+    if not warp_installed():
+        pytest.skip("MuJoCo Warp is not installed (pip install 'dexspec[warp]')")
+    args = ["bench", str(SPECS / "valve_npg.yaml"), "--engine", "warp", "--worlds", "2,3", "--steps", "2"]
+    result = runner.invoke(app, [*args, "--repeats", "1", "--threads", "1", "--json"])
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output[result.output.index("{") : result.output.rindex("}") + 1])
+    assert data["device"] == "cpu" and [row["worlds"] for row in data["worlds"]] == [2, 3]
+    for row in data["worlds"]:
+        assert row["mujoco_steps_per_s"] > 0 and row["warp_steps_per_s"] > 0 and row["warp_warnings"] == 0
+        assert row["warp_ratio"] == row["warp_steps_per_s"] / row["mujoco_steps_per_s"]
+
+
+@pytest.mark.parametrize("bad", [["--worlds", "0"], ["--worlds", "many"], ["--engine", "gpu"], ["--train"]])
+def test_bench_engine_usage_errors_are_one_line(bad):
+    args = ["bench", str(SPECS / "valve_npg.yaml"), *bad]
+    result = runner.invoke(app, args if "--engine" in bad else [*args, "--engine", "warp"])
+    assert result.exit_code == 2 and "Traceback" not in result.output
+    assert len(result.output.strip().splitlines()) == 1, result.output
