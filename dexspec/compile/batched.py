@@ -50,6 +50,7 @@ class BatchedTask:
             m, self.act_ids, self.mode, parts.ctrl_range, parts.kp, parts.kd, parts.max_torque, parts.no_load_speed
         )
         # the servos' set points ramp at their profile velocity on every physics step (PD modes of robots with one)
+        assert parts.profile_velocity is not None  # RobotParts makes None (no profile) an array of inf
         self.profile = ProfileVelocity(parts.profile_velocity, self.info.timestep, num_envs)
         self._ramp = self.mode in PD_MODES and self.profile.active
         self.core = task_core(spec, self.info, num_envs)

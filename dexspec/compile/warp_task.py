@@ -18,6 +18,8 @@ only when the engine is chosen: the default install does not need them (``pip in
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from dexspec.compile.batched import BatchedTask
@@ -86,7 +88,7 @@ class WarpVectorTask(BatchedTask):
         n, fs = num_envs, self.frame_skip
         with wp.ScopedDevice(self.device):
             self.wmodel = mjw.put_model(m, batch_sizes={name: n for name in self._fields.host})
-            self.data = mjw.make_data(
+            self.data: Any = mjw.make_data(
                 m,
                 nworld=n,
                 nconmax=NCONMAX,
@@ -105,7 +107,7 @@ class WarpVectorTask(BatchedTask):
 
     def close(self) -> None:
         self._graph = None
-        self.data = None  # type: ignore[assignment]
+        self.data = None
 
     # ------------------------------------------------------------ engine hooks
 
