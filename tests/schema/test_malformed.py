@@ -136,7 +136,7 @@ CASES = [
         (),
         "bad.yaml:7:14",
         "robot.joint_limits.f0_base",
-        "outside the physical range of dclaw joint f0_base, [-0.45, 1.35]",
+        "outside the physical range of dclaw joint f0_base, [-0.48, 0.48]",
         1,
     ),
     (
