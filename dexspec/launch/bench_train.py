@@ -113,7 +113,7 @@ def profile_training(spec: Spec, iterations: int, threads: int) -> dict[str, Any
         (episodes.EpisodeLog, "write_eval", clock.wrap("logging_mcap", episodes.EpisodeLog.write_eval)),
         (episodes.EpisodeLog, "flush", clock.wrap("logging_mcap", episodes.EpisodeLog.flush)),
         (run_folder.RunFolder, "log_line", clock.wrap("logging_mcap", run_folder.RunFolder.log_line)),
-        (run_folder.RunFolder, "write_metrics", clock.wrap("metrics_summary", run_folder.RunFolder.write_metrics)),
+        (run_folder.RunFolder, "append_metrics", clock.wrap("metrics_summary", run_folder.RunFolder.append_metrics)),
         (run_folder.RunFolder, "write_summary", clock.wrap("metrics_summary", run_folder.RunFolder.write_summary)),
         (run_folder.RunFolder, "save_checkpoint", clock.wrap("checkpoint", run_folder.RunFolder.save_checkpoint)),
     ]

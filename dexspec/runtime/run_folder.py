@@ -2,6 +2,10 @@
 
 Every file that a reader may open while training runs, or that a resume depends on, is written to a temporary
 file and renamed into place, so a kill at any instant leaves either the old or the new version, never half of one.
+The exception is metrics.csv, which grows by one row an iteration: it is appended to (rewriting it whole made every
+iteration cost O(iterations so far)), and a resume cuts it back to the rows its checkpoint commits
+(`RunFolder.start_metrics`), so a kill between an append and the checkpoint, or in the middle of an append, still
+resumes to the bytes of an uninterrupted run.
 A failed write (disk full, read-only folder) removes its temporary file and raises one `RunFolderError` naming the
 file, so the folder keeps its last complete state and stays resumable.
 
@@ -177,14 +181,72 @@ class RunFolder:
 
     # -------------------------------------------------------------- metrics
 
-    def write_metrics(self, rows: list[dict[str, Any]]) -> None:
-        """Rewrite metrics.csv with all rows so far (small: one row per iteration), atomically."""
+    @property
+    def metrics_path(self) -> Path:
+        return self.root / "metrics.csv"
+
+    def metrics_line(self, row: dict[str, Any]) -> str:
         buffer = io.StringIO()
-        writer = csv.DictWriter(buffer, fieldnames=self.columns, extrasaction="ignore")
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: _fmt(row.get(k)) for k in self.columns})
-        atomic_write_text(self.root / "metrics.csv", buffer.getvalue())
+        csv.DictWriter(buffer, fieldnames=self.columns, extrasaction="ignore").writerow(
+            {k: _fmt(row.get(k)) for k in self.columns}
+        )
+        return buffer.getvalue()
+
+    def _header(self) -> str:
+        buffer = io.StringIO()
+        csv.writer(buffer).writerow(self.columns)
+        return buffer.getvalue()
+
+    def start_metrics(self, iterations: int, rows: list[dict[str, Any]] | None = None) -> None:
+        """Make metrics.csv hold exactly the rows of the first ``iterations`` iterations, the ones the checkpoint
+        commits, before the run appends the next: 0 on a fresh run (no file until the first row, as before), the
+        checkpoint's iteration on a resume. Rows a killed run appended after its last checkpoint, and a line torn by
+        the kill, are dropped, so the resumed file is the same bytes as an uninterrupted run's.
+
+        ``rows``: a checkpoint written before metrics.csv became append-only holds every row; the file is then
+        rewritten from them (whatever state it is in). Otherwise the rows are read back from the file itself, and
+        a file that lost some of them (deleted, cut short by a copy) is one error naming it: those rows exist
+        nowhere else.
+        """
+        path = self.metrics_path
+        if iterations == 0:
+            with writing(path):
+                path.unlink(missing_ok=True)
+            return
+        if rows is not None:
+            atomic_write_text(path, self._header() + "".join(self.metrics_line(r) for r in rows[:iterations]))
+            return
+        try:
+            data = path.read_bytes()
+        except FileNotFoundError:
+            data = b""
+        except OSError as error:
+            raise RunFolderIOError(f"{path}: cannot read ({error.strerror or error})") from None
+        lines = data.splitlines(keepends=True)
+        kept = lines[: iterations + 1]
+        complete = [line for line in kept if line.endswith(b"\n")]
+        last = kept[-1].split(b",", 1)[0] if len(complete) == iterations + 1 else b""
+        if len(complete) != iterations + 1 or last.strip() != str(iterations).encode():
+            found = max(len(complete) - 1, 0)
+            raise RunFolderError(
+                f"{path}: {found} complete rows, but the checkpoint covers {iterations} iterations; restore "
+                "metrics.csv from a backup, or delete checkpoints/ to start the run over"
+            )
+        if len(lines) != len(kept) or data.count(b"\n") != len(kept):  # rows after the checkpoint, or a torn tail
+            atomic_write_bytes(path, b"".join(kept))
+
+    def append_metrics(self, row: dict[str, Any]) -> None:
+        """Append one iteration's row to metrics.csv (the header first when the file is new): O(1) per iteration,
+        flushed to disk before the checkpoint that commits it is written. A reader sees whole rows, plus at most a
+        torn last line while a write is in flight (`dexspec.analysis.runs.read_metrics` skips it)."""
+        path = self.metrics_path
+        if not path.exists():
+            atomic_write_text(path, self._header() + self.metrics_line(row))
+            return
+        with writing(path), open(path, "a", newline="") as f:
+            f.write(self.metrics_line(row))
+            f.flush()
+            os.fsync(f.fileno())
 
     def log_line(self, line: str) -> None:
         path = self.root / "train.log"
@@ -242,7 +304,6 @@ def load_policy_weights(path: Path) -> dict[str, Any]:
 CHECKPOINT_FIELDS: dict[str, type | tuple[type, ...]] = {
     "iteration": int,
     "counters": dict,
-    "rows": list,
     "spec_sha256": str,
     "policy": dict,
     "baseline": dict,
@@ -251,14 +312,22 @@ CHECKPOINT_FIELDS: dict[str, type | tuple[type, ...]] = {
 }
 
 
+#: One of these: ``tally`` (what summary.json needs of the metric rows, since metrics.csv is append-only) or, in a
+#: checkpoint written before that, ``rows`` (every metric row).
+OLD_OR_NEW_FIELDS: dict[str, type] = {"tally": dict, "rows": list}
+
+
 def _checkpoint_problem(state: Any) -> str | None:
     """Why ``state`` is not a usable dexspec checkpoint, or None."""
     if not isinstance(state, dict):
         return f"expected a mapping, found {type(state).__name__}"
     missing = [key for key in CHECKPOINT_FIELDS if key not in state]
+    if "tally" not in state and "rows" not in state:
+        missing.append("tally")
     if missing:
         return f"missing {', '.join(missing)}"
-    for key, kind in CHECKPOINT_FIELDS.items():
+    fields = {**CHECKPOINT_FIELDS, **{key: kind for key, kind in OLD_OR_NEW_FIELDS.items() if key in state}}
+    for key, kind in fields.items():
         if not isinstance(state[key], kind) or isinstance(state[key], bool):
             return f"{key} should be {getattr(kind, '__name__', kind)}, found {type(state[key]).__name__}"
     if state["generator"].dtype != torch.uint8:  # torch.Generator.set_state takes a ByteTensor

@@ -1,8 +1,14 @@
 """What a run reports: ``summary.json`` (trained, the paper's criterion, hold, chance, provenance) and the one-line
-log of each iteration. Pure bookkeeping over the trainer's counters and metric rows, kept out of the loop."""
+log of each iteration. Pure bookkeeping over the trainer's counters and metric rows, kept out of the loop.
+
+The summary needs only three things of the metric rows (the last evaluation, the last and the best return), so they
+are folded into a `RowTally` as each row is made: writing summary.json costs the same at iteration 1000 as at 1, and
+the checkpoint carries the tally instead of every row.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 from dexspec import __version__
@@ -10,12 +16,43 @@ from dexspec.runtime import confirm
 from dexspec.schema import Spec
 
 
-def run_summary(
-    spec: Spec, counters: dict[str, Any], rows: list[dict[str, Any]], spec_sha: str, finished: bool
-) -> dict[str, Any]:
+@dataclass
+class RowTally:
+    """What summary.json reads of the metric rows, updated in O(1) per row: the ``eval_*`` cells of the last
+    evaluated row, the last and the best ``return_mean``."""
+
+    last_eval: dict[str, Any] | None = None
+    final_return: float | None = None
+    best_return: float | None = None
+
+    def add(self, row: dict[str, Any]) -> None:
+        if row.get("eval_success") is not None:
+            self.last_eval = {k: v for k, v in row.items() if k.startswith("eval_")}
+        value = row.get("return_mean")
+        if value is not None:
+            self.final_return = value
+            self.best_return = value if self.best_return is None else max(self.best_return, value)
+
+    @classmethod
+    def of_rows(cls, rows: list[dict[str, Any]]) -> RowTally:
+        """The tally of a checkpoint written before tallies existed (it held every row)."""
+        tally = cls()
+        for row in rows:
+            tally.add(row)
+        return tally
+
+    def state(self) -> dict[str, Any]:
+        """For the checkpoint (dicts, floats and None: loads with ``weights_only``)."""
+        return {"last_eval": self.last_eval, "final_return": self.final_return, "best_return": self.best_return}
+
+    @classmethod
+    def from_state(cls, state: dict[str, Any]) -> RowTally:
+        return cls(state.get("last_eval"), state.get("final_return"), state.get("best_return"))
+
+
+def run_summary(spec: Spec, counters: dict[str, Any], tally: RowTally, spec_sha: str, finished: bool) -> dict[str, Any]:
     trained = counters.get("trained_at")
-    evals = [r for r in rows if r.get("eval_success") is not None]
-    returns = [r["return_mean"] for r in rows if r.get("return_mean") is not None]
+    last_eval = tally.last_eval
     return {
         # "trained": confirmed (runtime/confirm.py); the paper's first 10/10 is paper_criterion_at
         "trained": trained is not None,
@@ -28,10 +65,10 @@ def run_summary(
         "confirmations": counters.get("confirmations", []),
         "confirmation_protocol": confirm.protocol(spec),
         "chance": counters.get("chance"),
-        "final_eval_success": evals[-1]["eval_success"] if evals else None,
-        "final_eval": {k[5:]: v for k, v in evals[-1].items() if k.startswith("eval_")} if evals else None,
-        "final_return": returns[-1] if returns else None,
-        "best_return": max(returns) if returns else None,
+        "final_eval_success": last_eval["eval_success"] if last_eval else None,
+        "final_eval": {k[5:]: v for k, v in last_eval.items()} if last_eval else None,
+        "final_return": tally.final_return,
+        "best_return": tally.best_return,
         "random_return": counters.get("random_return"),
         "iterations": counters["iteration"],
         "env_steps": counters["env_steps"],

@@ -28,7 +28,7 @@ from dexspec.runtime.policy import GaussianMLPPolicy, ValueBaseline
 from dexspec.runtime.progress import Progress
 from dexspec.runtime.run_folder import RunFolder, RunFolderError, RunFolderIOError, RunInterrupted, atomic_write_bytes
 from dexspec.runtime.sampler import Rollouts, collect
-from dexspec.runtime.summary import is_done, iteration_budget, log_line, run_summary
+from dexspec.runtime.summary import RowTally, is_done, iteration_budget, log_line, run_summary
 from dexspec.schema import Spec
 
 DTYPE = torch.float64
@@ -102,7 +102,6 @@ def _run(
     demos = _load_demos(spec, obs_dim, act_dim) if alg.name in ("dapg", "bc") else None
 
     episodes = EpisodeLog(run_dir / "episodes.mcap", list(spec.reward), enabled=spec.logging.mcap)
-    rows: list[dict[str, Any]] = []
     if state is None:
         setup_start = time.perf_counter()  # the chance level and behaviour cloning count towards wall time
         episodes.start_fresh()
@@ -131,13 +130,17 @@ def _run(
             )
             folder.log_line(f"behaviour cloning: {alg.dapg.bc_epochs} epochs, action mse {bc_mse:.4g}")
         counters["wall_s"] = time.perf_counter() - setup_start
+        tally = RowTally()
+        folder.start_metrics(0)
     else:
         policy.load_state_dict(state["policy"])
         baseline.load_state_dict(state["baseline"])
         baseline.optimizer.load_state_dict(state["baseline_optimizer"])
         generator.set_state(state["generator"])
         counters = state["counters"]
-        rows = state["rows"]
+        old_rows = state.get("rows")  # a checkpoint from before metrics.csv was append-only holds every row
+        tally = RowTally.of_rows(old_rows) if old_rows is not None else RowTally.from_state(state["tally"])
+        folder.start_metrics(counters["iteration"], old_rows)
         note = episodes.resume(counters["iteration"], episodes_through(spec, counters["iteration"]))
         if note:  # episodes lost to a damaged file: say so, in the log and on the console
             folder.log_line(note)
@@ -146,7 +149,6 @@ def _run(
 
     stop_requested, restore_sigint = install_sigint()
     progress = Progress(spec.name, alg.iterations, quiet=quiet or spec.logging.quiet)
-    summary = run_summary(spec, counters, rows, spec_sha, finished=False)
     try:
         with progress:
             progress.advance_to(counters["iteration"])
@@ -204,7 +206,7 @@ def _run(
                     raise RunFolderError(message)
                 counters["wall_s"] += time.perf_counter() - start
                 row.update(env_steps=counters["env_steps"], wall_s=counters["wall_s"], robot_s=counters["robot_s"])
-                rows.append(row)
+                tally.add(row)
                 _persist(
                     folder,
                     episodes,
@@ -213,8 +215,9 @@ def _run(
                     baseline,
                     generator,
                     counters,
-                    rows,
+                    tally,
                     spec_sha,
+                    row,
                     k % spec.logging.checkpoint_every == 0,
                 )
                 progress.update(row)
@@ -223,8 +226,8 @@ def _run(
                     message = f"interrupted after iteration {k}; resume with: dexspec run --resume {run_dir}"
                     folder.log_line(message)
                     raise RunInterrupted(message)
-        _persist(folder, episodes, spec, policy, baseline, generator, counters, rows, spec_sha, True)
-        summary = run_summary(spec, counters, rows, spec_sha, finished=True)
+        _persist(folder, episodes, spec, policy, baseline, generator, counters, tally, spec_sha, None, True)
+        summary = run_summary(spec, counters, tally, spec_sha, finished=True)
         folder.write_summary(summary)
         return summary
     finally:
@@ -316,19 +319,22 @@ def _persist(
     baseline: ValueBaseline,
     generator: torch.Generator,
     counters: dict[str, Any],
-    rows: list[dict[str, Any]],
+    tally: RowTally,
     spec_sha: str,
+    row: dict[str, Any] | None,
     checkpoint: bool,
 ) -> None:
-    """Order matters for crash safety: episodes and metrics first, then the checkpoint that commits them."""
+    """Order matters for crash safety: episodes and the iteration's metrics ``row`` first, then the checkpoint that
+    commits them (a resume drops what came after the checkpoint). Every write here is O(1) in the run's length."""
     episodes.flush()
-    folder.write_metrics(rows)
+    if row is not None:
+        folder.append_metrics(row)
     if checkpoint:
         folder.save_checkpoint(
             {
                 "iteration": counters["iteration"],
                 "counters": counters,
-                "rows": rows,
+                "tally": tally.state(),
                 "spec_sha256": spec_sha,
                 "policy": policy.state_dict(),
                 "baseline": baseline.state_dict(),
@@ -337,4 +343,4 @@ def _persist(
                 "dexspec_version": __version__,
             }
         )
-    folder.write_summary(run_summary(spec, counters, rows, spec_sha, finished=False))
+    folder.write_summary(run_summary(spec, counters, tally, spec_sha, finished=False))
