@@ -12,6 +12,7 @@ import math
 import torch
 from torch import nn
 
+from dexspec.runtime import value_fit
 from dexspec.runtime.adam import FlatAdam
 
 DTYPE = torch.float64  # CG and the Fisher products are better conditioned in double; the nets are tiny
@@ -98,20 +99,29 @@ class ValueBaseline(nn.Module):
         batch_size: int,
         generator: torch.Generator,
     ) -> float:
-        """A few epochs of minibatch Adam on squared error; returns the final mean squared error."""
+        """A few epochs of minibatch Adam on squared error; returns the final mean squared error.
+
+        The steps' gradients come from `dexspec.runtime.value_fit` (autograd's numbers without its per-step cost)
+        when the network is the plain Linear/Tanh stack it was built as and the optimizer `FlatAdam`, from autograd
+        otherwise (a test swaps in torch's Adam).
+        """
         n = obs.shape[0]
         feats = self.features(obs, t)
         if float(self.return_scale) == 0.0:
             self.return_scale.fill_(float(returns.abs().mean().clamp(min=1.0)))
         scale = self.return_scale
         target = returns / scale
+        layers = value_fit.layers_of(self.net) if isinstance(self.optimizer, FlatAdam) else None
         for _ in range(epochs):
             order = torch.randperm(n, generator=generator)
             for start in range(0, n, batch_size):
                 idx = order[start : start + batch_size]
-                loss = ((self.net(feats[idx]).squeeze(-1) - target[idx]) ** 2).mean()
-                self.optimizer.zero_grad()
-                loss.backward()
+                if layers is not None:
+                    value_fit.step_gradients(layers, feats[idx], target[idx])
+                else:
+                    loss = ((self.net(feats[idx]).squeeze(-1) - target[idx]) ** 2).mean()
+                    self.optimizer.zero_grad()
+                    loss.backward()
                 self.optimizer.step()
         with torch.no_grad():
             return float(((self.net(feats).squeeze(-1) * scale - returns) ** 2).mean())
