@@ -22,7 +22,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import torch
 import yaml
 
 from dexspec.core.task import TaskFactory
@@ -188,9 +187,14 @@ def _policy(weights: dict, spec: Spec, checkpoint: Path) -> GaussianMLPPolicy:
         )
         sizes = [shape[1] for _, shape in layers] + [layers[-1][1][0]]
         act_dim = int(weights["log_std"].shape[0])
-        policy = GaussianMLPPolicy(
-            sizes[0], act_dim, sizes[1:-1], spec.algorithm.policy.init_log_std, spec.algorithm.policy.min_log_std
-        ).to(torch.float64)
+        policy = GaussianMLPPolicy(  # in the dtype it was trained in (algorithm.dtype), to act as it did in training
+            sizes[0],
+            act_dim,
+            sizes[1:-1],
+            spec.algorithm.policy.init_log_std,
+            spec.algorithm.policy.min_log_std,
+            dtype=weights["log_std"].dtype,
+        )
         policy.load_state_dict(weights)
     except (KeyError, IndexError, ValueError, RuntimeError) as error:
         reason = " ".join(str(error).split())[:160]

@@ -16,33 +16,48 @@ from dexspec.runtime import value_fit
 from dexspec.runtime.adam import FlatAdam
 
 DTYPE = torch.float64  # CG and the Fisher products are better conditioned in double; the nets are tiny
+#: ``algorithm.dtype``: the precision of the learner's arithmetic (networks, advantages, NPG, baseline fit).
+DTYPES = {"float64": torch.float64, "float32": torch.float32}
+INIT_DTYPE = torch.float64
 
 
-def mlp(sizes: list[int], activation: type[nn.Module] = nn.Tanh) -> nn.Sequential:
-    """Layers are created in DTYPE directly, so initialization does not depend on torch's global default dtype."""
+def mlp(sizes: list[int], activation: type[nn.Module] = nn.Tanh, dtype: torch.dtype = DTYPE) -> nn.Sequential:
+    """Layers are initialized in float64 whatever ``dtype`` and then rounded to it: initialization does not depend on
+    torch's global default dtype, and a float32 run starts from the float64 run's weights (the same random draws)."""
     layers: list[nn.Module] = []
     for i in range(len(sizes) - 1):
-        layers.append(nn.Linear(sizes[i], sizes[i + 1], dtype=DTYPE))
+        layers.append(nn.Linear(sizes[i], sizes[i + 1], dtype=INIT_DTYPE))
         if i < len(sizes) - 2:
             layers.append(activation())
-    return nn.Sequential(*layers)
+    return nn.Sequential(*layers).to(dtype)
 
 
 class GaussianMLPPolicy(nn.Module):
     """pi(a|s) = N(mu_theta(s), diag(exp(log_std))^2)."""
 
     def __init__(
-        self, obs_dim: int, act_dim: int, hidden_sizes: list[int], init_log_std: float, min_log_std: float = -3.0
+        self,
+        obs_dim: int,
+        act_dim: int,
+        hidden_sizes: list[int],
+        init_log_std: float,
+        min_log_std: float = -3.0,
+        dtype: torch.dtype = DTYPE,
     ):
         super().__init__()
-        self.mean_net = mlp([obs_dim, *hidden_sizes, act_dim])
+        self.mean_net = mlp([obs_dim, *hidden_sizes, act_dim], dtype=INIT_DTYPE)
         # Small last layer: the initial policy acts around the middle of the joint ranges.
         last = self.mean_net[-1]
         assert isinstance(last, nn.Linear)
         nn.init.uniform_(last.weight, -1e-2, 1e-2)
         nn.init.zeros_(last.bias)
-        self.log_std = nn.Parameter(torch.full((act_dim,), float(init_log_std), dtype=DTYPE))
+        self.log_std = nn.Parameter(torch.full((act_dim,), float(init_log_std), dtype=INIT_DTYPE))
         self.min_log_std = float(min_log_std)
+        self.to(dtype)
+
+    @property
+    def dtype(self) -> torch.dtype:
+        return self.log_std.dtype
 
     def clamped_log_std(self) -> torch.Tensor:
         return torch.clamp(self.log_std, min=self.min_log_std)
@@ -64,10 +79,13 @@ class GaussianMLPPolicy(nn.Module):
 
     @torch.no_grad()
     def act(self, obs: torch.Tensor, generator: torch.Generator | None, deterministic: bool) -> torch.Tensor:
-        mean, log_std = self(obs)
+        """Actions for a batch of observations (of any float dtype: the simulator's are float64). The exploration
+        noise is drawn in float64 whatever the policy's dtype, so a float32 run explores with the float64 run's
+        random draws and the two differ only by the arithmetic's rounding."""
+        mean, log_std = self(obs.to(self.dtype))
         if deterministic:
             return mean
-        noise = torch.randn(mean.shape, generator=generator, dtype=mean.dtype)
+        noise = torch.randn(mean.shape, generator=generator, dtype=torch.float64).to(mean.dtype)
         return mean + torch.exp(log_std) * noise
 
 
@@ -76,13 +94,13 @@ class ValueBaseline(nn.Module):
 
     return_scale: torch.Tensor  # a registered buffer (saved with the weights), declared for type checkers
 
-    def __init__(self, obs_dim: int, hidden_sizes: list[int], horizon: int, lr: float):
+    def __init__(self, obs_dim: int, hidden_sizes: list[int], horizon: int, lr: float, dtype: torch.dtype = DTYPE):
         super().__init__()
-        self.net = mlp([obs_dim + 1, *hidden_sizes, 1])
+        self.net = mlp([obs_dim + 1, *hidden_sizes, 1], dtype=dtype)  # in its dtype before FlatAdam views it
         self.horizon = horizon
         self.optimizer = FlatAdam(list(self.net.parameters()), lr=lr)  # torch's Adam, bit for bit, cheaper
         # Returns are regressed at unit scale; the scale is fixed at the first fit so the weights keep their meaning.
-        self.register_buffer("return_scale", torch.zeros((), dtype=DTYPE))
+        self.register_buffer("return_scale", torch.zeros((), dtype=dtype))
 
     def features(self, obs: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
         return torch.cat([obs, (t.to(obs.dtype) / self.horizon).unsqueeze(-1)], dim=-1)

@@ -24,14 +24,12 @@ from dexspec.core.task import TaskFactory, VectorTask
 from dexspec.runtime import confirm, npg, provenance
 from dexspec.runtime.episodes import EpisodeLog
 from dexspec.runtime.guards import episodes_through, first_non_finite, install_sigint
-from dexspec.runtime.policy import GaussianMLPPolicy, ValueBaseline
+from dexspec.runtime.policy import DTYPES, GaussianMLPPolicy, ValueBaseline
 from dexspec.runtime.progress import Progress
 from dexspec.runtime.run_folder import RunFolder, RunFolderError, RunFolderIOError, RunInterrupted, atomic_write_bytes
 from dexspec.runtime.sampler import Rollouts, collect
 from dexspec.runtime.summary import RowTally, is_done, iteration_budget, log_line, run_summary
 from dexspec.schema import Spec
-
-DTYPE = torch.float64
 
 
 def train(spec: Spec, run_dir: Path, make_task: TaskFactory, resume: bool = False, quiet: bool = False) -> dict:
@@ -95,11 +93,12 @@ def _run(
     obs_dim, act_dim = train_task.observation_size, train_task.action_size
     torch.manual_seed(spec.seed)  # network initialization
     generator = torch.Generator().manual_seed(spec.seed)  # everything sampled during training
+    dtype = DTYPES[alg.dtype]  # the learner's arithmetic; the simulator stays float64
     policy = GaussianMLPPolicy(
-        obs_dim, act_dim, alg.policy.hidden_sizes, alg.policy.init_log_std, alg.policy.min_log_std
-    ).to(DTYPE)
-    baseline = ValueBaseline(obs_dim, alg.value.hidden_sizes, alg.horizon, alg.value.lr).to(DTYPE)
-    demos = _load_demos(spec, obs_dim, act_dim) if alg.name in ("dapg", "bc") else None
+        obs_dim, act_dim, alg.policy.hidden_sizes, alg.policy.init_log_std, alg.policy.min_log_std, dtype=dtype
+    )
+    baseline = ValueBaseline(obs_dim, alg.value.hidden_sizes, alg.horizon, alg.value.lr, dtype=dtype)
+    demos = _load_demos(spec, obs_dim, act_dim, dtype) if alg.name in ("dapg", "bc") else None
 
     episodes = EpisodeLog(run_dir / "episodes.mcap", list(spec.reward), enabled=spec.logging.mcap)
     if state is None:
@@ -246,13 +245,14 @@ def _npg_iteration(
 ) -> dict[str, Any]:
     alg = spec.algorithm
     T, M = ro.reward.shape
-    obs = torch.from_numpy(ro.obs.reshape(T * M, -1))
+    dtype = policy.dtype
+    obs = torch.from_numpy(ro.obs.reshape(T * M, -1)).to(dtype)
     t_index = torch.arange(T).repeat_interleave(M)
     values = baseline.predict(obs, t_index).reshape(T, M)
-    adv, returns = npg.gae(torch.from_numpy(ro.reward), values, alg.gamma, alg.gae_lambda)
+    adv, returns = npg.gae(torch.from_numpy(ro.reward).to(dtype), values, alg.gamma, alg.gae_lambda)
     adv = adv.reshape(-1)
     adv = (adv - adv.mean()) / (adv.std() + 1e-8)
-    batch = npg.Batch(obs=obs, act=torch.from_numpy(ro.act.reshape(T * M, -1)), adv=adv)
+    batch = npg.Batch(obs=obs, act=torch.from_numpy(ro.act.reshape(T * M, -1)).to(dtype), adv=adv)
     weight = 0.0
     if alg.name == "dapg" and demos is not None:
         weight = npg.dapg_weight(k - 1, float(adv.max()), alg.dapg.lambda0, alg.dapg.lambda1, alg.dapg.weight)
@@ -295,7 +295,7 @@ def _save_policy(folder: RunFolder, policy: GaussianMLPPolicy, target: str) -> N
     atomic_write_bytes(folder.checkpoints / f"{target}.pt", buffer.getvalue())
 
 
-def _load_demos(spec: Spec, obs_dim: int, act_dim: int) -> npg.Demos:
+def _load_demos(spec: Spec, obs_dim: int, act_dim: int, dtype: torch.dtype) -> npg.Demos:
     from dexspec.demos.format import DemoFileError, check_demos, read_demos
 
     path = spec.algorithm.dapg.demos
@@ -308,7 +308,7 @@ def _load_demos(spec: Spec, obs_dim: int, act_dim: int) -> npg.Demos:
         raise RunFolderError(str(error)) from None
     obs = np.concatenate([e.observations for e in eps])
     act = np.concatenate([e.actions for e in eps])
-    return npg.Demos(torch.from_numpy(obs).to(DTYPE), torch.from_numpy(act).to(DTYPE))
+    return npg.Demos(torch.from_numpy(obs).to(dtype), torch.from_numpy(act).to(dtype))
 
 
 def _persist(

@@ -181,6 +181,12 @@ class Algorithm(StrictModel):
         le=1,
         description="fraction of the batch's states the CG Fisher products use (1: all)",
     )
+    dtype: Literal["float64", "float32"] = Field(
+        default="float64",
+        description="precision of the learner (policy, value, advantages, NPG, baseline fit); the simulator stays "
+        "float64. float32: the same NPG step to 1e-8 in cosine (tests/runtime/test_float32.py), ~2x cheaper "
+        "learner arithmetic; rollouts diverge chaotically, so the metrics are a different run's, not rounded copies",
+    )
     trajectories_per_iter: int = Field(default=150, ge=1, description="episodes sampled per NPG iteration")
     horizon: int = Field(default=40, ge=1, description="control steps per episode")
     iterations: int = Field(default=100, ge=0, description="NPG/DAPG iterations")
