@@ -85,7 +85,7 @@ def measure(spec_path: str, dtypes: list[str], repeats: int) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description="CPU time of the learner's share of a TNPG iteration, by dtype")
     parser.add_argument("--spec", default="specs/valve_npg.yaml")
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--dtypes", nargs="+", default=["float64", "float32"], choices=sorted(DTYPES))
