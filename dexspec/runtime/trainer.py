@@ -24,14 +24,12 @@ from dexspec.core.task import TaskFactory, VectorTask
 from dexspec.runtime import confirm, npg, provenance
 from dexspec.runtime.episodes import EpisodeLog
 from dexspec.runtime.guards import episodes_through, first_non_finite, install_sigint
-from dexspec.runtime.policy import GaussianMLPPolicy, ValueBaseline
+from dexspec.runtime.policy import DTYPES, GaussianMLPPolicy, ValueBaseline
 from dexspec.runtime.progress import Progress
 from dexspec.runtime.run_folder import RunFolder, RunFolderError, RunFolderIOError, RunInterrupted, atomic_write_bytes
 from dexspec.runtime.sampler import Rollouts, collect
-from dexspec.runtime.summary import is_done, iteration_budget, log_line, run_summary
+from dexspec.runtime.summary import RowTally, is_done, iteration_budget, log_line, run_summary
 from dexspec.schema import Spec
-
-DTYPE = torch.float64
 
 
 def train(spec: Spec, run_dir: Path, make_task: TaskFactory, resume: bool = False, quiet: bool = False) -> dict:
@@ -95,14 +93,14 @@ def _run(
     obs_dim, act_dim = train_task.observation_size, train_task.action_size
     torch.manual_seed(spec.seed)  # network initialization
     generator = torch.Generator().manual_seed(spec.seed)  # everything sampled during training
+    dtype = DTYPES[alg.dtype]  # the learner's arithmetic; the simulator stays float64
     policy = GaussianMLPPolicy(
-        obs_dim, act_dim, alg.policy.hidden_sizes, alg.policy.init_log_std, alg.policy.min_log_std
-    ).to(DTYPE)
-    baseline = ValueBaseline(obs_dim, alg.value.hidden_sizes, alg.horizon, alg.value.lr).to(DTYPE)
-    demos = _load_demos(spec, obs_dim, act_dim) if alg.name in ("dapg", "bc") else None
+        obs_dim, act_dim, alg.policy.hidden_sizes, alg.policy.init_log_std, alg.policy.min_log_std, dtype=dtype
+    )
+    baseline = ValueBaseline(obs_dim, alg.value.hidden_sizes, alg.horizon, alg.value.lr, dtype=dtype)
+    demos = _load_demos(spec, obs_dim, act_dim, dtype) if alg.name in ("dapg", "bc") else None
 
     episodes = EpisodeLog(run_dir / "episodes.mcap", list(spec.reward), enabled=spec.logging.mcap)
-    rows: list[dict[str, Any]] = []
     if state is None:
         setup_start = time.perf_counter()  # the chance level and behaviour cloning count towards wall time
         episodes.start_fresh()
@@ -131,13 +129,17 @@ def _run(
             )
             folder.log_line(f"behaviour cloning: {alg.dapg.bc_epochs} epochs, action mse {bc_mse:.4g}")
         counters["wall_s"] = time.perf_counter() - setup_start
+        tally = RowTally()
+        folder.start_metrics(0)
     else:
         policy.load_state_dict(state["policy"])
         baseline.load_state_dict(state["baseline"])
         baseline.optimizer.load_state_dict(state["baseline_optimizer"])
         generator.set_state(state["generator"])
         counters = state["counters"]
-        rows = state["rows"]
+        old_rows = state.get("rows")  # a checkpoint from before metrics.csv was append-only holds every row
+        tally = RowTally.of_rows(old_rows) if old_rows is not None else RowTally.from_state(state["tally"])
+        folder.start_metrics(counters["iteration"], old_rows)
         note = episodes.resume(counters["iteration"], episodes_through(spec, counters["iteration"]))
         if note:  # episodes lost to a damaged file: say so, in the log and on the console
             folder.log_line(note)
@@ -146,7 +148,6 @@ def _run(
 
     stop_requested, restore_sigint = install_sigint()
     progress = Progress(spec.name, alg.iterations, quiet=quiet or spec.logging.quiet)
-    summary = run_summary(spec, counters, rows, spec_sha, finished=False)
     try:
         with progress:
             progress.advance_to(counters["iteration"])
@@ -204,7 +205,7 @@ def _run(
                     raise RunFolderError(message)
                 counters["wall_s"] += time.perf_counter() - start
                 row.update(env_steps=counters["env_steps"], wall_s=counters["wall_s"], robot_s=counters["robot_s"])
-                rows.append(row)
+                tally.add(row)
                 _persist(
                     folder,
                     episodes,
@@ -213,8 +214,9 @@ def _run(
                     baseline,
                     generator,
                     counters,
-                    rows,
+                    tally,
                     spec_sha,
+                    row,
                     k % spec.logging.checkpoint_every == 0,
                 )
                 progress.update(row)
@@ -223,8 +225,8 @@ def _run(
                     message = f"interrupted after iteration {k}; resume with: dexspec run --resume {run_dir}"
                     folder.log_line(message)
                     raise RunInterrupted(message)
-        _persist(folder, episodes, spec, policy, baseline, generator, counters, rows, spec_sha, True)
-        summary = run_summary(spec, counters, rows, spec_sha, finished=True)
+        _persist(folder, episodes, spec, policy, baseline, generator, counters, tally, spec_sha, None, True)
+        summary = run_summary(spec, counters, tally, spec_sha, finished=True)
         folder.write_summary(summary)
         return summary
     finally:
@@ -243,13 +245,14 @@ def _npg_iteration(
 ) -> dict[str, Any]:
     alg = spec.algorithm
     T, M = ro.reward.shape
-    obs = torch.from_numpy(ro.obs.reshape(T * M, -1))
+    dtype = policy.dtype
+    obs = torch.from_numpy(ro.obs.reshape(T * M, -1)).to(dtype)
     t_index = torch.arange(T).repeat_interleave(M)
     values = baseline.predict(obs, t_index).reshape(T, M)
-    adv, returns = npg.gae(torch.from_numpy(ro.reward), values, alg.gamma, alg.gae_lambda)
+    adv, returns = npg.gae(torch.from_numpy(ro.reward).to(dtype), values, alg.gamma, alg.gae_lambda)
     adv = adv.reshape(-1)
     adv = (adv - adv.mean()) / (adv.std() + 1e-8)
-    batch = npg.Batch(obs=obs, act=torch.from_numpy(ro.act.reshape(T * M, -1)), adv=adv)
+    batch = npg.Batch(obs=obs, act=torch.from_numpy(ro.act.reshape(T * M, -1)).to(dtype), adv=adv)
     weight = 0.0
     if alg.name == "dapg" and demos is not None:
         weight = npg.dapg_weight(k - 1, float(adv.max()), alg.dapg.lambda0, alg.dapg.lambda1, alg.dapg.weight)
@@ -292,7 +295,7 @@ def _save_policy(folder: RunFolder, policy: GaussianMLPPolicy, target: str) -> N
     atomic_write_bytes(folder.checkpoints / f"{target}.pt", buffer.getvalue())
 
 
-def _load_demos(spec: Spec, obs_dim: int, act_dim: int) -> npg.Demos:
+def _load_demos(spec: Spec, obs_dim: int, act_dim: int, dtype: torch.dtype) -> npg.Demos:
     from dexspec.demos.format import DemoFileError, check_demos, read_demos
 
     path = spec.algorithm.dapg.demos
@@ -305,7 +308,7 @@ def _load_demos(spec: Spec, obs_dim: int, act_dim: int) -> npg.Demos:
         raise RunFolderError(str(error)) from None
     obs = np.concatenate([e.observations for e in eps])
     act = np.concatenate([e.actions for e in eps])
-    return npg.Demos(torch.from_numpy(obs).to(DTYPE), torch.from_numpy(act).to(DTYPE))
+    return npg.Demos(torch.from_numpy(obs).to(dtype), torch.from_numpy(act).to(dtype))
 
 
 def _persist(
@@ -316,19 +319,22 @@ def _persist(
     baseline: ValueBaseline,
     generator: torch.Generator,
     counters: dict[str, Any],
-    rows: list[dict[str, Any]],
+    tally: RowTally,
     spec_sha: str,
+    row: dict[str, Any] | None,
     checkpoint: bool,
 ) -> None:
-    """Order matters for crash safety: episodes and metrics first, then the checkpoint that commits them."""
+    """Order matters for crash safety: episodes and the iteration's metrics ``row`` first, then the checkpoint that
+    commits them (a resume drops what came after the checkpoint). Every write here is O(1) in the run's length."""
     episodes.flush()
-    folder.write_metrics(rows)
+    if row is not None:
+        folder.append_metrics(row)
     if checkpoint:
         folder.save_checkpoint(
             {
                 "iteration": counters["iteration"],
                 "counters": counters,
-                "rows": rows,
+                "tally": tally.state(),
                 "spec_sha256": spec_sha,
                 "policy": policy.state_dict(),
                 "baseline": baseline.state_dict(),
@@ -337,4 +343,4 @@ def _persist(
                 "dexspec_version": __version__,
             }
         )
-    folder.write_summary(run_summary(spec, counters, rows, spec_sha, finished=False))
+    folder.write_summary(run_summary(spec, counters, tally, spec_sha, finished=False))
