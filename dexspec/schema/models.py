@@ -194,6 +194,15 @@ class Algorithm(StrictModel):
     iterations: int = Field(default=100, ge=0, description="NPG/DAPG iterations")
     dapg: Dapg = Field(default_factory=Dapg)
 
+    @model_serializer(mode="wrap")
+    def _omit_default_dtype(self, handler: SerializerFunctionWrapHandler) -> dict:
+        """``dtype`` is left out of the resolved spec while it is float64, so the spec (and spec_sha256) of every
+        run from before the field existed stays what it was, and those runs still resume and evaluate."""
+        data = handler(self)
+        if data.get("dtype") == "float64":
+            data.pop("dtype")
+        return data
+
 
 class Hold(StrictModel):
     threshold: Angle | None = Field(
