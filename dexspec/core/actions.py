@@ -115,6 +115,21 @@ class ActionMapper:
         raise ValueError(f"unknown action mode '{mode}'")
 
 
+def deadband_goal(goal: np.ndarray, qpos: np.ndarray, band: float) -> np.ndarray:
+    """The goal a servo with a deadband of ``band`` rad acts on: the joint angle plus the part of the position error
+    beyond the band (an error inside the band is no error at all).
+
+    What it models: a servo that does not correct small position errors (firmware deadband, or the free play of
+    backlash seen from the motor's encoder), evaluated once a control step against the last joint reading. A goal
+    change smaller than the band does not move the joint; a larger one moves it by the excess; a joint the servo
+    holds yields to a load (gravity, contact) until the error exceeds the band. What it does not model: free play
+    *between* the motor and the link (the joint stays stiffly coupled to its servo inside the band), hysteresis of
+    the friction, or a band that acts faster than the control rate.
+    """
+    error = goal - qpos
+    return qpos + np.sign(error) * np.maximum(np.abs(error) - band, 0.0)
+
+
 class ProfileVelocity:
     """A servo's trajectory generator (Dynamixel Profile Velocity, Profile Acceleration 0), for N simulations.
 

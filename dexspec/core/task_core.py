@@ -6,6 +6,11 @@ once: the term wiring (`SpecTerms`), the action mapping and its integrators, act
 random generator of an episode, the start-angle draw, the previous action, and the assembly of a `StepResult`.
 So a change to how a spec becomes numbers is one change, and the three backends cannot drift apart.
 
+The plant effects of ``spec.randomization`` that are not model parameters live here too, so every backend has them:
+``action_latency`` (a delay line of controls: the plant applies the controls of ``latency`` steps ago, the first
+steps of an episode the start controls) and ``deadband`` (PD modes: `dexspec.core.actions.deadband_goal` against
+the latest joint reading the core saw). Both off (0) leave the controls untouched.
+
 A backend's step is::
 
     action, controls = core.act(action)        # clip, noise, map onto the action mode
@@ -15,11 +20,12 @@ A backend's step is::
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable
 
 import numpy as np
 
-from dexspec.core.actions import ActionMapper
+from dexspec.core.actions import PD_MODES, ActionMapper, deadband_goal
 from dexspec.core.metrics import joint_limit_margin
 from dexspec.core.task import StepResult
 from dexspec.core.terms import BatchState, TermContext
@@ -59,6 +65,11 @@ class TaskCore:
         self.rng = np.random.default_rng(spec.seed)
         self.last_action = np.zeros((num_envs, self.action_size))
         self.initial = np.zeros(num_envs)  # the object angle each episode started at
+        plant = spec.randomization
+        self.latency = int(plant.action_latency)
+        self.deadband = float(plant.deadband) if spec.action.mode in PD_MODES else 0.0
+        self._delayed: deque[np.ndarray] = deque()  # controls on their way to the plant, oldest first
+        self._qpos = np.zeros((num_envs, self.action_size))  # the latest joint reading (the deadband's reference)
 
     # ------------------------------------------------------------ what the task interface exposes
 
@@ -101,8 +112,15 @@ class TaskCore:
         return angle
 
     def start_controls(self, qpos: np.ndarray) -> np.ndarray:
-        """(N, n) controls that hold the reset pose; restarts the action integrators from it."""
-        return self.mapper.reset(np.asarray(qpos, dtype=float).reshape(self.num_envs, self.action_size))
+        """(N, n) controls that hold the reset pose; restarts the action integrators (and the latency's delay line,
+        filled with these controls) from it."""
+        qpos = np.asarray(qpos, dtype=float).reshape(self.num_envs, self.action_size)
+        controls = self.mapper.reset(qpos)
+        if self.latency:
+            self._delayed = deque(controls.copy() for _ in range(self.latency))
+        if self.deadband:
+            self._qpos = qpos.copy()
+        return controls
 
     def act(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(clipped action, controls): the policy's action in [-1, 1], and the controls of its noisy execution."""
@@ -111,7 +129,16 @@ class TaskCore:
         if self.act_noise > 0:
             noise = self.rng.uniform(-2 * self.act_noise, 2 * self.act_noise, size=a.shape)
             applied = np.clip(a + noise, -1.0, 1.0)
-        return a, self.mapper(applied)
+        return a, self._plant(self.mapper(applied))
+
+    def _plant(self, controls: np.ndarray) -> np.ndarray:
+        """The controls the plant applies this step: delayed by ``latency`` steps, then through the deadband."""
+        if self.latency:
+            self._delayed.append(controls.copy())  # the mapper reuses its buffers
+            controls = self._delayed.popleft()
+        if self.deadband:
+            controls = deadband_goal(controls, self._qpos, self.deadband)
+        return controls
 
     def state(
         self,
@@ -122,9 +149,13 @@ class TaskCore:
     ) -> BatchState:
         """The `BatchState` every term reads, from a backend's readings (copied: backends reuse their buffers).
 
-        ``object_angle``: (N,), or a float for a one-environment backend (the robot)."""
+        ``object_angle``: (N,), or a float for a one-environment backend (the robot). The joint angles are kept as
+        the latest reading, which the deadband compares the next goal with."""
+        qpos = np.array(qpos, dtype=float).reshape(self.num_envs, self.action_size)
+        if self.deadband:
+            self._qpos = qpos.copy()
         return BatchState(
-            qpos=np.array(qpos, dtype=float).reshape(self.num_envs, self.action_size),
+            qpos=qpos,
             qvel=np.array(qvel, dtype=float).reshape(self.num_envs, self.action_size),
             object_angle=np.array(object_angle, dtype=float).reshape(self.num_envs),
             object_initial=self.initial,

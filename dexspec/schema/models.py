@@ -13,8 +13,10 @@ from typing import Annotated, Literal
 
 from pydantic import (
     Field,
+    SerializerFunctionWrapHandler,
     ValidationInfo,
     field_validator,
+    model_serializer,
     model_validator,
 )
 
@@ -240,12 +242,46 @@ class Evaluation(StrictModel):
         return self
 
 
+#: The plant effects a held-out "real" plant has and no sim2real training strategy randomizes (all off by default).
+PLANT_EFFECTS = ("action_latency", "deadband", "max_torque")
+MAX_ACTION_LATENCY = 1000  # control steps: the delay line holds one (N, joints) control array per step
+
+
 class Randomization(StrictModel):
+    """The simulated plant: multiplier ranges drawn per environment per reset (a range ``[x, x]`` or a bare number
+    is the fixed plant ``x``), and fixed plant effects (latency, deadband) for held-out sim-to-real plants."""
+
     kp: Range | None = Field(default=None, description="multiplier range of the PD position gain")
     kd: Range | None = Field(default=None, description="multiplier range of the PD damping gain")
     friction: Range | None = Field(default=None, description="multiplier range of contact friction")
     damping: Range | None = Field(default=None, description="multiplier range of joint damping")
+    max_torque: Range | None = Field(
+        default=None,
+        description="multiplier range of the actuators' force limit: a weaker or stronger servo (torque modes: "
+        "the motor's whole torque-speed line)",
+    )
+    action_latency: int = Field(
+        default=0,
+        ge=0,
+        le=MAX_ACTION_LATENCY,
+        description="control steps from an action to the plant applying it (the first steps hold the start controls)",
+    )
+    deadband: Angle = Field(
+        default=0.0,
+        ge=0,
+        description="rad: servo deadband, position errors below it are ignored (PD action modes)",
+    )
     previous_action_in_state: bool = Field(default=False, description="sim2real C: last action is observed")
+
+    @model_serializer(mode="wrap")
+    def _omit_effects_that_are_off(self, handler: SerializerFunctionWrapHandler) -> dict:
+        # A plant effect at its default is left out of the dump, so a spec that does not use one resolves to the
+        # spec.yaml (and spec_sha256) it had before the effects existed: old run folders still resume and evaluate.
+        data = handler(self)
+        for name in PLANT_EFFECTS:
+            if name in data and getattr(self, name) == Randomization.model_fields[name].default:
+                del data[name]
+        return data
 
 
 # ---------------------------------------------------------------- hardware

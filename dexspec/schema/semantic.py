@@ -31,7 +31,7 @@ class Issue:
 def check(spec: Spec, spec_dir: Path, *, require_demos: bool = True) -> list[Issue]:
     """Every semantic problem of ``spec``; demo paths are relative to ``spec_dir``."""
     issues: list[Issue] = []
-    for rule in (_observations, _terms, _success, _algorithm, _memory, _joint_limits, _hardware):
+    for rule in (_observations, _terms, _success, _algorithm, _plant, _memory, _joint_limits, _hardware):
         issues.extend(rule(spec))
     issues.extend(_demos(spec, spec_dir, require_demos))
     return issues
@@ -133,6 +133,23 @@ def _algorithm(spec: Spec) -> Iterator[Issue]:
         )
     if spec.evaluation.rollouts < 1:  # also a Field constraint; kept for specs built in code with model_construct
         yield Issue(("evaluation", "rollouts"), "must be >= 1: success is measured on evaluation rollouts")
+
+
+def _plant(spec: Spec) -> Iterator[Issue]:
+    """Plant effects that would silently do nothing: a delay no action outlives, a deadband without a PD servo."""
+    r, horizon = spec.randomization, spec.algorithm.horizon
+    if r.action_latency >= horizon:
+        yield Issue(
+            ("randomization", "action_latency"),
+            f"{r.action_latency} control steps is not shorter than algorithm.horizon ({horizon}): no action would "
+            f"reach the plant; expected at most {horizon - 1}",
+        )
+    if r.deadband > 0 and spec.action.mode in ("torque", "torque_rate"):
+        yield Issue(
+            ("randomization", "deadband"),
+            f"a servo deadband needs a PD action mode (position, velocity, acceleration), not action.mode "
+            f"{spec.action.mode}; expected 0",
+        )
 
 
 def _memory(spec: Spec) -> Iterator[Issue]:
