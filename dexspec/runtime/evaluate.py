@@ -241,8 +241,10 @@ def evaluate_run(
     modes: tuple[str, ...] = ("deterministic", "stochastic"),
     checkpoint: str = "latest",
     loaded: LoadedRun | None = None,
+    out_dir: Path | None = None,
 ) -> list[dict]:
-    """The confirmation protocol on a trained run, per condition and policy mode; rows written to RUN_DIR/eval/.
+    """The confirmation protocol on a trained run, per condition and policy mode; rows written to RUN_DIR/eval/
+    (or ``out_dir``: a study of several evaluations keeps each, and `dexspec eval`'s own results, apart).
 
     Without sweeps: ``evaluation.confirm_rollouts`` fresh rollouts from the spec's starts. Each row holds the success
     and hold rates with Wilson 95% intervals and the mean task metrics with bootstrap 95% intervals. ``loaded``: the
@@ -273,7 +275,7 @@ def evaluate_run(
                     rows.append(_row(name, value, mode, result, ro))
     finally:
         task.close()
-    _write(run_dir / "eval", rows, loaded)
+    _write(Path(out_dir) if out_dir is not None else run_dir / "eval", rows, loaded)
     return rows
 
 
