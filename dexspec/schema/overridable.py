@@ -35,6 +35,7 @@ _UNITS = {
     "observation.noise": "fraction of range",
     "action.noise": "fraction of range",
     "algorithm.horizon": "control steps",
+    "randomization.action_latency": "control steps",
     "success.min_fraction": "fraction of steps",
 }
 _NO_NAME = object()
