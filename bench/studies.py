@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -41,7 +42,7 @@ SEEDS = [0, 1, 2, 3, 4]
 
 def rel(path: Path | str) -> str:
     """A path as committed: relative to the repository where it lies inside it."""
-    p = Path(path).resolve()
+    p = Path(os.path.abspath(path))  # not resolve(): outputs/ may be a link to another disk
     return str(p.relative_to(REPO)) if p.is_relative_to(REPO) else str(path)
 
 

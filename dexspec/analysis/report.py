@@ -16,6 +16,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import warnings
 from pathlib import Path
 
@@ -329,6 +330,16 @@ def _time_table(rows: list[list]) -> list[str]:
     return lines
 
 
+def shown_path(path: Path) -> str:
+    """A run folder as report.md names it: relative to the working directory when inside it (a committed report
+    must not carry the absolute paths of the machine that made it), else as given."""
+    absolute = Path(os.path.abspath(path))
+    try:
+        return str(absolute.relative_to(Path.cwd()))
+    except ValueError:
+        return str(path)
+
+
 def build_report(paths: list[Path], out: Path) -> Path:
     """Write the plots, their CSVs and report.md into ``out``; returns the report path."""
     runs = [run for p in paths for run in find_runs(Path(p))]
@@ -358,7 +369,7 @@ def _build(runs: list[Run], out: Path) -> Path:
         "",
     ]
     for g, members in groups.items():
-        lines.append(f"- **{g}**: " + ", ".join(f"`{r.path}` (seed {r.seed})" for r in members))
+        lines.append(f"- **{g}**: " + ", ".join(f"`{shown_path(r.path)}` (seed {r.seed})" for r in members))
     lines += [
         "",
         "## Learning progress",

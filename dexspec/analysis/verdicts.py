@@ -111,9 +111,10 @@ def markdown_table(findings: Sequence[Finding]) -> str:
     for f in findings:
         interval = f"{_num(f.difference)} [{_num(f.low)}, {_num(f.high)}]"
         p = "-" if f.p is None else f"{f.p:.2g}"
+        seeds = "" if " vs " in f.verdict else f" ({f.n_a} vs {f.n_b} {f.unit_of_n})"
         lines.append(
             f"| {f.study} | {f.claim} | {f.metric} | {f.a} | {f.b} | {_num(f.mean_a)} | {_num(f.mean_b)} "
-            f"| {interval} | {p} | **{f.verdict}** ({f.n_a} vs {f.n_b} {f.unit_of_n}) |"
+            f"| {interval} | {p} | **{f.verdict}**{seeds} |"
         )
     return "\n".join(lines) + "\n"
 
