@@ -166,7 +166,7 @@ def npg_dapg_findings(study: str, seeds: list[int]) -> tuple[list[Finding], dict
         for key, label in (
             ("peak_object_speed", "peak valve speed (rad/s)"),
             ("peak_joint_speed", "peak joint speed (rad/s, physics rate)"),
-            ("action_change", "mean |a_t - a_(t-1)|"),
+            ("action_change", "mean abs(a_t - a_(t-1)) per step"),
         ):
             out.append(
                 judge(
