@@ -215,14 +215,9 @@ def write_study(study: str, findings: list[Finding], runs: list[sm.StudyRun], ex
     out = REPO / "docs" / "results" / study
     out.mkdir(parents=True, exist_ok=True)
     commits = sorted({(r.summary.get("code_version") or {}).get("git_commit", "?")[:7] for r in runs})
-    (out / "findings.json").write_text(
-        json.dumps(
-            {"command": command, "code_versions": commits, "findings": [f.to_dict() for f in findings], "data": extra},
-            indent=1,
-            default=float,
-        )
-        + "\n"
-    )
+    record = {"command": command, "code_versions": commits, "findings": [f.to_dict() for f in findings], "data": extra}
+    text = json.dumps(record, indent=1, default=float) + "\n"
+    (out / "findings.json").write_text(text.replace(str(REPO) + "/", ""))  # run folders relative to the repository
     with (out / "runs.csv").open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(
