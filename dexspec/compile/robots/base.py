@@ -67,8 +67,10 @@ class RobotParts:
     attach_pos: tuple[float, float, float] = (0.0, 0.0, 0.0)  # robot root frame in the world
     attach_quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
     max_timestep: float = 0.01  # s: the largest physics step the robot's servos and contacts are stable at
-    profile_velocity: np.ndarray | None = None  # (n,) rad/s set point speed limit in PD modes; None: inf (no profile)
-    no_load_speed: np.ndarray | None = None  # (n,) rad/s the motor's top speed (torque modes' back-EMF); None: inf
+    # (n,) rad/s set point speed limit in PD modes; None (given): inf, no profile. Always an array after __post_init__.
+    profile_velocity: np.ndarray = None  # pyright: ignore[reportAssignmentType]
+    # (n,) rad/s the motor's top speed (torque modes' back-EMF); None (given): inf. Always an array after __post_init__.
+    no_load_speed: np.ndarray = None  # pyright: ignore[reportAssignmentType]
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
