@@ -56,16 +56,16 @@ def test_set_points_never_exceed_the_speed_limit_or_the_ranges(name):
 
 
 def test_free_fingers_move_no_faster_than_the_profile(monkeypatch):
-    import dexspec.compile.sim_task as sim_task
+    import dexspec.compile.batched as batched  # where the batched tasks compile their model
 
-    compile_model = sim_task.compile_model
+    compile_model = batched.compile_model
 
     def without_contacts(info):
         model = compile_model(info)
         model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
         return model
 
-    monkeypatch.setattr(sim_task, "compile_model", without_contacts)
+    monkeypatch.setattr(batched, "compile_model", without_contacts)
     angles, _, dt = _random_episode(load("valve_npg.yaml"))
     speed = np.abs(np.diff(angles, axis=1)) / dt
     assert speed.max() <= LIMIT * 1.03, speed.max()
