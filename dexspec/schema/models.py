@@ -186,7 +186,7 @@ class Algorithm(StrictModel):
     dtype: Literal["float64", "float32"] = Field(
         default="float64",
         description="precision of the learner (policy, value, advantages, NPG, baseline fit); the simulator stays "
-        "float64. float32: the same NPG step to 1e-8 in cosine (tests/runtime/test_float32.py), ~2x cheaper "
+        "float64. float32: the same NPG step to 1e-6 in cosine (tests/runtime/test_float32.py), ~2x cheaper "
         "learner arithmetic; rollouts diverge chaotically, so the metrics are a different run's, not rounded copies",
     )
     trajectories_per_iter: int = Field(default=150, ge=1, description="episodes sampled per NPG iteration")

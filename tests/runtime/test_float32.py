@@ -24,9 +24,10 @@ def test_float32_npg_step_matches_float64_on_a_real_batch():
     """The same valve batch (150 x 40 steps, the 64x64 policy), the step computed in float32 and in float64.
 
     Measured (valve, box and door; the initial policy and a sharpened one, log std -2.5 and a random last layer;
-    full and 10% Fisher): 1 - cosine <= 1e-10, step length within 6e-6, KL within 1.2e-5: float32's rounding
-    (eps 1.2e-7) amplified ~50x by 10 CG iterations. The bounds below leave 20-100x of margin for other BLAS builds,
-    and are far inside what changes learning (fvp_subsample=0.1 moves the step by 1 - cosine ~ 1e-2).
+    full and 10% Fisher), v0.1 claw: 1 - cosine <= 1e-10, step length within 6e-6, KL within 1.2e-5; on the
+    faithful claw's batch the sharpened policy reaches 1 - cosine 1.1e-7: float32's rounding (eps 1.2e-7) amplified
+    by 10 CG iterations on a worse-conditioned Fisher. The bounds below leave ~10x of margin over the worst measured
+    case, and are far inside what changes learning (fvp_subsample=0.1 moves the step by 1 - cosine ~ 1e-2).
     """
     from conftest import SPECS
 
@@ -62,8 +63,8 @@ def test_float32_npg_step_matches_float64_on_a_real_batch():
             for fraction in (1.0, 0.1):
                 d64, kl64 = step(policy, batch, fraction)
                 d32, kl32 = step(copy.deepcopy(policy).float(), batch32, fraction)
-                assert 1 - float(d32 @ d64 / (d32.norm() * d64.norm())) < 1e-8
-                assert abs(float(d32.norm() / d64.norm()) - 1) < 1e-4
+                assert 1 - float(d32 @ d64 / (d32.norm() * d64.norm())) < 1e-6
+                assert abs(float(d32.norm() / d64.norm()) - 1) < 1e-3
                 assert abs(kl32 / kl64 - 1) < 1e-3
     finally:
         torch.set_num_threads(threads)
