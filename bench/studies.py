@@ -257,10 +257,26 @@ def write_study(study: str, findings: list[Finding], runs: list[sm.StudyRun], ex
         "",
         "Metrics and test registered in docs/results/PREREGISTRATION.md before the results were read.",
         "",
+        chance_line(runs),
+        "",
         markdown_table(findings),
     ]
     (out / "README.md").write_text("\n".join(lines))
     print("\n".join(lines))
+
+
+def chance_line(runs: list[sm.StudyRun]) -> str:
+    """The chance level beside the success rates: every run measures it from its own starts (summary.json)."""
+    chance = [r.summary.get("chance") or {} for r in runs]
+    rand = [c["random"]["success"] for c in chance if (c.get("random") or {}).get("success") is not None]
+    init = [c["initial"]["success"] for c in chance if (c.get("initial") or {}).get("success") is not None]
+    if not rand or not init:
+        return "Chance level: not recorded in these runs."
+    return (
+        f"Chance level (each run's own starts, 100 rollouts): uniform random actions succeed in {min(rand):.2f}-"
+        f"{max(rand):.2f}, the initial policy (deterministic) in {min(init):.2f}-{max(init):.2f}, over {len(rand)} "
+        "runs."
+    )
 
 
 def main() -> None:
