@@ -61,8 +61,8 @@ def test_a_sweep_killed_in_its_second_job_resumes_to_the_uninterrupted_metrics(t
     try:
         deadline = time.monotonic() + 240
         while time.monotonic() < deadline and child.poll() is None:
-            job1 = killed / "1" / "metrics.csv"
-            if job1.is_file() and len(job1.read_text().splitlines()) >= 2:  # job 1 has finished an iteration
+            # job 1 has checkpointed an iteration (metrics.csv gets its row just before the checkpoint is written)
+            if (killed / "1" / "checkpoints" / "latest.pt").is_file():
                 break
             time.sleep(0.05)
         assert child.poll() is None, "the sweep ended before it could be killed in its second job"
