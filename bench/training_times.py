@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import shutil
 import statistics
 import time
@@ -74,6 +75,13 @@ def run_one(spec_name: str, seed: int, fresh: bool, overrides: list[str]) -> dic
         flush=True,
     )
     return summary
+
+
+def finished(spec_name: str, seed: int) -> dict | None:
+    """The finished run of (spec, seed) under outputs/bench, or None."""
+    path = ROOT / "outputs" / "bench" / spec_name / f"seed{seed}" / "summary.json"
+    summary = json.loads(path.read_text()) if path.exists() else None
+    return summary if summary and summary.get("finished") else None
 
 
 def recheck(run_dir: Path) -> dict:
@@ -190,14 +198,27 @@ def main() -> None:
     parser.add_argument("--specs", nargs="+", default=list(PAPER_HOURS))
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "training_times.md")
     parser.add_argument("--fresh", action="store_true", help="retrain even if a finished run exists")
+    parser.add_argument(
+        "--report-only", action="store_true", help="tabulate the finished runs only; train nothing (missing: listed)"
+    )
     parser.add_argument("overrides", nargs="*", help="spec overrides for every run (e.g. algorithm.iterations=5)")
     args = parser.parse_args()
 
-    results = {name: [run_one(name, s, args.fresh, args.overrides) for s in args.seeds] for name in args.specs}
+    if args.report_only:
+        results = {name: [r for r in (finished(name, s) for s in args.seeds) if r] for name in args.specs}
+        missing = [f"{n} seed {s}" for n in args.specs for s in args.seeds if not finished(n, s)]
+        results = {n: runs for n, runs in results.items() if runs}
+    else:
+        results = {name: [run_one(name, s, args.fresh, args.overrides) for s in args.seeds] for name in args.specs}
+        missing = []
     text = table(results, args.seeds)
+    if missing:
+        text += "\nNot run (no finished run folder when the table was made): " + ", ".join(missing) + ".\n"
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text)
-    (args.out.with_suffix(".json")).write_text(json.dumps(results, indent=2) + "\n")
+    # committed: paths relative to the repository (a run records its demo files where its clone lay)
+    record = re.sub(r'"[^"]*/(specs/demos/[^"]+)"', r'"\1"', json.dumps(results, indent=2) + "\n")
+    (args.out.with_suffix(".json")).write_text(record.replace(str(ROOT) + "/", ""))
     print(text)
 
 
