@@ -93,3 +93,48 @@ def test_the_profile_is_robels():
     assert DCLAW_MID_RANGE == pytest.approx((-math.pi / 3, math.pi / 3))
     assert DCLAW_TIP_RANGE == pytest.approx((-math.pi / 2, math.pi / 2))
     assert LIMIT == pytest.approx(2 * math.pi / 3)
+
+
+@pytest.mark.slow
+def test_a_trained_policy_stays_within_the_profile(tmp_path):
+    """A policy trained to the confirmed "trained" state (valve_npg seed 2: 10 iterations on the faithful claw)
+    commands only set points inside ROBEL's ranges and the speed limit. Its joints move at the limit (95th
+    percentile 1.0x) but snap past it when a finger slips off a spoke it was pressing: 1.6-2.4% of physics steps
+    are above 1.1x the limit, the worst 4-7.7 rad/s, under the motor's 8.06 (measured on four trained valve
+    policies, NPG and DAPG). The same happens on the real servo, whose profile also keeps moving a blocked set
+    point."""
+    import torch
+
+    from dexspec.launch.tasks import make_task
+    from dexspec.runtime.evaluate import open_run
+    from dexspec.runtime.trainer import train
+
+    spec = load("valve_npg.yaml", "seed=2", "++evaluation.stop_on=trained")
+    summary = train(spec, tmp_path / "run", make_task, quiet=True)
+    assert summary["trained"]
+    loaded = open_run(tmp_path / "run", checkpoint="trained")
+    task = SimVectorTask(loaded.spec, 16, num_threads=1)
+    task._record_substeps = True
+    obs = task.reset(99)
+    angles, worst_setpoint_speed, setpoints = [], 0.0, []
+    for _ in range(spec.algorithm.horizon):
+        before = task.profile.setpoint.copy()
+        action = loaded.policy.act(torch.from_numpy(obs), None, True).numpy()
+        result = task.step(np.clip(action, -1.0, 1.0))
+        sp = np.concatenate([before[:, None], task.profile.last_substeps], axis=1)
+        worst_setpoint_speed = max(
+            worst_setpoint_speed, float((np.abs(np.diff(sp, axis=1)) / task.info.timestep).max())
+        )
+        setpoints.append(sp)
+        angles.append(result.info["joint_angles_substeps"])
+        obs = result.observation
+    task.close()
+    assert worst_setpoint_speed <= LIMIT * (1 + 1e-9)
+    sp = np.concatenate(setpoints, axis=1)
+    assert np.all(sp >= RANGES[:, 0] - 1e-9) and np.all(sp <= RANGES[:, 1] + 1e-9)
+    q = np.concatenate(angles, axis=1)
+    assert np.maximum(q - RANGES[:, 1], RANGES[:, 0] - q).max() < 0.03
+    speed = np.abs(np.diff(q, axis=1)) / task.info.timestep
+    assert np.percentile(speed, 95) <= LIMIT * 1.05
+    assert (speed > LIMIT * 1.1).mean() < 0.05
+    assert speed.max() < DCLAW_SERVO.no_load_speed
