@@ -30,30 +30,19 @@ def sim2real_findings(runs: list[sm.StudyRun]) -> tuple[list[Finding], dict]:
             out.append(sum(row[p] for p in plants) / len(plants) if plant is None else row[plant])
         return out
 
-    findings = []
-    for b in ("B", "C"):
-        findings.append(
-            judge(
-                "sim2real",
-                CLAIM,
-                f"mean success over the {len(plants)} held-out plants (30 det. rollouts each)",
-                ("A", values("A", None)),
-                (b, values(b, None)),
-                "higher",
-            )
-        )
-    for plant in plants:
-        for b in ("B", "C"):
-            findings.append(
-                judge(
-                    "sim2real",
-                    CLAIM,
-                    f"success on held-out plant {plant}",
-                    ("A", values("A", plant)),
-                    (b, values(b, plant)),
-                    "higher",
-                )  # fmt: skip
-            )
+    pooled = f"mean success over the {len(plants)} held-out plants (30 det. rollouts each)"
+    findings = [
+        judge(
+            "sim2real",
+            CLAIM,
+            pooled if plant is None else f"success on held-out plant {plant}",
+            ("A", values("A", plant)),
+            (b, values(b, plant)),
+            "higher",
+        )  # fmt: skip
+        for plant in (None, *plants)
+        for b in ("B", "C")
+    ]
     return findings, {"success_by_run_and_plant": {sm_rel(k): v for k, v in table.items()}}
 
 
