@@ -154,7 +154,13 @@ def table(results: dict, seeds: list[int]) -> str:
         "Paper criterion: first 10/10 evaluation. Trained / hold: confirmed on 100 fresh rollouts (Wilson 95% lower "
         "bound >= 0.9). Re-check: the trained policy's lowest success rate over seeds on another 100 fresh "
         "deterministic rollouts. Robot-hours = env steps x control period (+ evaluation and confirmation "
-        "rollouts), simulated.\n"
+        "rollouts), simulated. "
+        + "Code: "
+        + "; ".join(
+            f"{name} {', '.join(sorted({(r.get('code_version') or {}).get('git_commit', '?')[:7] for r in runs}))}"
+            for name, runs in results.items()
+        )
+        + ".\n"
     )
     return (
         "\n".join(lines)
