@@ -204,6 +204,9 @@ class SafetyLayer:
             self.events.append(f"stop cleared ({note}); it was: {self.stop_reason}")
             log.warning("safety stop cleared by hand (%s); it was: %s", note, self.stop_reason)
         self._stopped = None
+        # the bus's failure window belongs to the stop just cleared: the next failed transaction opens a new one
+        # (otherwise the watchdog re-trips at once on the old window, before the first read after the release)
+        self.bus.failing_since = None
         self.watchdog.clear()
         self._over[:] = 0
 

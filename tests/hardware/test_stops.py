@@ -186,3 +186,22 @@ def test_lockstep_emulation_is_immune_to_a_starved_host():
         hogger.join()
         sys.setswitchinterval(interval)
         task.close()
+
+
+@pytest.mark.slow
+def test_clearing_a_stop_while_the_bus_is_still_dead_trips_the_watchdog_again():
+    """`clear_stop` forgets the old failure window, not the fault: a bus that still does not answer opens a new
+    window at its next transaction and the watchdog cuts torque again."""
+    task = HardwareTask(hw_spec())
+    emu = task.emulator
+    try:
+        task.reset(seed=0)
+        emu.faults.dead = True
+        with pytest.raises(SafetyStop, match="watchdog"):
+            task.step(np.zeros(9))
+        task.safety.clear_stop("robot checked, cable not yet reseated")
+        with pytest.raises(SafetyStop, match="watchdog"):
+            task.reset(seed=1)
+        assert not any(emu.torque_enabled().values())
+    finally:
+        task.close()
