@@ -4,9 +4,9 @@ What a Dynamixel guarantees, and so what the simulation must: the set point its 
 the Profile Velocity and stays within the position limits. The joint itself follows it within the PD's lag; a finger
 that a spoke held back and that then slips free snaps towards its set point (on the real servo as in simulation), so
 under contact a joint may briefly outrun the limit, bounded by the motor (no-load speed 8.06 rad/s). The tolerances
-below are what this physics gives (16-32 random-action valve episodes: free fingers peak at 1.01x the limit, the
-99th percentile with contacts is 1.08x, the worst snap 2.7x; joints pass their limits by at most 0.02 rad in PD
-modes); the same claw with set points that jump to the goal (no profile) fails all but the last two tests
+below are what this physics gives (`python bench/claw_limits.py`, docs/results/claw_limits.txt: free fingers peak
+at 1.01x the limit, the 99th percentile with contacts is 1.11x, the worst snap 5.9 rad/s; joints pass their limits by
+at most 0.02 rad in PD modes); the same claw with set points that jump to the goal (no profile) fails all but the last two tests
 (free-finger peak 25 rad/s, 99th percentile 16.9 rad/s).
 """
 
@@ -99,9 +99,9 @@ def test_the_profile_is_robels():
 def test_a_trained_policy_stays_within_the_profile(tmp_path):
     """A policy trained to the confirmed "trained" state (valve_npg seed 2: 10 iterations on the faithful claw)
     commands only set points inside ROBEL's ranges and the speed limit. Its joints move at the limit (95th
-    percentile 1.0x) but snap past it when a finger slips off a spoke it was pressing: 1.6-2.4% of physics steps
-    are above 1.1x the limit, the worst 4-7.7 rad/s, under the motor's 8.06 (measured on four trained valve
-    policies, NPG and DAPG). The same happens on the real servo, whose profile also keeps moving a blocked set
+    percentile 1.0x) but may snap past it when a finger slips off a spoke it was pressing: up to 2.4% of physics
+    steps above 1.1x the limit, the worst 7.7 rad/s, under the motor's 8.06 (ten trained valve policies,
+    `python bench/claw_limits.py`). The same happens on the real servo, whose profile also keeps moving a blocked set
     point."""
     import torch
 
