@@ -143,25 +143,24 @@ def npg_update(
     gradient, the step normalization's KL and the reported statistics still use the whole batch.
     """
     params = list(policy.parameters())
-    with torch.no_grad():
-        old_mean, old_log_std = policy(batch.obs)
-        old_logp = policy.log_prob(batch.obs, batch.act)
-
-    def surrogate() -> torch.Tensor:
-        # E[ pi/pi_old * A ]: its gradient at theta_old is the vanilla policy gradient (1).
-        return (torch.exp(policy.log_prob(batch.obs, batch.act) - old_logp) * batch.adv).mean()
+    # The whole batch goes through the network twice: once with the graph (the gradient, and theta_old's mean and
+    # log-probabilities, which are the same numbers as a separate no-grad pass), once after the step (its surrogate
+    # and KL from one forward). At theta_old the ratio pi/pi_old is exactly 1, so the surrogate there is adv.mean().
+    mean, log_std = policy(batch.obs)
+    logp_pi = policy.log_prob_of(mean, log_std, batch.act)
+    old_mean, old_log_std, old_logp = mean.detach(), log_std.detach(), logp_pi.detach()
 
     # Vanilla (or augmented, 5) gradient. The demo term is averaged over the joint sample, as in the reference code.
     if demos is not None and demo_weight != 0.0:
         n_pi, n_demo = batch.obs.shape[0], demos.obs.shape[0]
-        logp_pi = policy.log_prob(batch.obs, batch.act)
         logp_demo = policy.log_prob(demos.obs, demos.act)
         objective = ((torch.exp(logp_pi - old_logp) * batch.adv).sum() + (logp_demo * demo_weight).sum()) / (
             n_pi + n_demo
         )
-    else:
-        objective = surrogate()
+    else:  # E[ pi/pi_old * A ]: its gradient at theta_old is the vanilla policy gradient (1).
+        objective = (torch.exp(logp_pi - old_logp) * batch.adv).mean()
     g = flat_grad(objective, params)
+    del mean, log_std, logp_pi, objective  # the graph
 
     # Natural gradient direction by CG on the on-policy Fisher (2, 3), normalized step (4).
     fisher_obs = batch.obs
@@ -175,11 +174,12 @@ def npg_update(
     alpha = (step_size / max(abs(gFg), 1e-20)) ** 0.5
 
     with torch.no_grad():
-        before = float(surrogate())
+        before = float((torch.exp(old_logp - old_logp) * batch.adv).mean())
         theta = parameters_to_vector(params)
         vector_to_parameters(theta + alpha * direction, params)
-        after = float(surrogate())
-        kl = float(policy.kl_from(batch.obs, old_mean, old_log_std))
+        new_mean, new_log_std = policy(batch.obs)
+        after = float((torch.exp(policy.log_prob_of(new_mean, new_log_std, batch.act) - old_logp) * batch.adv).mean())
+        kl = float(policy.kl_of(new_mean, new_log_std, old_mean, old_log_std))
     return UpdateStats(
         step_size=alpha, kl=kl, surrogate_gain=after - before, demo_weight=demo_weight if demos is not None else None
     )

@@ -66,13 +66,23 @@ class GaussianMLPPolicy(nn.Module):
         return self.mean_net(obs), self.clamped_log_std()
 
     def log_prob(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        mean, log_std = self(obs)
+        return self.log_prob_of(*self(obs), act)
+
+    @staticmethod
+    def log_prob_of(mean: torch.Tensor, log_std: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        """log N(act; mean, exp(log_std)^2) from an output already computed (one forward serves several uses)."""
         z = (act - mean) / torch.exp(log_std)
         return -0.5 * (z**2).sum(-1) - log_std.sum() - 0.5 * act.shape[-1] * math.log(2 * math.pi)
 
     def kl_from(self, obs: torch.Tensor, old_mean: torch.Tensor, old_log_std: torch.Tensor) -> torch.Tensor:
         """Mean KL(pi_old || pi_theta) over the states; its Hessian at theta_old is the Fisher matrix."""
-        mean, log_std = self(obs)
+        return self.kl_of(*self(obs), old_mean, old_log_std)
+
+    @staticmethod
+    def kl_of(
+        mean: torch.Tensor, log_std: torch.Tensor, old_mean: torch.Tensor, old_log_std: torch.Tensor
+    ) -> torch.Tensor:
+        """Mean KL(pi_old || pi) from pi's output already computed."""
         var, old_var = torch.exp(2 * log_std), torch.exp(2 * old_log_std)
         kl = log_std - old_log_std + (old_var + (old_mean - mean) ** 2) / (2 * var) - 0.5
         return kl.sum(-1).mean()

@@ -157,3 +157,64 @@ def test_fvp_subsample_keeps_the_step_within_tolerance_of_the_full_batch():
         assert float(sub @ full / (sub.norm() * full.norm())) > 0.985
         assert abs(float(sub.norm() / full.norm()) - 1) < 0.05
         assert abs(kl / full_kl - 1) < 0.1
+
+
+def _reference_update(policy, batch, demos, demo_weight, generator):
+    """npg_update as first written: a separate forward for theta_old, the surrogate before, after, and the KL."""
+    from torch.nn.utils import vector_to_parameters
+
+    params = list(policy.parameters())
+    with torch.no_grad():
+        old_mean, old_log_std = policy(batch.obs)
+        old_logp = policy.log_prob(batch.obs, batch.act)
+
+    def surrogate():
+        return (torch.exp(policy.log_prob(batch.obs, batch.act) - old_logp) * batch.adv).mean()
+
+    if demos is not None:
+        logp_pi = policy.log_prob(batch.obs, batch.act)
+        logp_demo = policy.log_prob(demos.obs, demos.act)
+        n = batch.obs.shape[0] + demos.obs.shape[0]
+        objective = ((torch.exp(logp_pi - old_logp) * batch.adv).sum() + (logp_demo * demo_weight).sum()) / n
+    else:
+        objective = surrogate()
+    g = npg.flat_grad(objective, params)
+    keep = round(batch.obs.shape[0] * 0.5)
+    fisher_obs = batch.obs[torch.randperm(batch.obs.shape[0], generator=generator)[:keep]]
+    direction = npg.conjugate_gradient(npg.fisher_vector_product(policy, fisher_obs, 1e-4), g, 10)
+    alpha = (0.05 / max(abs(float(g @ direction)), 1e-20)) ** 0.5
+    with torch.no_grad():
+        before = float(surrogate())
+        vector_to_parameters(parameters_to_vector(params) + alpha * direction, params)
+        after = float(surrogate())
+        kl = float(policy.kl_from(batch.obs, old_mean, old_log_std))
+    return alpha, kl, after - before
+
+
+@pytest.mark.parametrize("with_demos", [False, True])
+def test_update_is_bit_for_bit_the_five_forward_version(with_demos: bool):
+    """Two forwards of the batch instead of five (the learner's share of an iteration) change no bit of the policy or
+    of the logged statistics: a change that claims to be exact is tested as exact."""
+    gen = torch.Generator().manual_seed(3)
+    obs, act, adv = torch.randn(64, 3, dtype=F64, generator=gen), torch.randn(64, 2, dtype=F64, generator=gen), None
+    adv = torch.randn(64, dtype=F64, generator=gen)
+    batch = npg.Batch(obs=obs, act=act, adv=adv)
+    demos = npg.Demos(torch.randn(16, 3, dtype=F64, generator=gen), torch.randn(16, 2, dtype=F64, generator=gen))
+    reference, candidate = tiny_policy(1), tiny_policy(1)
+    alpha, kl, gain = _reference_update(
+        reference, batch, demos if with_demos else None, 0.3, torch.Generator().manual_seed(9)
+    )
+    stats = npg.npg_update(
+        candidate,
+        batch,
+        0.05,
+        10,
+        1e-4,
+        demos if with_demos else None,
+        0.3 if with_demos else 0.0,
+        fvp_subsample=0.5,
+        generator=torch.Generator().manual_seed(9),
+    )
+    for p, q in zip(reference.parameters(), candidate.parameters(), strict=True):
+        assert torch.equal(p, q)
+    assert (stats.step_size, stats.kl, stats.surrogate_gain) == (alpha, kl, gain)
