@@ -1,6 +1,7 @@
 """The paper's findings, one command per study, at the specs' full budget over 5 seeds (docs/results/).
 
     python bench/studies.py reward       # r1 / r2 / r3
+    python bench/studies.py reward10     # the registered follow-up: seeds 5-9 (replication) and 0-9 pooled
     python bench/studies.py action       # position / velocity / acceleration / torque / torque_rate + vibration
     python bench/studies.py sim2real     # A / B / C on held-out plants
     python bench/studies.py robustness   # NPG vs DAPG: initial valve angle and noise sweeps
@@ -38,6 +39,12 @@ SWEEPS = {  # study -> (spec, swept key, values, the paper's claim)
     "sim2real": ("valve_npg", "sim2real", ["A", "B", "C"]),
 }
 SEEDS = [0, 1, 2, 3, 4]
+# Registered follow-ups (PREREGISTRATION.md): study -> (the study it extends, its own seeds, the commit it trains on).
+FOLLOW_UPS = {"reward10": ("reward", [5, 6, 7, 8, 9], "d58d325")}
+
+
+def base_study(study: str) -> str:
+    return FOLLOW_UPS[study][0] if study in FOLLOW_UPS else study
 
 
 def rel(path: Path | str) -> str:
@@ -47,7 +54,7 @@ def rel(path: Path | str) -> str:
 
 
 def sweep_command(study: str, seeds: list[int], jobs: int) -> list[str]:
-    spec, key, values = SWEEPS[study]
+    spec, key, values = SWEEPS[base_study(study)]
     return [
         "dexspec",
         "run",
@@ -67,7 +74,7 @@ def run_sweep(study: str, seeds: list[int], jobs: int) -> Path:
     """Train the study's sweep, or finish it, or reuse it when every job has finished."""
     folder = REPO / "outputs" / "studies" / study
     runs = read_sweep(study) if (folder / "sweep.json").exists() else []
-    expected = len(SWEEPS[study][2]) * len(seeds)
+    expected = len(SWEEPS[base_study(study)][2]) * len(seeds)
     if len(runs) == expected and all(r.summary.get("finished") for r in runs):
         return folder
     command = ["dexspec", "run", "--resume", str(folder)] if runs else sweep_command(study, seeds, jobs)
@@ -76,10 +83,28 @@ def run_sweep(study: str, seeds: list[int], jobs: int) -> Path:
     return folder
 
 
+def run_follow_up(study: str, seeds: list[int], commit: str, jobs: int) -> Path:
+    """Train a follow-up's seeds on the commit its study ran on (a clone at that commit, sharing outputs/), so that
+    its runs differ from the study's only in their seeds; reused once finished."""
+    folder = REPO / "outputs" / "studies" / study
+    runs = read_sweep(study) if (folder / "sweep.json").exists() else []
+    if len(runs) == len(SWEEPS[base_study(study)][2]) * len(seeds) and all(r.summary.get("finished") for r in runs):
+        return folder
+    clone = REPO / "outputs" / f"code-{commit}"
+    if not clone.exists():
+        subprocess.run(["git", "clone", "-q", str(REPO), str(clone)], check=True)
+        subprocess.run(["git", "-C", str(clone), "checkout", "-q", commit], check=True)
+        (clone / "outputs").symlink_to(REPO / "outputs")
+    command = ["dexspec", "run", "--resume", str(folder)] if runs else sweep_command(study, seeds, jobs)
+    print(f"$ (at {commit})", " ".join(command), flush=True)
+    subprocess.run(command, cwd=clone, env={**os.environ, "PYTHONPATH": str(clone)}, check=True)
+    return folder
+
+
 def read_sweep(study: str) -> list[sm.StudyRun]:
     """The sweep's jobs with their swept value, from sweep.json (job order = folder number)."""
     folder = REPO / "outputs" / "studies" / study
-    key = SWEEPS[study][1]
+    key = SWEEPS[base_study(study)][1]
     jobs = json.loads((folder / "sweep.json").read_text())["jobs"]
     runs = []
     for i, job in enumerate(jobs):
@@ -116,6 +141,28 @@ def reward_findings(runs: list[sm.StudyRun]) -> list[Finding]:
                 "RMS joint jerk of the trained policy (rad/s^3)",
                 (a, sm.metric_values(g[a], per_run, "jerk")),
                 ("r3", sm.metric_values(g["r3"], per_run, "jerk")),
+                "lower",
+            )
+        )
+    return out
+
+
+def reward10_findings(new: list[sm.StudyRun], old: list[sm.StudyRun]) -> list[Finding]:
+    """The registered follow-up: seeds 5-9 alone (the confirmatory replication, 5 vs 5), then seeds 0-9 pooled
+    (descriptive, 10 vs 10) for learning speed and the trained policies' jerk."""
+    claim = "r1 and r2 learn faster than r3"
+    g_new, g_all = sm.by_label(new), sm.by_label(old + new)
+    out = [sm.learning_finding("reward, seeds 5-9 (replication)", claim, g_new, a, "r3") for a in ("r1", "r2")]
+    out += [sm.learning_finding("reward, seeds 0-9 (pooled)", claim, g_all, a, "r3") for a in ("r1", "r2")]
+    per_run = sm.trained_policy_metrics(old + new)
+    for a in ("r1", "r2"):
+        out.append(
+            judge(
+                "reward, seeds 0-9 (pooled)",
+                "r3's control cost gives smoother policies",
+                "RMS joint jerk of the trained policy (rad/s^3)",
+                (a, sm.metric_values(g_all[a], per_run, "jerk")),
+                ("r3", sm.metric_values(g_all["r3"], per_run, "jerk")),
                 "lower",
             )
         )
@@ -281,14 +328,20 @@ def chance_line(runs: list[sm.StudyRun]) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("study", choices=[*SWEEPS, "robustness", "gentleness", "readme"])
+    parser.add_argument("study", choices=[*SWEEPS, *FOLLOW_UPS, "robustness", "gentleness", "readme"])
     parser.add_argument("--seeds", type=int, nargs="+", default=SEEDS)
     parser.add_argument("--jobs", type=int, default=2, help="joblib processes (x sim.threads=1 each)")
     args = parser.parse_args()
     command = "python bench/studies.py " + " ".join(sys.argv[1:])
     if args.study == "readme":
         return readme()
-    if args.study in SWEEPS:
+    if args.study in FOLLOW_UPS:
+        base, seeds, commit = FOLLOW_UPS[args.study]
+        folder = run_follow_up(args.study, seeds, commit, args.jobs)
+        runs = read_sweep(base) + read_sweep(args.study)
+        build_report([REPO / "outputs" / "studies" / base, folder], REPO / "docs" / "results" / args.study)
+        findings, extra = reward10_findings(read_sweep(args.study), read_sweep(base)), {}
+    elif args.study in SWEEPS:
         folder = run_sweep(args.study, args.seeds, args.jobs)
         runs = read_sweep(args.study)
         build_report([folder], REPO / "docs" / "results" / args.study)
@@ -307,7 +360,7 @@ def main() -> None:
     write_study(args.study, findings, runs, extra, command)
 
 
-STUDY_ORDER = ("reward", "action", "sim2real", "robustness", "gentleness")
+STUDY_ORDER = ("reward", "reward10", "action", "sim2real", "robustness", "gentleness")
 MARK = "<!-- {name}: generated by python bench/studies.py readme -->"
 
 
