@@ -66,7 +66,8 @@ class GaussianMLPPolicy(nn.Module):
         return self.mean_net(obs), self.clamped_log_std()
 
     def log_prob(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        return self.log_prob_of(*self(obs), act)
+        mean, log_std = self(obs)
+        return self.log_prob_of(mean, log_std, act)
 
     @staticmethod
     def log_prob_of(mean: torch.Tensor, log_std: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
@@ -76,7 +77,8 @@ class GaussianMLPPolicy(nn.Module):
 
     def kl_from(self, obs: torch.Tensor, old_mean: torch.Tensor, old_log_std: torch.Tensor) -> torch.Tensor:
         """Mean KL(pi_old || pi_theta) over the states; its Hessian at theta_old is the Fisher matrix."""
-        return self.kl_of(*self(obs), old_mean, old_log_std)
+        mean, log_std = self(obs)
+        return self.kl_of(mean, log_std, old_mean, old_log_std)
 
     @staticmethod
     def kl_of(

@@ -6,8 +6,8 @@ that a spoke held back and that then slips free snaps towards its set point (on 
 under contact a joint may briefly outrun the limit, bounded by the motor (no-load speed 8.06 rad/s). The tolerances
 below are what this physics gives (`python bench/claw_limits.py`, docs/results/claw_limits.txt: free fingers peak
 at 1.01x the limit, the 99th percentile with contacts is 1.11x, the worst snap 5.9 rad/s; joints pass their limits by
-at most 0.02 rad in PD modes); the same claw with set points that jump to the goal (no profile) fails all but the last two tests
-(free-finger peak 25 rad/s, 99th percentile 16.9 rad/s).
+at most 0.02 rad in PD modes); the same claw with set points that jump to the goal (no profile) fails all but the
+last two tests (free-finger peak 25 rad/s, 99th percentile 16.9 rad/s).
 """
 
 from __future__ import annotations
