@@ -53,6 +53,7 @@ class BatchedTask:
         assert parts.profile_velocity is not None  # RobotParts makes None (no profile) an array of inf
         self.profile = ProfileVelocity(parts.profile_velocity, self.info.timestep, num_envs)
         self._ramp = self.mode in PD_MODES and self.profile.active
+        self._anchor = self._ramp and getattr(spec.robot, "goal_anchor", "previous") == "measured"
         self.core = task_core(spec, self.info, num_envs)
         roles = self.core.terms.require_sites(self.info.sites)
         self._site_ids = {r: m.site(self.info.sites[r]).id for r in roles}
@@ -82,6 +83,8 @@ class BatchedTask:
 
     def step(self, action: np.ndarray) -> StepResult:
         a, controls = self.core.act(action)
+        if self._anchor:  # ROBEL's D'Claw: goals within one control step of the measured angles
+            controls = self.profile.anchor(controls, self._readings()[0], self.control_period)
         if self._ramp:
             # every physics step's set point at once (no Python per substep in the C engine)
             controls = self.profile.substeps(controls, self.frame_skip)

@@ -185,6 +185,7 @@ class SpecTask(composer.Task):
         self.randomizer = Randomizer(self.spec, m, _OneModel(m), self.act_ids, self.spec.action.mode in PD_MODES)
         self.profile = ProfileVelocity(parts.profile_velocity, self.info.timestep, 1)  # as SimVectorTask
         self._ramp = self.spec.action.mode in PD_MODES and self.profile.active
+        self._anchor = self._ramp and getattr(self.spec.robot, "goal_anchor", "previous") == "measured"
         self._goal = np.zeros((1, len(self.act_ids)))
         self._default_qpos = m.qpos0.copy()
         self._default_qpos[self.qpos_idx] = parts.default_qpos
@@ -226,6 +227,9 @@ class SpecTask(composer.Task):
 
     def before_step(self, physics, action, random_state) -> None:
         self._pending, controls = self.core.act(action)
+        if self._anchor:  # as SimVectorTask: goals within one control step of the measured angles
+            period = self.info.timestep * self.info.frame_skip
+            controls = self.profile.anchor(controls, physics.data.qpos[self.qpos_idx][None], period)
         self._goal[:] = controls
         if not self._ramp:
             physics.data.ctrl[self.act_ids] = controls[0]

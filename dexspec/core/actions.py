@@ -139,7 +139,8 @@ class ProfileVelocity:
     """
 
     def __init__(self, max_velocity: np.ndarray, timestep: float, num_envs: int):
-        self.max_step = np.asarray(max_velocity, dtype=float) * timestep  # (n,) rad per physics step
+        self.max_velocity = np.asarray(max_velocity, dtype=float)  # (n,) rad/s
+        self.max_step = self.max_velocity * timestep  # (n,) rad per physics step
         self.setpoint = np.zeros((num_envs, len(self.max_step)))
         self.last_substeps = self.setpoint[:, None, :]  # (N, n, joints): the set points of the last control step
 
@@ -150,6 +151,14 @@ class ProfileVelocity:
 
     def reset(self, setpoint: np.ndarray) -> None:
         self.setpoint[:] = setpoint
+
+    def anchor(self, goal: np.ndarray, measured: np.ndarray, control_period: float) -> np.ndarray:
+        """ROBEL's rule (``robot.goal_anchor: measured``): keep the set point and the goal within one control
+        period of motion at ``max_velocity`` from the ``measured`` joint angles (N, joints); returns the goal."""
+        window = self.max_velocity * control_period  # inf for joints without a profile: no clipping
+        low, high = measured - window, measured + window
+        np.clip(self.setpoint, low, high, out=self.setpoint)
+        return np.clip(goal, low, high)
 
     def substeps(self, goal: np.ndarray, n: int) -> np.ndarray:
         """(N, n, joints): the set point before each of the next ``n`` physics steps, heading for ``goal``."""

@@ -57,6 +57,7 @@ class Limits:
     watchdog_s: float
     physical_low: np.ndarray  # (n,) the robot's range (catalogue), before the spec narrowed it
     physical_high: np.ndarray
+    anchor_to_measured: bool = False  # robot.goal_anchor: measured (ROBEL's rule)
 
     @property
     def mid(self) -> np.ndarray:
@@ -93,6 +94,7 @@ def limits_of(spec: Spec) -> Limits:
         watchdog_s=float(min(s.watchdog_timeout, period)),
         physical_low=physical[0],
         physical_high=physical[1],
+        anchor_to_measured=getattr(spec.robot, "goal_anchor", "previous") == "measured",
     )
 
 
@@ -228,7 +230,13 @@ class SafetyLayer:
         """Clamp ``target`` (rad) and send it; returns what was sent."""
         self.ensure_armed()
         last = self.reference()
-        cmd = clamp_command(np.asarray(target, dtype=float), last, self.limits)
+        target = np.asarray(target, dtype=float)
+        if self.limits.anchor_to_measured and self._measured is not None:
+            # ROBEL's D'Claw: a goal at most one control step of motion from where the joint is (the simulation's
+            # ``robot.goal_anchor: measured``); the rate limit below still holds around the last command
+            reach = self.limits.max_step
+            target = np.clip(target, self._measured - reach, self._measured + reach)
+        cmd = clamp_command(target, last, self.limits)
         if self._measured is not None and self._over.any():
             # current limiting: an over-current joint may not be asked to push further than BACKOFF rad
             near = np.clip(cmd, self._measured - BACKOFF_RAD, self._measured + BACKOFF_RAD)

@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
 
-from pydantic import Discriminator, Field, Tag
+from pydantic import Discriminator, Field, SerializerFunctionWrapHandler, Tag, model_serializer
 
 from dexspec.schema.base import AngleRange, StrictModel
 from dexspec.schema.catalog import OBJECTS, ROBOTS
@@ -33,7 +33,26 @@ class _RobotBase(StrictModel):
     gains: Gains = Field(default_factory=Gains)
 
 
-class DClaw(_RobotBase):
+class _ServoHand(_RobotBase):
+    goal_anchor: Literal["previous", "measured"] = Field(
+        default="previous",
+        description="what the joint-speed limit counts from. previous: each servo's set point ramps from where it "
+        "was at the Profile Velocity (a Dynamixel's trajectory generator), so a finger held back by contact may "
+        "trail its set point. measured: ROBEL's D'Claw rule (robel/components/robot/robot.py, "
+        "_apply_action_bounds): each control step's goal, and the set point, stay within max_velocity x control "
+        "period of the measured joint angle, so a finger never has more than one step of motion to catch up on",
+    )
+
+    @model_serializer(mode="wrap")
+    def _omit_default_anchor(self, handler: SerializerFunctionWrapHandler) -> dict:
+        """Left out of the resolved spec at its default: the spec_sha256 of earlier runs stays what it was."""
+        data = handler(self)
+        if data.get("goal_anchor") == "previous":
+            data.pop("goal_anchor")
+        return data
+
+
+class DClaw(_ServoHand):
     """The 9-DoF three-finger Dynamixel claw (D'Claw)."""
 
     type: Literal["dclaw"] = Field(default="dclaw", description="the hand (and arm)")
@@ -45,7 +64,7 @@ class Allegro(_RobotBase):
     type: Literal["allegro"] = Field(description="the hand (and arm)")
 
 
-class SawyerDClaw(_RobotBase):
+class SawyerDClaw(_ServoHand):
     """A D'Claw on an articulated arm (simulation only): 9 hand joints plus the wrist's x."""
 
     type: Literal["sawyer_dclaw"] = Field(description="the hand (and arm)")

@@ -19,6 +19,7 @@ CASES = [
     ("allegro_valve_npg.yaml",),
     ("box_npg.yaml", "action=velocity"),
     ("valve_npg.yaml", "sim2real=C", "object.initial_angle=[-0.5,0.5]"),  # randomized physics and initial angle
+    ("valve_npg.yaml", "+robot.goal_anchor=measured"),  # ROBEL's goal window, from the measured angles
 ]
 
 

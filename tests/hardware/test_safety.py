@@ -208,3 +208,19 @@ def test_a_reading_outside_the_physical_range_is_a_safe_stop():
             task.step(np.zeros(9))
     finally:
         task.close()
+
+
+def test_measured_goal_anchor_keeps_commands_one_step_from_the_joints():
+    """robot.goal_anchor: measured on hardware as in simulation: a finger held back never gets a goal more than one
+    control step of motion away from where it is (ROBEL's rule); without it the goal walks on at the rate limit."""
+    from dexspec.hardware.safety import SafetyLayer
+
+    window = hw_spec().hardware.safety.max_velocity / 10  # rad per control step at 10 Hz
+    for anchor, expected in (("previous", 3 * window), ("measured", window)):
+        bus = _FakeBus()
+        safety = SafetyLayer(hw_spec(f"+robot.goal_anchor={anchor}"), bus)
+        safety.sync_to(np.zeros(9))
+        for _ in range(3):  # the finger is stuck at 0 rad, below the current limit
+            safety.check(_reading(np.zeros(9), 500.0))
+            safety.command(np.full(9, 1.0))
+        assert np.allclose(bus.goals[-1], np.minimum(expected, safety.limits.high))  # the base joints: +-0.48
