@@ -17,6 +17,7 @@ from dexspec.analysis import vibration as vib
 from dexspec.analysis.verdicts import Finding, judge, learning_steps
 from dexspec.compile.sim_task import SimVectorTask
 from dexspec.runtime.evaluate import EVAL_SEED_OFFSET, open_run
+from dexspec.schema.catalog import DCLAW_SERVO
 
 ROLLOUTS = 20  # deterministic rollouts per trained policy for the trajectory metrics
 
@@ -120,6 +121,9 @@ def trained_policy_metrics(runs: list[StudyRun], checkpoint: str = "trained") ->
             "peak_joint_speed": float(vib.peak_speed(tr.joints_fine, tr.dt_fine).mean()),
             "peak_object_speed": float(vib.peak_speed(tr.object_angle, tr.dt).mean()),
             "action_change": float(vib.action_smoothness(tr.actions).mean()),
+            "over_limit_share": float(
+                (np.abs(np.diff(tr.joints_fine[:, :, :9], axis=1)) / tr.dt_fine > 1.1 * DCLAW_SERVO.max_velocity).mean()
+            ),
             "rms_motion": float(vib.rms_motion(tr.joints).mean()),
         }
     return out
