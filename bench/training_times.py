@@ -53,8 +53,11 @@ RECHECK_ROLLOUTS = 100
 RECHECK_SEED = 7  # `dexspec eval --seed`: an evaluation seed of its own, disjoint from the confirmations
 
 
+RUNS = ROOT / "outputs" / "bench"  # --runs: where the run folders go (another folder for a variant of every spec)
+
+
 def run_one(spec_name: str, seed: int, fresh: bool, overrides: list[str]) -> dict:
-    run_dir = ROOT / "outputs" / "bench" / spec_name / f"seed{seed}"
+    run_dir = RUNS / spec_name / f"seed{seed}"
     summary_path = run_dir / "summary.json"
     if not fresh and summary_path.exists():
         summary = json.loads(summary_path.read_text())
@@ -78,8 +81,8 @@ def run_one(spec_name: str, seed: int, fresh: bool, overrides: list[str]) -> dic
 
 
 def finished(spec_name: str, seed: int) -> dict | None:
-    """The finished run of (spec, seed) under outputs/bench, or None."""
-    path = ROOT / "outputs" / "bench" / spec_name / f"seed{seed}" / "summary.json"
+    """The finished run of (spec, seed) under outputs/bench (or --runs), or None."""
+    path = RUNS / spec_name / f"seed{seed}" / "summary.json"
     summary = json.loads(path.read_text()) if path.exists() else None
     return summary if summary and summary.get("finished") else None
 
@@ -199,6 +202,7 @@ def before_after(results: dict) -> str:
 
 
 def main() -> None:
+    global RUNS  # noqa: PLW0603  (a script's one setting)
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--specs", nargs="+", default=list(PAPER_HOURS))
@@ -207,8 +211,11 @@ def main() -> None:
     parser.add_argument(
         "--report-only", action="store_true", help="tabulate the finished runs only; train nothing (missing: listed)"
     )
+    parser.add_argument("--runs", type=Path, default=None, help="folder of the run folders (default outputs/bench)")
+    parser.add_argument("--no-before-after", action="store_true", help="leave out the v0.1-claw comparison")
     parser.add_argument("overrides", nargs="*", help="spec overrides for every run (e.g. algorithm.iterations=5)")
     args = parser.parse_args()
+    RUNS = args.runs.absolute() if args.runs else RUNS
 
     if args.report_only:
         results = {name: [r for r in (finished(name, s) for s in args.seeds) if r] for name in args.specs}
@@ -218,6 +225,8 @@ def main() -> None:
         results = {name: [run_one(name, s, args.fresh, args.overrides) for s in args.seeds] for name in args.specs}
         missing = []
     text = table(results, args.seeds)
+    if args.no_before_after:
+        text = text.split("\n## Before and after")[0] + "\n"
     if missing:
         text += "\nNot run (no finished run folder when the table was made): " + ", ".join(missing) + ".\n"
     args.out.parent.mkdir(parents=True, exist_ok=True)
