@@ -56,3 +56,33 @@ def test_default_anchor_is_left_out_of_the_resolved_spec():
 def test_the_allegro_has_no_goal_anchor():
     with pytest.raises(Exception, match="goal_anchor"):
         load("allegro_valve_npg.yaml", "+robot.goal_anchor=measured")
+
+
+@pytest.mark.slow
+def test_a_policy_trained_under_the_measured_anchor_never_outruns_the_limit(tmp_path):
+    """valve_npg seed 0 with ROBEL's goal window, trained to the confirmed "trained" state (20 iterations): its
+    joints stay at the speed limit in fresh rollouts (the five seeds of the anchor study peak at 1.85 rad/s on
+    average, none of their physics steps above 1.1x; docs/results/anchor/), where the default anchor's policies
+    snap past it."""
+    import torch
+
+    from dexspec.launch.tasks import make_task
+    from dexspec.runtime.evaluate import open_run
+    from dexspec.runtime.trainer import train
+
+    spec = load("valve_npg.yaml", "seed=0", "++evaluation.stop_on=trained", "+robot.goal_anchor=measured")
+    assert train(spec, tmp_path / "run", make_task, quiet=True)["trained"]
+    loaded = open_run(tmp_path / "run", checkpoint="trained")
+    assert loaded.spec.robot.goal_anchor == "measured"  # the run folder keeps the anchor it trained with
+    task = SimVectorTask(loaded.spec, 16, num_threads=1)
+    task._record_substeps = True
+    obs = task.reset(99)
+    angles = []
+    for _ in range(spec.algorithm.horizon):
+        action = loaded.policy.act(torch.from_numpy(obs), None, True).numpy()
+        result = task.step(np.clip(action, -1.0, 1.0))
+        angles.append(result.info["joint_angles_substeps"][:, :, :9])
+        obs = result.observation
+    task.close()
+    peak = np.abs(np.diff(np.concatenate(angles, axis=1), axis=1)).max() / task.info.timestep
+    assert peak <= 1.05 * LIMIT, f"peak joint speed {peak:.2f} rad/s"
