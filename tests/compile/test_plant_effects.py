@@ -107,9 +107,9 @@ def test_weak_servo_halves_the_actuator_force_limit(mode):
     assert task.physics_parameters["max_torque"].tolist() == [0.5, 0.5]
 
 
-def _pushed(mode: str, scale: float, steps: int) -> tuple[np.ndarray, np.ndarray]:
+def _pushed(mode: str, scale: float, steps: int, *extra: str) -> tuple[np.ndarray, np.ndarray]:
     """(mid-joint motion, mid-joint actuator force) after pressing the fingers' mid joints into the valve."""
-    task = _task(f"action={mode}", f"randomization.max_torque=[{scale},{scale}]", n=1)
+    task = _task(f"action={mode}", f"randomization.max_torque=[{scale},{scale}]", *extra, n=1)
     force = task.batch.bind("actuator_force")
     task.reset(0, init_angle=0.0)
     start = task.state().qpos[0].copy()
@@ -126,6 +126,16 @@ def test_weak_servo_pressing_into_the_valve_saturates_at_half_the_force_and_move
     np.testing.assert_allclose(strong_force, max_torque, rtol=1e-6)  # the nominal servo is at its limit too
     np.testing.assert_allclose(weak_force, 0.5 * max_torque, rtol=1e-6)
     assert np.all(weak < strong - 0.03)  # the finger sinks less far into the contact
+
+
+def test_measured_goal_anchor_caps_the_pressing_force_at_kp_times_one_step():
+    """ROBEL's goal window (robot.goal_anchor: measured) keeps the set point within max_velocity x control period
+    (0.21 rad) of a blocked finger, so with dexspec's soft position loop (kp 4 N m/rad) the finger pushes with
+    0.84 N m, 28% of the servo's 3 N m: the reason the window is not the default (docs/dclaw.md)."""
+    from dexspec.schema.catalog import DCLAW_SERVO
+
+    _, force = _pushed("position", 1.0, 15, "++robot.goal_anchor=measured")
+    np.testing.assert_allclose(force, DCLAW_SERVO.kp * DCLAW_SERVO.max_velocity * 0.1, rtol=1e-3)  # 10 Hz
 
 
 def test_weak_servo_in_torque_mode_scales_the_motor_and_accelerates_a_joint_less():
