@@ -38,6 +38,7 @@ CASES = {
     "valve_dapg_wide": ("valve_dapg_wide.yaml", (), "scripted", 5e-3),  # start angles over [-45, 45] deg
     "valve_npg_sim2real_B": ("valve_npg.yaml", ("sim2real=B",), "scripted", 5e-3),  # per-world kp, kd, friction
     "box_npg": ("box_npg.yaml", (), "scripted", 5e-3),
+    "valve_npg_measured_anchor": ("valve_npg.yaml", ("++robot.goal_anchor=measured",), "scripted", 5e-3),
     "door_npg": ("door_npg.yaml", (), "scripted", 5e-2),
     "allegro_valve_npg": ("allegro_valve_npg.yaml", (), "gaussian", 5e-3),  # no scripted controller for Allegro
 }
