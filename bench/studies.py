@@ -131,45 +131,35 @@ def bench_runs(spec_name: str, seeds: list[int]) -> list[sm.StudyRun]:
     return out
 
 
+JERK = "RMS joint jerk of the trained policy (rad/s^3)"
+
+
+def policy_finding(study: str, claim: str, metric: str, key: str, groups: dict, per_run: dict, a: str, b: str):
+    """A trained-policy metric (``key`` of `sm.trained_policy_metrics`), b against a, expected lower."""
+    values = {label: sm.metric_values(groups[label], per_run, key) for label in (a, b)}
+    return judge(study, claim, metric, (a, values[a]), (b, values[b]), "lower")
+
+
 def reward_findings(runs: list[sm.StudyRun]) -> list[Finding]:
     g = sm.by_label(runs)
     claim = "r1 and r2 learn faster than r3"
     out = [sm.learning_finding("reward", claim, g, a, "r3") for a in ("r1", "r2")]
     per_run = sm.trained_policy_metrics(runs)
-    for a in ("r1", "r2"):
-        out.append(
-            judge(
-                "reward",
-                "r3's control cost gives smoother policies",
-                "RMS joint jerk of the trained policy (rad/s^3)",
-                (a, sm.metric_values(g[a], per_run, "jerk")),
-                ("r3", sm.metric_values(g["r3"], per_run, "jerk")),
-                "lower",
-            )
-        )
-    return out
+    smoother = "r3's control cost gives smoother policies"
+    return out + [policy_finding("reward", smoother, JERK, "jerk", g, per_run, a, "r3") for a in ("r1", "r2")]
 
 
 def reward10_findings(new: list[sm.StudyRun], old: list[sm.StudyRun]) -> list[Finding]:
     """The registered follow-up: seeds 5-9 alone (the confirmatory replication, 5 vs 5), then seeds 0-9 pooled
     (descriptive, 10 vs 10) for learning speed and the trained policies' jerk."""
     claim = "r1 and r2 learn faster than r3"
+    replication, pooled = "reward, seeds 5-9 (replication)", "reward, seeds 0-9 (pooled)"
     g_new, g_all = sm.by_label(new), sm.by_label(old + new)
-    out = [sm.learning_finding("reward, seeds 5-9 (replication)", claim, g_new, a, "r3") for a in ("r1", "r2")]
-    out += [sm.learning_finding("reward, seeds 0-9 (pooled)", claim, g_all, a, "r3") for a in ("r1", "r2")]
+    out = [sm.learning_finding(replication, claim, g_new, a, "r3") for a in ("r1", "r2")]
+    out += [sm.learning_finding(pooled, claim, g_all, a, "r3") for a in ("r1", "r2")]
     per_run = sm.trained_policy_metrics(old + new)
-    for a in ("r1", "r2"):
-        out.append(
-            judge(
-                "reward, seeds 0-9 (pooled)",
-                "r3's control cost gives smoother policies",
-                "RMS joint jerk of the trained policy (rad/s^3)",
-                (a, sm.metric_values(g_all[a], per_run, "jerk")),
-                ("r3", sm.metric_values(g_all["r3"], per_run, "jerk")),
-                "lower",
-            )
-        )
-    return out
+    smoother = "r3's control cost gives smoother policies"
+    return out + [policy_finding(pooled, smoother, JERK, "jerk", g_all, per_run, a, "r3") for a in ("r1", "r2")]
 
 
 def anchor_findings(runs: list[sm.StudyRun]) -> list[Finding]:
@@ -183,16 +173,7 @@ def anchor_findings(runs: list[sm.StudyRun]) -> list[Finding]:
         ("peak_joint_speed", "peak joint speed of the trained policy (rad/s, physics rate)"),
         ("over_limit_share", "share of physics steps above 1.1x the joint-speed limit (trained policy)"),
     ):
-        rows.append(
-            judge(
-                "anchor",
-                claim,
-                metric,
-                ("previous", sm.metric_values(g["previous"], per_run, key)),
-                ("measured", sm.metric_values(g["measured"], per_run, key)),
-                "lower",
-            )
-        )
+        rows.append(policy_finding("anchor", claim, metric, key, g, per_run, "previous", "measured"))
     out = []
     for f in rows:
         if f.p is not None and f.p < 0.05 and f.difference is not None:
