@@ -53,7 +53,7 @@ class BatchedTask:
         assert parts.profile_velocity is not None  # RobotParts makes None (no profile) an array of inf
         self.profile = ProfileVelocity(parts.profile_velocity, self.info.timestep, num_envs)
         self._ramp = self.mode in PD_MODES and self.profile.active
-        self._anchor = self._ramp and getattr(spec.robot, "goal_anchor", "previous") == "measured"
+        self._anchor = self._ramp and spec.robot.anchors_goals_to_measured
         self.core = task_core(spec, self.info, num_envs)
         roles = self.core.terms.require_sites(self.info.sites)
         self._site_ids = {r: m.site(self.info.sites[r]).id for r in roles}

@@ -185,7 +185,7 @@ class SpecTask(composer.Task):
         self.randomizer = Randomizer(self.spec, m, _OneModel(m), self.act_ids, self.spec.action.mode in PD_MODES)
         self.profile = ProfileVelocity(parts.profile_velocity, self.info.timestep, 1)  # as SimVectorTask
         self._ramp = self.spec.action.mode in PD_MODES and self.profile.active
-        self._anchor = self._ramp and getattr(self.spec.robot, "goal_anchor", "previous") == "measured"
+        self._anchor = self._ramp and self.spec.robot.anchors_goals_to_measured
         self._goal = np.zeros((1, len(self.act_ids)))
         self._default_qpos = m.qpos0.copy()
         self._default_qpos[self.qpos_idx] = parts.default_qpos

@@ -94,7 +94,7 @@ def limits_of(spec: Spec) -> Limits:
         watchdog_s=float(min(s.watchdog_timeout, period)),
         physical_low=physical[0],
         physical_high=physical[1],
-        anchor_to_measured=getattr(spec.robot, "goal_anchor", "previous") == "measured",
+        anchor_to_measured=spec.robot.anchors_goals_to_measured,
     )
 
 

@@ -32,6 +32,12 @@ class _RobotBase(StrictModel):
     )
     gains: Gains = Field(default_factory=Gains)
 
+    @property
+    def anchors_goals_to_measured(self) -> bool:
+        """Whether each goal is kept within one control step of the measured angles (``goal_anchor: measured``);
+        robots without the field never are."""
+        return False
+
 
 class _ServoHand(_RobotBase):
     goal_anchor: Literal["previous", "measured"] = Field(
@@ -42,6 +48,10 @@ class _ServoHand(_RobotBase):
         "_apply_action_bounds): each control step's goal, and the set point, stay within max_velocity x control "
         "period of the measured joint angle, so a finger never has more than one step of motion to catch up on",
     )
+
+    @property
+    def anchors_goals_to_measured(self) -> bool:
+        return self.goal_anchor == "measured"
 
     @model_serializer(mode="wrap")
     def _omit_default_anchor(self, handler: SerializerFunctionWrapHandler) -> dict:
