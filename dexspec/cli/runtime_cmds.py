@@ -27,6 +27,25 @@ def _check_demo_args(n: int, out: Path) -> None:
         _fail(f"error: --out {out}: is a folder; expected the .mcap file to write (e.g. {out / 'demos.mcap'})", 2)
 
 
+def _check_demonstrator(controller: str | None, policy: Path | None, checkpoint: str | None) -> str:
+    """Usage errors of --controller/--policy/--checkpoint (exit 2); the checkpoint to load with --policy."""
+    if controller is not None and policy is not None:
+        _fail("error: --controller and --policy: pick one demonstrator (a scripted controller or a run's policy)", 2)
+    if checkpoint is not None and policy is None:
+        _fail("error: --checkpoint: only with --policy RUN_FOLDER", 2)
+    if controller is not None:
+        from dexspec.demos.scripted import CONTROLLERS
+
+        if controller not in CONTROLLERS:
+            _fail(f"error: --controller {controller}: expected one of {', '.join(CONTROLLERS)}", 2)
+    if policy is None:
+        return ""
+    # the run's confirmed policy where it has one, else its final one
+    checkpoint = checkpoint or ("trained" if (policy / "checkpoints" / "trained.pt").is_file() else "latest")
+    _check_run_files(policy, checkpoint)
+    return checkpoint
+
+
 def _load(spec_path: Path, overrides: list[str], require_demos: bool = True):
     from dexspec.cli.common import load_spec_or_exit
 
@@ -44,26 +63,61 @@ def generate(
     execution_noise: float = typer.Option(
         0.1, "--execution-noise", help="std of the Gaussian noise on executed actions (labels stay clean)"
     ),
+    controller: str = typer.Option(
+        None, "--controller", help="scripted controller by name (valve, box, door; default: the object's type)"
+    ),
+    policy: Path = typer.Option(None, "--policy", help="a run folder: its deterministic policy is the demonstrator"),
+    checkpoint: str = typer.Option(
+        None, "--checkpoint", help="with --policy: latest | trained | hold (default: trained if the run has it)"
+    ),
 ) -> None:
-    """Roll the task's scripted controller (slow, suboptimal, successful) and save N demos.
+    """Roll the task's scripted controller (slow, suboptimal, successful), or a trained run's policy, and save N demos.
 
     Example: dexspec demos generate specs/valve_dapg_wide.yaml --n 20 --horizon 60 --out specs/demos/valve_wide_20.mcap
+
+    Example: dexspec demos generate specs/valve_dapg.yaml --policy outputs/2026-12-14/18-00-00 --n 20 --out d.mcap
     """
     from dexspec.demos.format import DemoFileError, write_demos
     from dexspec.demos.generate import generate_demos
 
     _check_demo_args(n, out)
+    demonstrator = _check_demonstrator(controller, policy, checkpoint)
     if horizon < 0:
         _fail(f"error: --horizon: expected a number of control steps >= 1 (0: the spec's), got {horizon}", 2)
     if not 0.0 <= execution_noise <= 1.0:
         _fail(f"error: --execution-noise: expected a std in [0, 1], got {execution_noise}", 2)
     loaded = _load(spec, overrides or [], require_demos=False)  # the demos are what we are about to make
+    if policy is not None:
+        from dexspec.cli.demo_policy import policy_demonstrator
+        from dexspec.runtime.run_folder import RunFolderError
+
+        try:
+            actor = policy_demonstrator(policy, demonstrator, loaded, str(spec))
+        except RunFolderError as error:
+            _fail(str(error))
+        made_by = actor.description
+    else:
+        from dexspec.demos.scripted import make_scripted_controller
+
+        try:
+            actor = make_scripted_controller(loaded, controller)
+        except ValueError as error:
+            _fail(f"error: {error}")
+        made_by = f"scripted controller {controller or loaded.object.type}"
     try:
-        episodes = generate_demos(loaded, n, seed=seed, horizon=horizon or None, execution_noise=execution_noise)
+        episodes = generate_demos(
+            loaded,
+            n,
+            seed=seed,
+            horizon=horizon or None,
+            execution_noise=execution_noise,
+            controller=actor,
+            demonstrator=made_by if policy is not None else None,
+        )
     except DemoFileError as error:
         _fail(str(error))
     length = horizon or loaded.algorithm.horizon
-    source = f"scripted controller, seed {seed}, {length} steps a demo, execution noise {execution_noise:g}"
+    source = f"{made_by}, seed {seed}, {length} steps a demo, execution noise {execution_noise:g}"
     try:
         write_demos(out, loaded, episodes, source=source)
     except OSError as error:  # a read-only folder, a full disk, a link at --out (refused, never written through)

@@ -13,7 +13,7 @@ import numpy as np
 
 from dexspec.compile.sim_task import SimVectorTask
 from dexspec.demos.format import DemoEpisode, DemoFileError
-from dexspec.demos.scripted import make_scripted_controller
+from dexspec.demos.scripted import ScriptedController, make_scripted_controller
 from dexspec.schema import Spec
 
 
@@ -24,8 +24,14 @@ def generate_demos(
     execution_noise: float = 0.1,
     max_attempts_factor: int = 4,
     horizon: int | None = None,
+    controller: ScriptedController | None = None,
+    demonstrator: str | None = None,
 ) -> list[DemoEpisode]:
-    """Roll the task's scripted controller from the spec's initial states; keep the first ``n`` successes.
+    """Roll the task's scripted controller (or ``controller``) from the spec's initial states; keep the first ``n``
+    successes.
+
+    ``controller``: any batched ``reset(seed)`` / ``act(obs (N, obs), t)`` demonstrator, e.g. a trained run's
+    deterministic policy built by the CLI (this layer imports no torch); ``demonstrator`` names it in the refusal.
 
     ``horizon`` (control steps, default the spec's) may be longer than the learner's: the paper's kinesthetic demos
     are "slow and suboptimal", and on the faithful claw the gait needs up to 40 steps to bring a valve started at
@@ -39,7 +45,7 @@ def generate_demos(
     """
     horizon = horizon or spec.algorithm.horizon
     task = SimVectorTask(spec, num_envs=n)
-    controller = make_scripted_controller(spec)
+    controller = controller or make_scripted_controller(spec)
     kept: list[DemoEpisode] = []
     noise_rng = np.random.default_rng(seed)
     try:
@@ -68,10 +74,8 @@ def generate_demos(
                 return kept[:n]
     finally:
         task.close()
-    raise DemoFileError(
-        f"the scripted controller of {spec.name} succeeded in only {len(kept)} of {n * max_attempts_factor} "
-        f"episodes; need {n}"
-    )
+    who = demonstrator or f"the scripted controller of {spec.name}"
+    raise DemoFileError(f"{who} succeeded in only {len(kept)} of {n * max_attempts_factor} episodes; need {n}")
 
 
 def scripted_policy(spec: Spec) -> Callable[[np.ndarray, int], np.ndarray]:

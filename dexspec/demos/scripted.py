@@ -125,7 +125,9 @@ class ValveGait(_PositionController):
         from dexspec.compile.objects.valve import spoke_offset
         from dexspec.schema.catalog import DCLAW_SERVO
 
-        self.n_spokes = spec.object.spokes
+        # an MJCF valve (``--controller valve``) declares no spoke count: ROBEL's valve3, three spokes, mounted as the
+        # built-in valve (spoke 0 between fingers 0 and 1)
+        self.n_spokes = getattr(spec.object, "spokes", 3)
         self.offset = spoke_offset(self.n_spokes)
         self.max_step = DCLAW_SERVO.max_velocity / spec.robot.control_rate  # rad a joint moves in a control step
         self._n = -1
@@ -218,10 +220,15 @@ CONTROLLERS: dict[str, Callable[[Spec], ScriptedController] | str] = {
 }
 
 
-def make_scripted_controller(spec: Spec) -> ScriptedController:
-    """A controller with ``reset(seed)`` and ``act(observation (N, obs), t) -> (N, act)`` for the spec's task."""
-    key = spec.object.type
+def make_scripted_controller(spec: Spec, name: str | None = None) -> ScriptedController:
+    """A controller with ``reset(seed)`` and ``act(observation (N, obs), t) -> (N, act)`` for the spec's task.
+
+    ``name`` (a ``CONTROLLERS`` key) picks one by name instead of by object type: an MJCF object that is a valve
+    (``object: {type: mjcf, ...}``) can use the valve gait."""
+    key = spec.object.type if name is None else name
     if key not in CONTROLLERS:
+        if name is not None:
+            raise ValueError(f"--controller {name}: no such scripted controller (known: {', '.join(CONTROLLERS)})")
         raise ValueError(f"no scripted controller for object '{key}' (known: {', '.join(CONTROLLERS)})")
     entry = CONTROLLERS[key]
     if isinstance(entry, str):
