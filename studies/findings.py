@@ -30,7 +30,7 @@ from pathlib import Path
 
 from dexspec.analysis.report import build_report
 from studies import metrics as sm
-from studies.pages import FAMILY_NOTE, refresh, study_page
+from studies.pages import FAMILY_NOTE, refresh, study_page, study_section
 from studies.registration import corrected, registration_check
 from studies.verdicts import Finding, judge, markdown_table
 
@@ -184,39 +184,12 @@ def anchor_findings(runs: list[sm.StudyRun]) -> list[Finding]:
 
 
 def action_findings(runs: list[sm.StudyRun]) -> tuple[list[Finding], dict]:
+    """The action study's rows (`studies.action`) on the sweep's five modes of valve_npg."""
     from dexspec.schema.loader import load_spec
+    from studies.action import action_findings as rows
 
-    g = sm.by_label(runs)
-    modes = SWEEPS["action"][2]
-    out = [sm.learning_finding("action", "position learns best", g, "position", m) for m in modes[1:]]
-    specs = {m: load_spec(REPO / "specs" / "valve_npg.yaml", [f"action={m}"]) for m in modes}
-    random = sm.random_action_vibration(specs)
-    per_run = sm.trained_policy_metrics(runs)
-    for metric, label in (("high_band_share", "high-band (>2 Hz) share of joint motion"), ("jerk", "RMS joint jerk")):
-        for m in modes[1:]:
-            out.append(
-                judge(
-                    "action",
-                    "position induces the fewest vibrations",
-                    f"{label}, random actions at matched amplitude",
-                    ("position", random["position"][metric]),
-                    (m, random[m][metric]),
-                    "higher",
-                    unit_of_n="episodes",
-                    note=f"action scale {random[m]['scale']:.3f} matches position's RMS motion",
-                )
-            )
-            out.append(
-                judge(
-                    "action",
-                    "position induces the fewest vibrations",
-                    f"{label}, trained policies",
-                    ("position", sm.metric_values(g["position"], per_run, metric)),
-                    (m, sm.metric_values(g[m], per_run, metric)),
-                    "higher",
-                )
-            )
-    return out, {"random_actions": random, "trained_policies": per_run}
+    specs = {m: load_spec(REPO / "specs" / "valve_npg.yaml", [f"action={m}"]) for m in SWEEPS["action"][2]}
+    return rows(runs, specs)
 
 
 def npg_dapg_findings(study: str, seeds: list[int]) -> tuple[list[Finding], dict]:
@@ -322,7 +295,7 @@ def write_study(study: str, findings: list[Finding], runs: list[sm.StudyRun], ex
                 ]
             )
     _, sentence = registration_check(study, [(r.seed, (r.summary.get("times") or {}).get("started_at")) for r in runs])
-    page = study_page(study, command, commits, sentence, chance, findings)
+    page = study_page(study, command, commits, sentence, chance, findings, study_section(out))
     (out / "README.md").write_text(page)
     print(page)
 

@@ -133,24 +133,50 @@ def metric_values(runs: list[StudyRun], per_run: dict[str, dict[str, float]], ke
     return [per_run[str(r.path)][key] for r in runs if str(r.path) in per_run]
 
 
-def random_action_vibration(specs: dict, episodes: int = 16, horizon: int = 40) -> dict[str, dict]:
-    """Per action mode: the amplitude-matching scale and, per episode, high-band share and jerk of the physics-rate
-    joint angles under uniform random actions at that scale (position mode at full scale sets the amplitude)."""
-    reference = specs["position"]
-    target = float(
-        vib.rms_motion(vib.random_action_joint_angles(reference, episodes, horizon, physics_rate=False)).mean()
-    )
+MATCH_TOLERANCE = 0.02  # a mode whose achieved RMS misses the target by more than this share is named in its note
+
+
+def random_action_vibration(specs: dict, episodes: int = 16, horizon: int = 40, seed: int = 1) -> dict[str, dict]:
+    """Per action mode, under uniform random actions: the amplitude match and, per episode, high-band share and jerk
+    of the joint angles at the matched scale, and the paper's absolute Fourier measure at full scale.
+
+    The match: on the same episodes, every mode's full-scale `vib.induced_rms` (the joint motion the random actions
+    add to the mode's zero-action trace, control rate); the target is the smallest of them, so that every mode
+    reaches it with a scale <= 1; each mode's scale is bisected to it (`vib.matched_scale`) and the induced RMS it
+    achieves there is recorded beside it (``achieved_rms``), with the total motion (``rms_motion``, per episode) too;
+    ``_target_rms`` names the target and the mode that set it."""
+    full = {mode: vib.induced_rms(spec, episodes, horizon, seed) for mode, spec in specs.items()}
+    smallest = min(full, key=lambda mode: full[mode])
+    target = full[smallest]
     out: dict[str, dict] = {}
     for mode, spec in specs.items():
-        scale = 1.0 if mode == "position" else vib.matched_scale(spec, target, episodes, horizon)
-        fine = vib.random_action_joint_angles(spec, episodes, horizon, seed=1, scale=scale)
-        coarse = vib.random_action_joint_angles(spec, episodes, horizon, seed=1, physics_rate=False, scale=scale)
+        scale = 1.0 if mode == smallest else vib.matched_scale(spec, target, episodes, horizon, seed)
+        fine = vib.random_action_joint_angles(spec, episodes, horizon, seed=seed, scale=scale)
+        coarse = vib.random_action_joint_angles(spec, episodes, horizon, seed=seed, physics_rate=False, scale=scale)
         dt_fine = spec.control_period * horizon / fine.shape[1]
         out[mode] = {
             "scale": scale,
+            "full_scale_rms": full[mode],
+            "achieved_rms": vib.induced_rms(spec, episodes, horizon, seed, scale),
             "rms_motion": vib.rms_motion(coarse).tolist(),
             "high_band_share": vib.high_band_share(fine, dt_fine).tolist(),
             "jerk": vib.jerk_rms(coarse, spec.control_period).tolist(),
+            "paper_fourier": vib.paper_fourier_measure(spec, episodes, horizon, seed).tolist(),
         }
-    out["_target_rms"] = {"value": target}
+    out["_target_rms"] = {
+        "value": target,
+        "mode": smallest,
+        "rule": "smallest full-scale induced RMS (motion added to the zero-action trace) among the modes",
+    }
     return out
+
+
+def amplitude_note(random: dict, mode: str) -> str:
+    """``mode``'s amplitude match as its verdict note prints it: scale, achieved induced RMS, the target; a miss
+    beyond `MATCH_TOLERANCE` is said."""
+    row, target = random[mode], random["_target_rms"]["value"]
+    note = f"{mode}: action scale {row['scale']:.3f}, achieved RMS {row['achieved_rms']:.3f} rad (target {target:.3f})"
+    miss = abs(row["achieved_rms"] - target) / target if target > 0 else 0.0
+    if miss > MATCH_TOLERANCE:
+        note += f", MISSES the target by {100 * miss:.1f}%"
+    return note

@@ -24,8 +24,15 @@ FAMILY_NOTE = (
 
 
 def study_page(
-    study: str, command: str, commits: list[str], registration: str, chance: str, findings: list[Finding]
+    study: str,
+    command: str,
+    commits: list[str],
+    registration: str,
+    chance: str,
+    findings: list[Finding],
+    section: str = "",
 ) -> str:
+    """The page's text; ``section`` (`study_section`) follows the verdict table."""
     lines = [
         f"# {study}",
         "",
@@ -39,7 +46,20 @@ def study_page(
         FAMILY_NOTE,
         "",
     ]
+    if section:
+        lines += [section.rstrip("\n"), ""]
     return "\n".join(lines)
+
+
+def study_section(folder: Path) -> str:
+    """What a study's page adds below its verdicts, from the folder's committed files alone, so that the page is
+    the same after training and from ``python -m studies readme``: sim2real's note that its plants are simulated and
+    its leave-one-plant-out table (`studies.held_out.sim2real_section`); nothing for the other studies."""
+    if folder.name != "sim2real":
+        return ""
+    from studies.held_out import sim2real_section
+
+    return sim2real_section(folder)
 
 
 def run_starts(runs_csv: Path) -> list[tuple[int, str | None]]:
@@ -66,6 +86,9 @@ def refresh(folder: Path) -> tuple[list[Finding], dict, bool | None]:
     findings = corrected(study, findings_from_dicts(record["findings"]))
     registered, sentence = registration_check(study, run_starts(folder / "runs.csv"))
     page = folder / "README.md"
-    text = study_page(study, record["command"], record["code_versions"], sentence, _chance(record, page), findings)
+    chance = _chance(record, page)
+    text = study_page(
+        study, record["command"], record["code_versions"], sentence, chance, findings, study_section(folder)
+    )
     page.write_text(text)
     return findings, record, registered

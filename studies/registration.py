@@ -36,6 +36,18 @@ def by_measure(f: Finding) -> str:
     return f"{f.study}: {f.claim}; {f.metric.split(',')[0]}"
 
 
+#: Issue 25's action rows, each set its own family (`studies.action` names them on the rows, ``judge``'s family=).
+HIGHER_ORDER_FAMILY = "action: higher-order learning (2 rows)"
+FOURIER_FAMILY = "action: paper's absolute Fourier measure (4 rows)"
+NAMED_FAMILIES = (HIGHER_ORDER_FAMILY, FOURIER_FAMILY)
+
+
+def action_family(f: Finding) -> str:
+    """The action study: the named families above for the rows that carry one, otherwise `by_measure` (post hoc,
+    like the rest of the study until a registration names them)."""
+    return f.family if f.family in NAMED_FAMILIES else by_measure(f)
+
+
 def whole_study(f: Finding) -> str:
     """The study's rows are one family (sim2real's 14 rows: per plant and pooled, B and C)."""
     return f.study
@@ -59,11 +71,16 @@ class Registration:
 REGISTRATIONS: dict[str, Registration] = {
     "reward": Registration("8e94a52", by_claim),
     "reward10": Registration("e141de5", by_claim, seeds=(5, 6, 7, 8, 9)),
-    "action": Registration("8e94a52", by_measure),
+    "action": Registration("8e94a52", action_family),
     "sim2real": Registration("8e94a52", whole_study),
     "robustness": Registration("8e94a52", whole_study),
     "gentleness": Registration("8e94a52", whole_study),
     "anchor": Registration("a4bbbce", whole_study),
+    # The round of issue #25 (PREREGISTRATION.md, "Round registered 2026-12-21"): families named before the runs.
+    **{
+        study: Registration("4e93c5e", registered_family, families_registered=True)
+        for study in ("action-replication", "vibration", "valve-hold", "box-demos", "valve3", "timestep")
+    },
 }
 
 

@@ -21,15 +21,37 @@ from __future__ import annotations
 import numpy as np
 
 
-def high_frequency_magnitude(trajectories: np.ndarray, top_fraction: float = 0.5) -> float:
-    """(episodes, T, joints) joint angles -> mean over episodes and joints of the summed top-band |FFT|."""
+def high_frequency_magnitudes(trajectories: np.ndarray, top_fraction: float = 0.5) -> np.ndarray:
+    """(episodes, T, joints) joint angles -> (episodes,): per episode, the mean over joints of the summed |FFT| / T
+    of the highest ``top_fraction`` of the frequency bins (radians; a sine of amplitude A in that band gives A/2)."""
     x = np.asarray(trajectories, dtype=float)
     x = x - x.mean(axis=1, keepdims=True)
     spectrum = np.abs(np.fft.rfft(x, axis=1)) / x.shape[1]  # (episodes, bins, joints)
     bins = spectrum.shape[1]
     first = int(np.floor(bins * (1.0 - top_fraction)))
     first = min(max(first, 1), bins - 1)  # never the DC bin, always at least the Nyquist bin
-    return float(spectrum[:, first:, :].sum(axis=1).mean())
+    return spectrum[:, first:, :].sum(axis=1).mean(axis=1)
+
+
+def high_frequency_magnitude(trajectories: np.ndarray, top_fraction: float = 0.5) -> float:
+    """(episodes, T, joints) joint angles -> mean over episodes and joints of the summed top-band |FFT|."""
+    return float(high_frequency_magnitudes(trajectories, top_fraction).mean())
+
+
+def paper_fourier_measure(
+    spec, episodes: int = 16, horizon: int = 40, seed: int = 1, top_fraction: float = 0.5
+) -> np.ndarray:
+    """The paper's vibration measure, read literally and absolute (no amplitude matching): (episodes,) radians.
+
+    "the sum of the magnitudes of the highest Fourier coefficients of sample trajectories (joint angles) induced by
+    random trajectories", read as: full-scale uniform random normalized actions U(-1, 1), a new one every control
+    period for ``horizon`` periods; the physics-rate joint-angle trace of each episode and joint, its mean removed;
+    real FFT magnitudes divided by the number of samples N; the highest-frequency ``top_fraction`` (half) of the
+    bins summed (`high_frequency_magnitudes`); the mean of that sum over joints, one value per episode (so that two
+    modes compare over episodes; higher = more vibration). A mode that moves more scores more: that is the paper's
+    measure, and why the matched-amplitude rows stand beside it."""
+    angles = random_action_joint_angles(spec, episodes, horizon, seed, physics_rate=True, scale=1.0)
+    return high_frequency_magnitudes(angles, top_fraction)
 
 
 def smoothness(vibration: float) -> float:
@@ -101,13 +123,30 @@ def action_smoothness(actions: np.ndarray) -> np.ndarray:
     return np.abs(np.diff(a, axis=1)).mean(axis=(1, 2))
 
 
+def induced_rms(spec, episodes: int = 16, horizon: int = 40, seed: int = 0, scale: float = 1.0) -> float:
+    """The joint motion the random actions add (rad): `rms_motion` of the control-rate joint angles at ``scale`` minus
+    those of the same episodes under zero actions, mean over episodes.
+
+    Not `rms_motion` itself: a mode's zero-action trace moves too (position mode's servos travel from the reset pose
+    to the centre of the action range, 0.227 rad RMS on valve_npg; the torque modes sag under gravity), so the
+    total motion of position mode cannot be brought below 0.227 rad by any scale, while velocity mode at full scale
+    moves 0.220 rad. The added motion is 0 at scale 0 for every mode, so any target between 0 and a mode's full-scale
+    value is reachable."""
+    zero = random_action_joint_angles(spec, episodes, horizon, seed, physics_rate=False, scale=0.0)
+    angles = random_action_joint_angles(spec, episodes, horizon, seed, physics_rate=False, scale=scale)
+    return float(rms_motion(angles - zero).mean())
+
+
 def matched_scale(spec, target_rms: float, episodes: int = 16, horizon: int = 40, seed: int = 0) -> float:
-    """The random-action scale in (0, 1] at which the spec's action mode moves the joints with RMS ``target_rms``
-    (bisection on `rms_motion` of the control-rate joint angles; 1.0 where even full-scale actions move less)."""
+    """The random-action scale in [0, 1] at which the random actions add joint motion of RMS ``target_rms``
+    (`induced_rms`, bisected; the same random draws at every scale). Matching every mode to the smallest full-scale
+    `induced_rms` among them keeps the target reachable; a target above what full-scale actions reach returns 1.0,
+    which the caller sees as an achieved RMS below the target."""
+    zero = random_action_joint_angles(spec, episodes, horizon, seed, physics_rate=False, scale=0.0)
 
     def amplitude(scale: float) -> float:
         angles = random_action_joint_angles(spec, episodes, horizon, seed, physics_rate=False, scale=scale)
-        return float(rms_motion(angles).mean())
+        return float(rms_motion(angles - zero).mean())
 
     if amplitude(1.0) <= target_rms:
         return 1.0

@@ -102,3 +102,36 @@ def test_a_study_page_regenerated_from_committed_files_says_what_the_data_show(t
     page = (folder / "README.md").read_text()
     assert registered is None and "Registration cannot be checked from the data" in page
     assert "registered in studies/results/PREREGISTRATION.md before" not in page
+
+
+def test_issue_25_action_rows_form_their_own_named_families() -> None:
+    """The pairwise higher-order learning rows and the paper's absolute Fourier rows are corrected in their own
+    families (post hoc until registered), apart from the registered action rows."""
+    from pathlib import Path
+
+    from studies.action import fourier_findings, higher_order_findings
+    from studies.metrics import StudyRun
+    from studies.registration import FOURIER_FAMILY, HIGHER_ORDER_FAMILY
+
+    modes = ("position", "velocity", "acceleration", "torque", "torque_rate")
+    groups = {
+        m: [
+            StudyRun(m, s, Path(f"{m}{s}"), {"trained": True, "env_steps_to_trained": 1e5 * (i + 1) + s})
+            for s in range(5)
+        ]
+        for i, m in enumerate(modes)
+    }
+    random = {
+        m: {"paper_fourier": [0.1 * (i + 1) + 0.01 * e for e in range(4)], "full_scale_rms": 0.2}
+        for i, m in enumerate(modes)
+    }
+    rows = higher_order_findings(groups) + fourier_findings(random, list(modes[1:])) + findings()
+    out = corrected("action", rows)
+    higher = [f for f in out if f.family == HIGHER_ORDER_FAMILY]
+    assert [(f.a, f.b) for f in higher] == [("velocity", "acceleration"), ("torque", "torque_rate")]
+    assert all(f.verdict == "reproduced" and f.correction == "holm, 2 rows, post hoc" for f in higher)
+    fourier = [f for f in out if f.family == FOURIER_FAMILY]
+    assert [f.b for f in fourier] == list(modes[1:]) and all(f.unit_of_n == "episodes" for f in fourier)
+    assert all(f.correction == "holm, 4 rows, post hoc" for f in fourier)
+    learning = [f for f in out if f.claim == "position learns best"]
+    assert {f.family for f in learning} == {"action: position learns best; env steps"}
