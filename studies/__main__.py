@@ -5,6 +5,7 @@
     python -m studies chance-level [--seeds N]
     python -m studies claw-limits [--goal-anchor measured]
     python -m studies same-metrics RUN_A RUN_B [RUN_A2 RUN_B2 ...]
+    python -m studies round --queue | --judge   # the round of issue #25's checks, at one code version
 
 The tools are imported only when asked for; every other command goes to `studies.findings`, whose parser names
 the studies (and records the command line it was given in each study's folder).
@@ -20,6 +21,7 @@ TOOLS = {  # command -> module whose main(argv) runs it
     "chance-level": "studies.chance_level",
     "claw-limits": "studies.claw_limits",
     "same-metrics": "studies.same_metrics",
+    "round": "studies.round",
 }
 
 
