@@ -27,8 +27,8 @@ ALLOWED_MODULES = {
 
 #: Functions over MAX_FUNCTION_LINES, by module and qualified name, with their length when this test was written.
 ALLOWED_FUNCTIONS = {
-    ("dexspec/compile/objects/door.py", "build"): 105,  # the door's MJCF, element by element
-    ("dexspec/compile/robots/sawyer_dclaw.py", "build"): 105,  # the arm's MJCF, element by element
+    ("dexspec/compile/assets/objects/door.py", "build"): 105,  # the door's MJCF, element by element
+    ("dexspec/compile/assets/robots/sawyer_dclaw.py", "build"): 105,  # the arm's MJCF, element by element
 }
 
 

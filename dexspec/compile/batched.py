@@ -101,7 +101,7 @@ class BatchedTask:
     def set_substep_recording(self, enabled: bool) -> None:
         """Also report the joint angles after every physics step: ``info["joint_angles_substeps"]``, shaped
         (N, frame_skip, n_joints). The paper's smoothness argument is about motion inside a control period, which
-        the control-rate observation cannot show. Tasks whose terms need site kinematics (the door) do not
+        the control-rate observation cannot show. Tasks whose terms need site kinematics (``TermFacts.sites``) do not
         support it."""
         if enabled and self._has_sites:
             raise ValueError(f"spec '{self.spec.name}': substep recording is not available for tasks with site terms")

@@ -53,7 +53,7 @@ def task_throughput(
 
     Without a policy the actions are uniform random; with one they are sampled as the NPG sampler does,
     ``policy(obs) + policy_std * N(0, 1)`` (the specs' initial log std -0.5), so both runs thrash the fingers
-    into the valve alike and the difference is the policy's cost, not cheaper physics.
+    into the object alike and the difference is the policy's cost, not cheaper physics.
     """
     rng = np.random.default_rng(seed)
     obs = task.reset(seed)

@@ -2,7 +2,7 @@
 
 ``build_env(spec)`` assembles the batched ``SimVectorTask``'s MJCF through ``model.build`` itself, whose attach step
 here wraps each part in a small composer Entity: ``RobotEntity`` (the hand, or arm + hand) and ``ObjectEntity``
-(valve, box or door) attached to an ``ArenaEntity``. ``SpecTask`` only wires them to the spec's ``TaskCore``
+(the spec's object) attached to an ``ArenaEntity``. ``SpecTask`` only wires them to the spec's ``TaskCore``
 (``dexspec.core.task_core``), the one the batched and hardware tasks hold too: observables, reward and success
 are its term functions on a one-environment ``BatchState``, actions go through its ``ActionMapper`` and noise, and
 resets draw the initial angle exactly as ``SimVectorTask.reset(seed)`` does for N = 1. So a policy sees the same

@@ -157,7 +157,9 @@ def gym_env(spec, overrides: Sequence[str] = (), render_mode: str | None = None)
 def _make(spec: str | Path | None = None, **kwargs: Any) -> DexspecGymEnv:
     """``gymnasium.make`` entry point: the spec comes as a keyword."""
     if spec is None:
-        raise gym.error.Error("dexspec/Spec-v0 needs spec=PATH (a spec file) or a Spec, e.g. spec='specs/valve.yaml'")
+        raise gym.error.Error(
+            "dexspec/Spec-v0 needs spec=PATH (a spec file) or a Spec, e.g. spec='specs/valve_npg.yaml'"
+        )
     return DexspecGymEnv(spec, **kwargs)
 
 

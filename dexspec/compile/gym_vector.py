@@ -113,6 +113,8 @@ def gym_vector_env(spec, num_envs: int = 16, overrides=(), **kwargs: Any) -> Dex
 def _make_vec(num_envs: int = 16, spec: str | Path | None = None, **kwargs: Any) -> DexspecVectorEnv:
     """``gymnasium.make_vec`` entry point (gymnasium passes ``num_envs`` first, the user's kwargs after)."""
     if spec is None:
-        raise gym.error.Error("dexspec/Spec-v0 needs spec=PATH (a spec file) or a Spec, e.g. spec='specs/valve.yaml'")
+        raise gym.error.Error(
+            "dexspec/Spec-v0 needs spec=PATH (a spec file) or a Spec, e.g. spec='specs/valve_npg.yaml'"
+        )
     kwargs.pop("render_mode", None)
     return DexspecVectorEnv(spec, num_envs=num_envs, **kwargs)

@@ -1,11 +1,12 @@
-"""Assemble arena + robot + object into one MJCF model, through registries keyed by the spec's type names.
+"""Assemble arena + robot + object into one MJCF model, through the catalogue's asset registry.
 
 ``build_mjcf(spec)`` returns the dm_control ``mjcf.RootElement`` (``dexspec compile --mjcf`` writes it, the composer
 environment and the batched task both compile it), ``build_model(spec)`` the compiled ``mujoco.MjModel`` and
 ``build(spec)`` both plus the prefixed names every consumer needs (``ModelInfo``), so nobody re-derives names.
 
-Robot and object modules are imported lazily by dotted path: a registry entry whose module is missing gives a
-clear error naming it, and importing ``dexspec.compile`` never imports every robot.
+Robot and object modules are imported lazily by the dotted path the catalogue registers for the spec's type
+(``schema/catalog.py``, ``register_asset``: the paper's shipped assets and the MJCF-file types alike): an entry whose
+module is missing gives a clear error naming it, and importing ``dexspec.compile`` never imports every robot.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numpy as np
 from dexspec.compile.objects.base import ObjectParts
 from dexspec.compile.robots.base import RobotParts
 from dexspec.core.task_core import TaskCore
+from dexspec.schema.catalog import ASSETS
 from dexspec.schema.robot_description import describe
 
 if TYPE_CHECKING:
@@ -28,19 +30,6 @@ if TYPE_CHECKING:
     from dm_control import mjcf
 
     from dexspec.schema.models import Spec
-
-ROBOT_BUILDERS: dict[str, str] = {
-    "dclaw": "dexspec.compile.robots.dclaw",
-    "allegro": "dexspec.compile.robots.allegro",
-    "sawyer_dclaw": "dexspec.compile.robots.sawyer_dclaw",
-    "mjcf": "dexspec.compile.robots.mjcf",  # any robot written as an MJCF file
-}
-OBJECT_BUILDERS: dict[str, str] = {
-    "valve": "dexspec.compile.objects.valve",
-    "box": "dexspec.compile.objects.box",
-    "door": "dexspec.compile.objects.door",
-    "mjcf": "dexspec.compile.objects.mjcf",  # any object written as an MJCF file
-}
 
 ROBOT_PREFIX = "robot/"
 OBJECT_PREFIX = "object/"
@@ -65,6 +54,11 @@ class ModelInfo:
     object_joint: str  # prefixed
     sites: dict[str, str]  # role -> prefixed site name (robot's and object's roles together)
     fingertip_sites: tuple[str, ...]  # prefixed
+
+
+def builders(kind: str) -> dict[str, str]:
+    """Type name -> builder module of the registered assets of one kind ("robot" or "object")."""
+    return {a.name: a.builder for a in ASSETS.values() if a.kind == kind}
 
 
 def _load_builder(registry: dict[str, str], kind: str, name: str):
@@ -136,7 +130,7 @@ def _attach_mjcf(kind: str, arena: mjcf.RootElement, parts: RobotParts | ObjectP
 
 def build_object(spec: Spec) -> ObjectParts:
     """The spec's object alone (its MJCF element, state range, sites): what the hardware task needs of it."""
-    return _load_builder(OBJECT_BUILDERS, "object", spec.object.type)(spec)
+    return _load_builder(builders("object"), "object", spec.object.type)(spec)
 
 
 def build(spec: Spec, attach: Attach = _attach_mjcf) -> ModelInfo:
@@ -146,8 +140,8 @@ def build(spec: Spec, attach: Attach = _attach_mjcf) -> ModelInfo:
     composer environment passes one that wraps each part in a composer Entity, so both paths assemble one model in
     one place.
     """
-    robot = _load_builder(ROBOT_BUILDERS, "robot", spec.robot.type)(spec)
-    obj = _load_builder(OBJECT_BUILDERS, "object", spec.object.type)(spec)
+    robot = _load_builder(builders("robot"), "robot", spec.robot.type)(spec)
+    obj = _load_builder(builders("object"), "object", spec.object.type)(spec)
     root: Any = _arena(spec.name.replace("/", "_"))
     for key, value in obj.option.items():
         setattr(root.option, key, value)

@@ -12,7 +12,7 @@ with one row per world (``put_model(batch_sizes=...)``) and uploaded after each 
 
 MuJoCo Warp computes in float32 and has its own collision pipeline, so trajectories agree with the C engine's to a
 tolerance (``tests/compile/test_warp_task.py`` states it), not bit for bit. What it cannot simulate is refused by
-``dexspec validate`` (``schema/semantic.py``: the foam valve). ``warp`` and ``mujoco_warp`` are imported only here,
+``dexspec validate`` (``schema/semantic.py``: foam spokes). ``warp`` and ``mujoco_warp`` are imported only here,
 only when the engine is chosen: the default install does not need them (``pip install 'dexspec[warp]'``).
 """
 
@@ -29,7 +29,7 @@ from dexspec.core.actions import PD_MODES
 from dexspec.core.task import TaskError
 
 # Contacts and constraint rows allocated per world. The shipped specs peak at 7 contacts and 42 constraint rows in
-# the C engine; MuJoCo Warp's defaults for these models (48 / 64) leave too little room for a hand pressing a box.
+# the C engine; MuJoCo Warp's defaults for these models (48 / 64) leave too little room for a hand pressing an object.
 # An overflow drops constraints silently in the physics, so it is counted in ``warnings`` (as the C engine counts
 # its own), and a test keeps it at zero.
 NCONMAX = 48

@@ -8,10 +8,10 @@ They are numpy only, so the hardware task and the runtime share them.
 
 Two families, chosen by the spec's success criterion:
 
-- ``fraction_below`` (valve, box: the signal is the goal error |d_theta|): ``final_error``, ``min_error`` and
+- ``fraction_below`` (turn-to-goal tasks: the signal is the goal error |d_theta|): ``final_error``, ``min_error`` and
   ``hold`` (|d_theta| below ``evaluation.hold.threshold``, ROBEL's 0.1 rad goal tolerance, over the last
   ``evaluation.hold.fraction`` of the episode);
-- ``any_above`` (door: the signal is the opening): ``final_opening``, ``max_opening`` and ``hold`` (above the
+- ``any_above`` (opening tasks: the signal is the opening): ``final_opening``, ``max_opening`` and ``hold`` (above the
   success threshold, 30 deg, over the last fraction).
 
 Both carry ``success`` (the paper's), ``time_to_success`` (seconds to the first step that meets the per-step

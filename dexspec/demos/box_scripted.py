@@ -2,9 +2,9 @@
 
 ``dexspec.demos.scripted.CONTROLLERS`` names ``BoxPush`` by module path (imported on first use).
 
-Geometry (``dexspec.compile.objects.box``): the box rolls about the x axis; finger 0 sits at azimuth 0 on the box's
-long axis, so its base joint swings the tip across the box (y) and its mid and tip joints move it radially (x) and
-up. Within ROBEL's joint ranges the tip gets no higher than about 8.5 cm above the floor over the box (9.3 cm at
+Geometry (``dexspec.compile.assets.objects.box``): the box rolls about the x axis; finger 0 sits at azimuth 0 on
+the box's long axis, so its base joint swings the tip across the box (y) and its mid and tip joints move it radially
+(x) and up. Within ROBEL's joint ranges the tip gets no higher than about 8.5 cm above the floor over the box (9.3 cm at
 the box's end), lower than a corner's highest point plus the tip radius: it cannot pass over the box. So the return
 stroke goes round the box's end: the tip retracts radially past it (x 0.10, the end is at 0.08), crosses over in y
 out there where nothing is in its way, and comes back in over the next face.
@@ -21,8 +21,8 @@ import math
 
 import numpy as np
 
-from dexspec.compile.objects import box
-from dexspec.compile.robots import dclaw
+from dexspec.compile.assets.objects import box
+from dexspec.compile.assets.robots import dclaw
 from dexspec.demos.scripted import _PositionController, object_angle_from, tip_positions
 
 

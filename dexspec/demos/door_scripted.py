@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from dexspec.compile.objects import door
-from dexspec.compile.robots import dclaw, sawyer_dclaw
+from dexspec.compile.assets.objects import door
+from dexspec.compile.assets.robots import dclaw, sawyer_dclaw
 from dexspec.demos.scripted import object_angle_from, observation_slices, require_position_mode
 
 APPROACH_S = 2.0  # s, longest approach (the phase ends earlier once the wrist has arrived)

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from dexspec.compile.robots import dclaw
+from dexspec.compile.assets.robots import dclaw
 from dexspec.schema.catalog import term_size
 from dexspec.schema.sizes import action_size, observed_terms
 
@@ -122,7 +122,7 @@ class ValveGait(_PositionController):
 
     def __init__(self, spec):
         super().__init__(spec)
-        from dexspec.compile.objects.valve import spoke_offset
+        from dexspec.compile.assets.objects.valve import spoke_offset
         from dexspec.schema.catalog import DCLAW_SERVO
 
         # an MJCF valve (``--controller valve``) declares no spoke count: ROBEL's valve3, three spokes, mounted as the

@@ -230,7 +230,8 @@ def behaviour_clone(
     Maximum likelihood with a learned std would collapse the std onto near-deterministic scripted demos and kill
     exploration; fitting the mean and setting the std from what the mean cannot explain keeps DAPG's RL phase
     exploring about as far as the demonstrator varied (never more than the initial std). ``log_std_from="init"``
-    keeps the initial std instead, for demos that leave some joints still (the box: one finger does the work).
+    keeps the initial std instead, for demos that leave some joints still (one finger doing the
+    work).
     Returns the final mean squared error.
     """
     optimizer = FlatAdam(list(policy.mean_net.parameters()), lr=lr)

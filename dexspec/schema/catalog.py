@@ -113,8 +113,59 @@ ROBOTS: dict[str, RobotInfo] = {
     "sawyer_dclaw": RobotInfo("sawyer_dclaw", _dclaw_joints() + (JointInfo("wrist_x", -0.10, 0.30),), False),
 }
 
-ROBOT_TYPES = (*ROBOTS, "mjcf")  # mjcf: any robot written as an MJCF file (schema/robot_description.py)
-OBJECTS = ("valve", "box", "door", "mjcf")  # mjcf: any object written as an MJCF file
+# ---------------------------------------------------------------- assets: the one registry of robot and object types
+
+
+@dataclass(frozen=True)
+class Asset:
+    """A robot or object type a spec may name: where its MJCF comes from and what it offers the terms.
+
+    ``builder`` is the dotted path of a module whose ``build(spec)`` returns the part (``RobotParts`` or
+    ``ObjectParts``, ``dexspec/compile/robots/base.py``, ``objects/base.py``); ``compile/model.py`` imports it lazily
+    and knows no type by name. ``sites`` are the site roles the part always provides (``TermInfo.sites`` names the
+    roles a term reads); ``named`` says the part's MJCF names are the spec's own, checked by ``dexspec validate``
+    against its file, so terms over named joints, sites and bodies (``declare.NAME_PARAMS``) apply to it.
+    """
+
+    kind: str  # "robot" or "object"
+    name: str
+    builder: str
+    sites: tuple[str, ...] = ()
+    named: bool = False
+
+
+ASSETS: dict[tuple[str, str], Asset] = {}
+
+
+def register_asset(asset: Asset) -> None:
+    """Add a robot or object type: the paper's shipped assets (below) and the MJCF-file types register this way."""
+    key = (asset.kind, asset.name)
+    if asset.kind not in ("robot", "object") or key in ASSETS:
+        raise ValueError(f"cannot register {asset.kind} '{asset.name}': unknown kind or name taken")
+    ASSETS[key] = asset
+
+
+_SHIPPED = "dexspec.compile.assets"
+for _asset in (
+    Asset("robot", "dclaw", f"{_SHIPPED}.robots.dclaw"),
+    Asset("robot", "allegro", f"{_SHIPPED}.robots.allegro"),
+    Asset("robot", "sawyer_dclaw", f"{_SHIPPED}.robots.sawyer_dclaw", sites=("wrist",)),
+    Asset("robot", "mjcf", "dexspec.compile.robots.mjcf", named=True),  # any robot written as an MJCF file
+    Asset("object", "valve", f"{_SHIPPED}.objects.valve"),
+    Asset("object", "box", f"{_SHIPPED}.objects.box"),
+    Asset("object", "door", f"{_SHIPPED}.objects.door", sites=("handle",)),
+    Asset("object", "mjcf", "dexspec.compile.objects.mjcf", named=True),  # any object written as an MJCF file
+):
+    register_asset(_asset)
+
+
+def asset_names(kind: str) -> tuple[str, ...]:
+    """The registered type names of one kind, in registration order."""
+    return tuple(name for k, name in ASSETS if k == kind)
+
+
+ROBOT_TYPES = asset_names("robot")
+OBJECTS = asset_names("object")
 
 # ---------------------------------------------------------------- terms
 
@@ -126,7 +177,7 @@ class TermInfo:
     doc: str
     params: dict[str, str] = field(default_factory=dict)  # param name -> kind ("angle", "float", "int")
     needs_any: tuple[str, ...] = ()
-    objects: tuple[str, ...] = OBJECTS
+    sites: tuple[str, ...] = ()  # site roles the term reads: the spec's robot or object must provide each
     # Observation terms only: dimensions in the observation vector, an int or "joints" (one per robot joint) or
     # "action" (one per action dimension). Demo files are checked against the sum of these.
     size: int | str = 1
@@ -138,7 +189,7 @@ def _info(entry: dict, package: str = "dexspec") -> TermInfo:
         doc=entry["doc"],
         params=dict(entry.get("params", {})),
         needs_any=tuple(entry.get("needs_any", ())),
-        objects=tuple(entry.get("objects", OBJECTS)),
+        sites=tuple(entry.get("sites", ())),
         size=entry.get("size", 1),
         package=package,
     )

@@ -133,7 +133,7 @@ def facts_path(module: str) -> Path | None:
 
 def check_facts(raw: object) -> str | None:
     """Why ``raw`` (a parsed facts file) is not one, or None: ``{"reward": {NAME: {"doc": ..., "params": {P: KIND},
-    "needs_any": [...], "objects": [...]}}, "observation": {NAME: {..., "size": N | "joints" | "action"}}}``."""
+    "needs_any": [...], "sites": [...]}}, "observation": {NAME: {..., "size": N | "joints" | "action"}}}``."""
     if not isinstance(raw, dict) or not set(raw) <= set(KINDS):
         return f"expected an object with keys {' and/or '.join(KINDS)}"
     for kind, terms in raw.items():
@@ -148,7 +148,7 @@ def check_facts(raw: object) -> str | None:
             params = facts.get("params", {})
             if not isinstance(params, dict) or any(k not in PARAM_KINDS for k in params.values()):
                 return f"{where}: 'params' maps each param to one of {', '.join(PARAM_KINDS)}"
-            for key in ("needs_any", "objects"):
+            for key in ("needs_any", "sites"):
                 value = facts.get(key, [])
                 if not (isinstance(value, list) and all(isinstance(v, str) for v in value)):
                     return f"{where}: '{key}' must be a list of names"

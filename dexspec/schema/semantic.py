@@ -57,17 +57,34 @@ def _names(items: object) -> str:
 
 def _observations(spec: Spec) -> Iterator[Issue]:
     seen: set[str] = set()
-    obj = spec.object.type
     for i, name in enumerate(spec.observation.names):
         if name in seen:
             yield Issue(("observation", "terms", i), f"observation term '{name}' is listed twice")
         seen.add(name)
-        info = catalog.OBSERVATION_TERMS[name]
-        if obj not in info.objects:
-            yield Issue(
-                ("observation", "terms", i),
-                f"observation term '{name}' exists only for object {_names(info.objects)}, not '{obj}'",
-            )
+        problem = _unprovided(f"observation term '{name}'", catalog.OBSERVATION_TERMS[name], spec)
+        if problem:
+            yield Issue(("observation", "terms", i), problem)
+
+
+NAME_KINDS = ("joint", "site", "body")  # param kinds that name MJCF elements of the spec's own object file
+
+
+def _unprovided(what: str, info: catalog.TermInfo, spec: Spec) -> str | None:
+    """What the term reads that the spec's robot and object do not provide (site roles, named MJCF elements), as the
+    catalogue registers them: a term is never tied to an object or robot by name."""
+    robot = catalog.ASSETS[("robot", spec.robot.type)]
+    obj = catalog.ASSETS[("object", spec.object.type)]
+    provided = (*robot.sites, *obj.sites, *getattr(spec.object, "sites", ()))
+    missing = [role for role in info.sites if role not in provided]
+    if missing:
+        return (
+            f"{what} needs site {_names(missing)}, which robot '{robot.name}' and object '{obj.name}' do not provide"
+            f" (they provide: {_names(provided) or 'none'})"
+        )
+    if not obj.named and any(kind in NAME_KINDS for kind in info.params.values()):
+        named = _names(n for (k, n), a in catalog.ASSETS.items() if k == "object" and a.named)
+        return f"{what} reads named MJCF elements, which object '{obj.name}' does not declare (use object type {named})"
+    return None
 
 
 def _needs(what: str, name: str, info: catalog.TermInfo, spec: Spec) -> str | None:
@@ -77,9 +94,7 @@ def _needs(what: str, name: str, info: catalog.TermInfo, spec: Spec) -> str | No
             f"{what} '{name}' needs the observation {' or '.join(info.needs_any)}, which the spec does not "
             f"observe (observation.terms: {_names(observed)}); add one to observation.terms"
         )
-    if spec.object.type not in info.objects:
-        return f"{what} '{name}' applies to object {_names(info.objects)} only, not to '{spec.object.type}'"
-    return None
+    return _unprovided(f"{what} '{name}'", info, spec)
 
 
 def _terms(spec: Spec) -> Iterator[Issue]:

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from conftest import load
 
+from dexspec.compile.assets.robots import allegro
 from dexspec.compile.model import build, compile_model
-from dexspec.compile.robots import allegro
 from dexspec.compile.sim_task import SimVectorTask
 from dexspec.schema.catalog import ROBOTS
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from conftest import load
 
+from dexspec.compile.assets.robots import sawyer_dclaw
 from dexspec.compile.model import build, compile_model
-from dexspec.compile.robots import sawyer_dclaw
 from dexspec.compile.sim_task import SimVectorTask
 from dexspec.demos.scripted import make_scripted_controller
 

@@ -9,7 +9,7 @@ import pytest
 from conftest import load
 
 from dexspec.compile import model
-from dexspec.compile.robots import dclaw
+from dexspec.compile.assets.robots import dclaw
 
 
 @pytest.mark.parametrize("rate", [10.0, 30.0, 40.0, 7.0, 1000.0])
@@ -51,7 +51,7 @@ def test_unknown_joint_in_joint_limits_is_a_clear_error():
 
 def test_unregistered_or_missing_builders_are_named():
     with pytest.raises(model.ModelBuildError, match="no robot builder for 'hexapod'"):
-        model._load_builder(model.ROBOT_BUILDERS, "robot", "hexapod")
+        model._load_builder(model.builders("robot"), "robot", "hexapod")
     registry = {"ghost": "dexspec.compile.robots.ghost"}
     with pytest.raises(model.ModelBuildError, match="not implemented yet"):
         model._load_builder(registry, "robot", "ghost")

@@ -217,7 +217,7 @@ CASES = [
         (),
         "bad.yaml:6:39",
         "observation.terms[2]",
-        "exists only for object door, not 'valve'",
+        "needs site handle, which robot 'dclaw' and object 'valve' do not provide",
         1,
     ),
     (

@@ -1,6 +1,7 @@
 """The contract between the model assembler (``model.py``) and an object module.
 
-An object module (``objects/valve.py``, ``objects/box.py``, ``objects/door.py``) exposes::
+An object module (the paper's shipped generators in ``assets/objects/``, ``objects/mjcf.py`` for an MJCF file),
+registered in the catalogue (``schema/catalog.py``, ``register_asset``), exposes::
 
     def build(spec: Spec) -> ObjectParts
 
@@ -8,9 +9,11 @@ building the object as its own ``dm_control.mjcf.RootElement``; the assembler at
 renames its model to ``"object"``, so names are prefixed ``object/`` in the compiled model. Rules:
 
 - ``joint`` names the hinge whose angle is the task state, read "as a sensing servo measures it": its qpos in
-  radians, 0 at the object's reference pose, increasing in the direction the goal lies (valve/box: counter-clockwise
-  seen along the hinge axis; door: opening). The initial angle of the spec is written to this qpos at reset.
-- ``sites`` maps roles to unprefixed site names; the door must provide ``sites["handle"]`` (use ``HANDLE_SITE``):
+  radians, 0 at the object's reference pose, increasing in the direction the goal lies (a turned object:
+  counter-clockwise seen along the hinge axis; an opened one: opening). The spec's initial angle is written to
+  this qpos at reset.
+- ``sites`` maps roles to unprefixed site names; an object registered with the ``handle`` site role
+  provides ``sites["handle"]`` (use ``HANDLE_SITE``):
   its world position is the ``handle_position`` observation and the handle end of ``arm_handle_distance``.
 - ``option`` holds MJCF ``<option>`` attributes the object needs (a flex needs ``integrator="Euler"`` or
   ``"discrete"``), ``max_timestep`` the largest physics step it is stable at; the assembler takes the strictest of
@@ -54,8 +57,8 @@ def add_state_hinge(
     """Add the object's state hinge ``HINGE`` to ``body``: the sensing servo's axis, bearing damping and friction.
 
     One place for the joint every object shares, so the ``damping`` randomization and the reset always find the same
-    attributes. ``extra`` holds the rest (a door's ``range``/``limited``/``stiffness``); without it the hinge is
-    unlimited (a valve or a box turns freely).
+    attributes. ``extra`` holds the rest (a limited hinge's ``range``/``limited``/``stiffness``); without it the
+    hinge is unlimited (the object turns freely).
     """
     attributes: dict[str, object] = {"limited": False, **extra}
     body.add(

@@ -1,6 +1,7 @@
 """The contract between the model assembler (``model.py``) and a robot module.
 
-A robot module (``robots/dclaw.py``, ``robots/allegro.py``, ``robots/sawyer_dclaw.py``) exposes one function::
+A robot module (the paper's shipped generators in ``assets/robots/``, ``robots/mjcf.py`` for an MJCF file),
+registered in the catalogue (``schema/catalog.py``, ``register_asset``), exposes one function::
 
     def build(spec: Spec) -> RobotParts
 

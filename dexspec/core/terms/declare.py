@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-ALL_OBJECTS = ("valve", "box", "door", "mjcf")
 #: param kinds: "angle" (units parsed), "float", "int", and names of the object's MJCF elements, checked against the
 #: compiled file by `dexspec validate`: "joint" (the state joint), "site", "body"
 NAME_PARAMS = ("joint", "site", "body")
@@ -24,11 +23,13 @@ class TermFacts:
     doc: str
     params: dict[str, str] = field(default_factory=dict)  # param name -> kind ("angle", "float", "int", NAME_PARAMS)
     needs_any: tuple[str, ...] = ()  # a spec using the term must observe one of these
-    objects: tuple[str, ...] = ALL_OBJECTS  # objects the term applies to
     # Observation terms: dimensions in the observation vector, an int, "joints" (one per robot joint) or "action"
     # (one per action dimension). Demo files and the scripted controllers' slicing are checked against these.
     size: int | str = 1
-    sites: tuple[str, ...] = ()  # model site roles the term reads (the task computes kinematics only then)
+    # Model site roles the term reads (the task computes kinematics only then). What a term needs of the object and
+    # robot is said by these and by its NAME_PARAMS params, never by a type name: `dexspec validate` refuses a spec
+    # whose robot and object (the catalogue's assets, ``schema/catalog.py``) do not provide them.
+    sites: tuple[str, ...] = ()
 
     def as_json(self) -> dict:
         out: dict = {"doc": self.doc}
@@ -36,6 +37,6 @@ class TermFacts:
             out["params"] = dict(self.params)
         if self.needs_any:
             out["needs_any"] = list(self.needs_any)
-        if self.objects != ALL_OBJECTS:
-            out["objects"] = list(self.objects)
+        if self.sites:
+            out["sites"] = list(self.sites)
         return out

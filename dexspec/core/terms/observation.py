@@ -18,7 +18,7 @@ class ObservationTerm:
     fn: Callable[[BatchState], np.ndarray]  # -> (N, size)
     labels: Callable[[TermContext], list[str]]  # one label per dimension
     span: Callable[[TermContext], np.ndarray]  # (size,) width of the term's range
-    facts: TermFacts  # doc, size, objects, sites
+    facts: TermFacts  # doc, size, sites
 
     @property
     def sites(self) -> tuple[str, ...]:
@@ -50,7 +50,7 @@ OBSERVATION_TERMS: dict[str, ObservationTerm] = {
         lambda s: s.object_angle[:, None],
         lambda c: ["theta"],
         _angle_span,
-        facts=TermFacts("angle of the object's sensing servo (valve, box or door), radians"),
+        facts=TermFacts("angle of the object's sensing servo (its state joint), radians"),
     ),
     "object_angle_sincos": ObservationTerm(
         lambda s: np.stack([np.sin(s.object_angle), np.cos(s.object_angle)], axis=1),
@@ -80,13 +80,13 @@ OBSERVATION_TERMS: dict[str, ObservationTerm] = {
         lambda s: s.site("wrist"),
         lambda c: ["wrist_x", "wrist_y", "wrist_z"],
         lambda c: np.full(3, c.workspace),
-        facts=TermFacts("Cartesian position of the wrist, metres", objects=("door",), size=3, sites=("wrist",)),
+        facts=TermFacts("Cartesian position of the wrist, metres", size=3, sites=("wrist",)),
     ),
     "handle_position": ObservationTerm(
         lambda s: s.site("handle"),
         lambda c: ["handle_x", "handle_y", "handle_z"],
         lambda c: np.full(3, c.workspace),
-        facts=TermFacts("Cartesian position of the door handle, metres", objects=("door",), size=3, sites=("handle",)),
+        facts=TermFacts("Cartesian position of the object's handle site, metres", size=3, sites=("handle",)),
     ),
 }
 

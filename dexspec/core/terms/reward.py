@@ -56,7 +56,7 @@ def object_angle_within(s: BatchState, a: np.ndarray, p: Mapping[str, float]) ->
 
 @reward_term(
     TermFacts(
-        "(theta_object - theta_initial)^2: the paper's literal door term, measured from the closed angle",
+        "(theta_object - theta_initial)^2: the paper's literal opening term, measured from the closed angle",
         needs_any=OBJECT_STATE,
     )
 )
@@ -92,12 +92,11 @@ def action_norm(s: BatchState, a: np.ndarray, p: Mapping[str, float]) -> np.ndar
     TermFacts(
         "x_arm - x_door: horizontal distance from the wrist to the handle, metres",
         needs_any=("arm_position",),
-        objects=("door",),
         sites=("wrist", "handle"),
     )
 )
 def arm_handle_distance(s: BatchState, a: np.ndarray, p: Mapping[str, float]) -> np.ndarray:
-    """Horizontal (x-y) distance from the wrist site to the door handle site, metres."""
+    """Horizontal (x-y) distance from the wrist site to the object's handle site, metres."""
     d = s.site("wrist")[:, :2] - s.site("handle")[:, :2]
     return np.linalg.norm(d, axis=1)
 
@@ -110,7 +109,6 @@ def arm_handle_distance(s: BatchState, a: np.ndarray, p: Mapping[str, float]) ->
         "|q_joint - goal|: the named state joint's position error to the episode's goal (hinge: rad, slide: m)",
         params={"joint": "joint"},
         needs_any=OBJECT_STATE,
-        objects=("mjcf",),
     )
 )
 def joint_goal_error(s: BatchState, a: np.ndarray, p: Mapping[str, float]) -> np.ndarray:
@@ -123,16 +121,13 @@ def joint_goal_error(s: BatchState, a: np.ndarray, p: Mapping[str, float]) -> np
     TermFacts(
         "||x_a - x_b||: distance between two named sites of the object, metres",
         params={"a": "site", "b": "site"},
-        objects=("mjcf",),
     )
 )
 def site_distance(s: BatchState, a: np.ndarray, p: Mapping[str, float]) -> np.ndarray:
     return np.linalg.norm(s.site(str(p["a"])) - s.site(str(p["b"])), axis=1)
 
 
-@reward_term(
-    TermFacts("z of the named body's origin above the floor, metres", params={"body": "body"}, objects=("mjcf",))
-)
+@reward_term(TermFacts("z of the named body's origin above the floor, metres", params={"body": "body"}))
 def body_height(s: BatchState, a: np.ndarray, p: Mapping[str, float]) -> np.ndarray:
     return s.site(f"body:{p['body']}")[:, 2].copy()
 

@@ -16,7 +16,7 @@ SUCCESS_SIGNALS: dict[str, Callable[[BatchState], np.ndarray]] = {
 SUCCESS_FACTS: dict[str, TermFacts] = {
     "object_angle_error": TermFacts("|d_theta| to the goal, radians", needs_any=OBJECT_STATE),
     "object_opening": TermFacts(
-        "theta_object - theta_initial (door: opening from closed), radians", needs_any=OBJECT_STATE
+        "theta_object - theta_initial (the opening from closed), radians", needs_any=OBJECT_STATE
     ),
 }
 

@@ -1,7 +1,7 @@
 """The term vocabulary the spec language reads, generated from the term declarations.
 
 ``python -m dexspec.core.terms.vocabulary`` rewrites ``dexspec/schema/vocabulary.json`` (names, docs, params,
-needed observations, objects, observation sizes) and the vocabulary table of ``docs/spec_format.md`` from
+needed observations, site roles, observation sizes) and the vocabulary table of ``docs/spec_format.md`` from
 ``OBSERVATION_TERMS``, ``REWARD_FACTS`` and ``SUCCESS_FACTS``; ``tests/core/test_vocabulary.py`` fails while either
 file differs from what this module generates, so a term cannot exist in one place only.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from dexspec.core.terms.declare import ALL_OBJECTS, TermFacts
+from dexspec.core.terms.declare import TermFacts
 from dexspec.core.terms.observation import BUILTIN_OBSERVATION_TERMS, OBSERVATION_TERMS
 from dexspec.core.terms.reward import BUILTIN_REWARD_TERMS, REWARD_FACTS
 from dexspec.core.terms.success import SUCCESS_FACTS
@@ -72,8 +72,8 @@ def vocabulary_text() -> str:
 def _cell(name: str, facts: TermFacts) -> str:
     kinds = {"angle": "an angle", "joint": "a joint name", "site": "a site name", "body": "a body name"}
     notes = [f"param `{p}`, {kinds.get(kind, 'a number')}" for p, kind in facts.params.items()]
-    if facts.objects != ALL_OBJECTS:
-        notes.append(" / ".join(facts.objects))
+    if facts.sites:
+        notes.append("needs site " + " and ".join(f"`{s}`" for s in facts.sites))
     return f"`{name}`" + (f" ({'; '.join(notes)})" if notes else "")
 
 

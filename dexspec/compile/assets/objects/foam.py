@@ -12,7 +12,13 @@ from __future__ import annotations
 
 import math
 
-from dexspec.compile.objects.valve import HUB_RADIUS, SPOKE_HALF_HEIGHT, SPOKE_HALF_THICKNESS, SPOKE_LENGTH, SPOKE_MASS
+from dexspec.compile.assets.objects.valve import (
+    HUB_RADIUS,
+    SPOKE_HALF_HEIGHT,
+    SPOKE_HALF_THICKNESS,
+    SPOKE_LENGTH,
+    SPOKE_MASS,
+)
 from dexspec.compile.robots.base import ROBOT_ONLY_BITS
 
 YOUNG = 6e4  # Pa: a stiff foam

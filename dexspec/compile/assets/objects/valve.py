@@ -69,7 +69,7 @@ def build(spec: Spec) -> ObjectParts:
     option: dict[str, str] = {}
     max_timestep = 0.01  # s: fingertip-fin contacts penetrate < 0.2 mm at this step
     if valve.material == "foam":
-        from dexspec.compile.objects.foam import add_foam_spokes
+        from dexspec.compile.assets.objects.foam import add_foam_spokes
 
         option, max_timestep = add_foam_spokes(root, rotor, n, spoke_offset(n))
     else:

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dexspec.compile.robots import dclaw
+from dexspec.compile.assets.robots import dclaw
 from dexspec.compile.robots.base import WRIST_SITE, RobotParts, add_position_servo, commanded_ranges
 from dexspec.schema.catalog import ROBOTS
 
