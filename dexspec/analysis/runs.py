@@ -26,6 +26,7 @@ import yaml
 from dexspec.schema import Spec
 from dexspec.schema.errors import Problem
 from dexspec.schema.loader import SpecError
+from dexspec.schema.run_spec import RunSpecError, read_run_spec
 
 #: Metrics compared by `dexspec diff` and tabulated by `dexspec report`: name -> (summary key, unit).
 SUMMARY_METRICS: dict[str, tuple[str, str]] = {
@@ -119,20 +120,12 @@ def read_text(path: Path) -> str:
 
 
 def load_spec_file(path: Path) -> dict:
-    """A resolved spec.yaml (no defaults list) validated as a Spec; a spec with a defaults list goes through Hydra."""
-    from dexspec.launch.hydra_app import validate_jobs
-
+    """A run's spec.yaml as diff compares it (`spec_dump`), read by the one reader of a run's spec
+    (`dexspec.schema.run_spec.read_run_spec`: an unversioned file is format 1 and migrated)."""
     try:
-        data = yaml.safe_load(read_text(path))
-    except yaml.YAMLError as exc:
-        raise folder_error(path, f"not valid YAML ({' '.join(str(exc).split())})") from None
-    if isinstance(data, dict) and "defaults" not in data:
-        try:
-            return spec_dump(Spec.model_validate(data))
-        except Exception:
-            pass  # fall through to the loader for its file/line error messages
-    (spec,) = validate_jobs(path, [[]], require_demos=False)
-    return spec_dump(spec)
+        return spec_dump(read_run_spec(path))
+    except RunSpecError as error:
+        raise folder_error(error.where, error.message) from None
 
 
 def read_metrics(path: Path, iterations: int | None = None) -> dict[str, list[float]]:

@@ -176,7 +176,8 @@ def show(
             strict_json(ov.as_dict(groups, rows), indent=2) if as_json else ov.render_text(groups, rows), nl=as_json
         )
     elif as_json:
-        typer.echo(strict_json(spec.model_dump(mode="json"), indent=2))
+        shown = {"format_version": spec.format_version, **spec.model_dump(mode="json")}  # first, as in the YAML
+        typer.echo(strict_json(shown, indent=2))
     else:
         typer.echo(spec_yaml(spec), nl=False)
 

@@ -22,7 +22,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from dexspec.core.safe_files import real_dir
 from dexspec.core.task import TaskFactory
@@ -42,6 +41,7 @@ from dexspec.runtime.run_folder import (
 )
 from dexspec.schema import Spec
 from dexspec.schema.json_text import dumps as strict_json
+from dexspec.schema.run_spec import RUN_SPEC, RunSpecError, read_run_spec, run_spec_text
 from dexspec.schema.units import parse_angle
 
 SWEEPABLE = ("init_angle", "noise")
@@ -92,22 +92,12 @@ class LoadedRun:
 
 
 def read_spec_file(path: Path) -> Spec:
-    """A resolved spec.yaml as a Spec; unreadable, invalid YAML or an invalid spec is one line naming the file."""
+    """A run's resolved spec.yaml as a Spec (`dexspec.schema.run_spec.read_run_spec`: unversioned is format 1 and
+    migrated); unreadable, invalid YAML, a newer format or an invalid spec is one line naming the file."""
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as error:
-        raise RunFolderError(f"{path}: cannot read ({getattr(error, 'strerror', None) or error})") from None
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
-        raise RunFolderError(f"{where}: not valid YAML ({getattr(error, 'problem', None) or error})") from None
-    from pydantic import ValidationError
-
-    try:
-        return Spec.model_validate(data)
-    except ValidationError as error:
-        problems = "; ".join(f"{'.'.join(str(p) for p in e['loc']) or '(top)'}: {e['msg']}" for e in error.errors())
-        raise RunFolderError(f"{path}: not a valid resolved spec ({problems})") from None
+        return read_run_spec(path)
+    except RunSpecError as error:
+        raise RunFolderError(str(error)) from None
 
 
 def open_run(
@@ -347,7 +337,7 @@ def _write(out: Path, rows: list[dict], loaded: LoadedRun) -> None:
         "trained_spec_sha256": loaded.trained_spec_sha256,
         "same_spec": loaded.same_spec,
     }
-    atomic_write_text(out / "spec.yaml", spec_to_yaml(loaded.spec))
+    atomic_write_text(out / RUN_SPEC, run_spec_text(loaded.spec))
     atomic_write_text(out / "robustness.json", strict_json(summary, indent=2) + "\n")
 
 

@@ -28,11 +28,11 @@ from pathlib import Path
 from typing import IO, Any
 
 import torch
-import yaml
 
 from dexspec.core.safe_files import first_link, link_error, nofollow_opener, open_nofollow, real_dir
 from dexspec.schema import Spec
 from dexspec.schema.json_text import dumps as strict_json
+from dexspec.schema.run_spec import RUN_SPEC, resolved_yaml, run_spec_text
 
 METRIC_COLUMNS = [
     "iteration",
@@ -135,7 +135,8 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 
 def spec_to_yaml(spec: Spec) -> str:
-    return yaml.safe_dump(spec.model_dump(mode="json"), sort_keys=False)
+    """The resolved spec that ``spec_sha256`` hashes: spec.yaml without its ``format_version`` header."""
+    return resolved_yaml(spec)
 
 
 def sha256_text(text: str) -> str:
@@ -199,11 +200,11 @@ class RunFolder:
     # -------------------------------------------------------------- spec and summary
 
     def write_spec(self, spec: Spec) -> str:
-        text = spec_to_yaml(spec)
+        """spec.yaml, headed by its format version; returns ``spec_sha256`` (of the spec without the header)."""
         with writing(self.root):
             self.root.mkdir(parents=True, exist_ok=True)  # the folder itself may be a link
-        atomic_write_text(self.root / "spec.yaml", text)
-        return sha256_text(text)
+        atomic_write_text(self.root / RUN_SPEC, run_spec_text(spec))
+        return sha256_text(spec_to_yaml(spec))
 
     def write_summary(self, summary: dict[str, Any]) -> None:
         atomic_write_text(self.root / "summary.json", strict_json(summary, indent=2) + "\n")

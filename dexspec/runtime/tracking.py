@@ -33,11 +33,12 @@ import torch
 
 from dexspec.core.safe_files import real_dir
 from dexspec.runtime.policy import GaussianMLPPolicy
-from dexspec.runtime.run_folder import RunFolder, RunFolderError, atomic_write_text, spec_to_yaml
+from dexspec.runtime.run_folder import RunFolder, RunFolderError, atomic_write_text
 from dexspec.runtime.state import RunState
 from dexspec.runtime.tracking_backends import MODULES, PACKAGES, Tracker, open_backend
 from dexspec.schema import Spec
 from dexspec.schema.json_text import dumps as strict_json
+from dexspec.schema.run_spec import run_spec_text
 
 TRACKING_FILE = "tracking.json"
 
@@ -104,7 +105,7 @@ class Tracking:
             spec.name,
             folder.root.name,
             spec.model_dump(mode="json"),
-            spec_to_yaml(spec),
+            run_spec_text(spec),  # the spec.yaml the run folder holds
             spec_sha,
             run.code_version,
             tracking.step_key,

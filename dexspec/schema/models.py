@@ -39,6 +39,7 @@ from dexspec.schema.bodies import (  # noqa: F401
 )
 from dexspec.schema.catalog import OBSERVATION_TERMS, REWARD_TERMS, SUCCESS_SIGNALS
 from dexspec.schema.goal import Goal  # noqa: F401 - re-exported: the spec's models
+from dexspec.schema.migrate import FORMAT_VERSION, KEY, FormatVersionError, upgrade, version_of
 from dexspec.schema.run_logging import Logging  # noqa: F401 - re-exported: the spec's models
 from dexspec.schema.units import Angle, Duration
 
@@ -407,6 +408,12 @@ class Sim(StrictModel):
 
 
 class Spec(StrictModel):
+    format_version: int = Field(
+        default=FORMAT_VERSION,
+        exclude=True,  # not in the resolved spec's dump, nor its hash: it says how to read a file, not what is trained
+        description="the spec format the file is written in (dexspec show writes it; absent: the current format, "
+        "or format 1 in a run folder's spec.yaml); an earlier format is migrated (schema/migrate.py)",
+    )
     name: str = Field(min_length=1, description="experiment name, used for run folders and logs")
     seed: int = Field(default=0, ge=0, le=MAX_SEED, description="same spec + seed -> same result")
     backend: Literal["sim", "hardware"] = Field(default="sim", description="sim (MuJoCo) or hardware (Dynamixel)")
@@ -426,6 +433,27 @@ class Spec(StrictModel):
     sim: Sim = Field(
         default_factory=Sim, description="physics engine and simulation resources (threads: no effect on results)"
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _migrated(cls, value: object) -> object:
+        """A spec that names an earlier format is brought to the current one first (`migrate.upgrade`); a format
+        this dexspec cannot read is left for the ``format_version`` check to report on its field."""
+        if isinstance(value, dict) and KEY in value:
+            try:
+                return upgrade(value)
+            except FormatVersionError:
+                return value
+        return value
+
+    @field_validator("format_version", mode="before")
+    @classmethod
+    def _current_format(cls, value: object) -> object:
+        try:  # after `_migrated`, anything but the current format is one this dexspec cannot read
+            version_of({KEY: value})
+        except FormatVersionError as error:
+            raise ValueError(str(error).removeprefix(f"{KEY}: ").removeprefix(f"{KEY} ")) from None
+        return value
 
     @property
     def control_period(self) -> float:
