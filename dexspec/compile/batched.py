@@ -20,7 +20,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from dexspec.compile.model import ModelInfo, build, compile_model, joint_dof_index, joint_qpos_index, task_core
+from dexspec.compile.model import (
+    ModelInfo,
+    build,
+    compile_model,
+    joint_dof_index,
+    joint_qpos_index,
+    object_qpos_index,
+    task_core,
+)
 from dexspec.core.actions import PD_MODES, ProfileVelocity, configure_actuators
 from dexspec.core.task import StepResult
 
@@ -44,7 +52,7 @@ class BatchedTask:
         self.act_ids = np.array([m.actuator(a).id for a in self.info.actuator_names], dtype=int)
         self.qpos_idx = joint_qpos_index(m, self.info.joint_names)
         self.dof_idx = joint_dof_index(m, self.info.joint_names)
-        self.obj_qpos = int(joint_qpos_index(m, (self.info.object_joint,))[0])
+        self.obj_qpos = object_qpos_index(m, self.info.object_joint)  # (7,) pose addresses for a free object
         self.mode = spec.action.mode
         configure_actuators(
             m, self.act_ids, self.mode, parts.ctrl_range, parts.kp, parts.kd, parts.max_torque, parts.no_load_speed

@@ -24,7 +24,7 @@ from dm_control import composer, mjcf
 from dm_control.composer.observation import observable
 from dm_env import specs
 
-from dexspec.compile.model import ModelInfo, build, task_core
+from dexspec.compile.model import ModelInfo, build, object_qpos_index, task_core
 from dexspec.compile.objects.base import ObjectParts
 from dexspec.compile.randomize import Randomizer
 from dexspec.compile.robots.base import RobotParts
@@ -170,7 +170,7 @@ class SpecTask(composer.Task):
         self.act_ids = np.array([m.actuator(a).id for a in self.info.actuator_names], dtype=int)
         self.qpos_idx = np.array([m.jnt_qposadr[m.joint(j).id] for j in self.info.joint_names], dtype=int)
         self.dof_idx = np.array([m.jnt_dofadr[m.joint(j).id] for j in self.info.joint_names], dtype=int)
-        self.obj_qpos = int(m.jnt_qposadr[m.joint(self.info.object_joint).id])
+        self.obj_qpos = object_qpos_index(m, self.info.object_joint)
         self.site_ids = {r: m.site(self.info.sites[r]).id for r in self._roles}
         configure_actuators(
             m,

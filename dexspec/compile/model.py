@@ -149,6 +149,7 @@ def build(spec: Spec, attach: Attach = _attach_mjcf) -> ModelInfo:
     obj.mjcf_root.model = OBJECT_PREFIX.rstrip("/")
     obj_frame: Any = attach("object", root, obj)  # an attachment frame: pos/quat made at runtime
     obj_frame.pos, obj_frame.quat = obj.attach_pos, obj.attach_quat
+    free = obj_frame.add("freejoint", name=obj.joint) if obj.free else None  # on the frame: objects/base.py
     robot_frame: Any = attach("robot", root, robot)
     robot_frame.pos, robot_frame.quat = robot.attach_pos, robot.attach_quat
     max_dt = min(DEFAULT_MAX_TIMESTEP, robot.max_timestep, obj.max_timestep)
@@ -167,7 +168,7 @@ def build(spec: Spec, attach: Attach = _attach_mjcf) -> ModelInfo:
         frame_skip=frame_skip,
         joint_names=tuple(ROBOT_PREFIX + j for j in robot.joint_names),
         actuator_names=tuple(ROBOT_PREFIX + a for a in robot.actuator_names),
-        object_joint=OBJECT_PREFIX + obj.joint,
+        object_joint=OBJECT_PREFIX + obj.joint if free is None else free.full_identifier,
         sites=sites,
         fingertip_sites=tuple(ROBOT_PREFIX + s for s in robot.fingertip_sites),
     )
@@ -191,6 +192,7 @@ def task_core(spec: Spec, info: ModelInfo, num_envs: int) -> TaskCore:
         max_velocity=parts.max_velocity,
         max_torque=parts.max_torque,
         object_angle_range=info.object.angle_range,
+        object_pose0=(*info.object.attach_pos, *info.object.attach_quat) if info.object.free else None,
     )
 
 
@@ -214,6 +216,14 @@ def build_model(spec: Spec) -> mujoco.MjModel:
 def joint_qpos_index(model: mujoco.MjModel, names: tuple[str, ...]) -> np.ndarray:
     """qpos addresses of hinge/slide joints, by prefixed name."""
     return np.array([model.jnt_qposadr[model.joint(n).id] for n in names], dtype=int)
+
+
+def object_qpos_index(model: mujoco.MjModel, joint: str) -> int | np.ndarray:
+    """qpos address of the object's state joint: an int for a hinge or slide, the (7,) pose addresses of a free one
+    (the task core reads and writes its pose where a hinge's angle goes)."""
+    j = model.joint(joint).id
+    adr = int(model.jnt_qposadr[j])
+    return np.arange(adr, adr + 7) if int(model.jnt_type[j]) == 0 else adr  # 0: mjJNT_FREE
 
 
 def joint_dof_index(model: mujoco.MjModel, names: tuple[str, ...]) -> np.ndarray:

@@ -29,6 +29,7 @@ from dexspec.core.actions import PD_MODES, ActionMapper, deadband_goal
 from dexspec.core.metrics import joint_limit_margin
 from dexspec.core.task import StepResult
 from dexspec.core.terms import BatchState, TermContext
+from dexspec.core.terms.pose import POSE_SIZE, rotation_angle, start_poses
 from dexspec.core.terms.wiring import SpecTerms
 
 
@@ -46,15 +47,20 @@ class TaskCore:
         max_velocity: np.ndarray,
         max_torque: np.ndarray,
         object_angle_range: tuple[float, float],
+        object_pose0: tuple[float, ...] | None = None,
     ):
         self.spec = spec
         self.num_envs = num_envs
+        # A free state joint: the backend reads and writes its (N, 7) pose where a hinge's angle goes; the core
+        # turns it into the pose terms' state, the object angle being the rotation angle to the goal orientation.
+        self.pose0 = None if object_pose0 is None else np.asarray(object_pose0, dtype=float)
+        self.goal_orientation = None if self.pose0 is None else np.asarray(spec.goal.quaternion, dtype=float)
         self.ctx = TermContext(
             joint_names=tuple(joint_names),
             joint_range=np.asarray(joint_range, dtype=float),
             max_velocity=np.asarray(max_velocity, dtype=float),
             object_angle_range=object_angle_range,
-            goal=float(spec.goal.fixed),
+            goal=0.0 if self.pose0 is not None else float(spec.goal.fixed),
         )
         self.goal: float | np.ndarray = self.ctx.goal  # (N,) once drawn per episode (goal.range)
         self.terms = SpecTerms(spec, self.ctx)
@@ -96,6 +102,8 @@ class TaskCore:
     ) -> np.ndarray:
         """Reseed, let the backend draw its physics randomization, draw the start angles: (N,) radians.
 
+        A free object's start is its model pose turned about the vertical by the drawn angle: (N, 7) poses.
+
         The order of draws (randomization first, then the start angle, then a ``goal.range`` goal) is part of the
         seed's meaning: the same seed gives the same episode on every backend, and a fixed goal draws nothing.
         """
@@ -108,6 +116,12 @@ class TaskCore:
             angle = np.broadcast_to(np.asarray(init_angle, dtype=float), (self.num_envs,)).copy()
         else:
             angle = self.rng.uniform(start.low, start.high, size=self.num_envs)
+        if self.pose0 is not None:
+            poses = start_poses(self.pose0, angle)
+            assert self.goal_orientation is not None
+            self.initial = rotation_angle(poses[:, 3:], self.goal_orientation)
+            self.last_action[:] = 0.0
+            return poses
         self.initial = angle.copy()
         drawn = self.spec.goal.drawn
         if drawn is not None:  # ROBEL's random-goal turn: a new goal each episode, drawn after the start angle
@@ -158,6 +172,11 @@ class TaskCore:
         qpos = np.array(qpos, dtype=float).reshape(self.num_envs, self.action_size)
         if self.deadband:
             self._qpos = qpos.copy()
+        pose = None
+        if self.pose0 is not None:  # a free object's (N, 7) pose; its scalar state is the angle to the goal
+            pose = np.array(object_angle, dtype=float).reshape(self.num_envs, POSE_SIZE)
+            assert self.goal_orientation is not None
+            object_angle = rotation_angle(pose[:, 3:], self.goal_orientation)
         return BatchState(
             qpos=qpos,
             qvel=np.array(qvel, dtype=float).reshape(self.num_envs, self.action_size),
@@ -166,6 +185,8 @@ class TaskCore:
             goal=self.goal,
             last_action=self.last_action.copy(),
             sites={role: np.array(xyz, dtype=float).reshape(self.num_envs, 3) for role, xyz in (sites or {}).items()},
+            object_pose=pose,
+            goal_orientation=self.goal_orientation,
         )
 
     def observe(self, state: BatchState) -> np.ndarray:

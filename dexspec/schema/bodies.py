@@ -169,12 +169,13 @@ class MjcfObject(_ObjectBase):
 
     The file (relative to the spec file) holds a ``<mujoco>`` model whose worldbody is the object, meshes and
     textures next to it. ``joint`` is the state joint (a hinge: radians, ``initial_angle``; a slide: metres,
-    ``initial_position``); ``dexspec validate`` compiles the file and checks every name against it.
+    ``initial_position``; a free joint: its pose, a goal orientation, ``initial_angle`` a turn about the vertical);
+    ``dexspec validate`` compiles the file and checks every name against it.
     """
 
     type: Literal["mjcf"]
     file: str = Field(min_length=1, description="MJCF file of the object, relative to the spec file")
-    joint: str = Field(min_length=1, description="the state joint (hinge or slide) the goal and terms refer to")
+    joint: str = Field(min_length=1, description="the state joint (hinge, slide or free) the goal and terms refer to")
     pos: list[float] = Field(
         default_factory=lambda: [0.0, 0.0, 0.0],
         min_length=3,

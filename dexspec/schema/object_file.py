@@ -20,6 +20,36 @@ if TYPE_CHECKING:
     from dexspec.schema.semantic import Issue
 
 MJCF_SUFFIXES = (".xml", ".mjcf")
+# What a term reads of the state joint, by the observations it needs (``core/terms/declare.py``'s OBJECT_STATE and
+# OBJECT_POSE; ``tests/schema/test_free_object.py`` keeps the copies equal): a hinge's or slide's position, or a
+# free joint's orientation.
+ANGLE_OBSERVATIONS = ("object_angle", "goal_distance", "object_angle_sincos")
+POSE_OBSERVATIONS = ("object_pose", "object_orientation_error")
+
+
+def state_reads(spec: Spec) -> Iterator[tuple[tuple, str, str]]:
+    """(field, term, "angle" | "pose") of every term of the spec that reads the state joint, and what it reads:
+    a free joint has no angle, a hinge or slide no orientation, and `dexspec validate` says so per term."""
+    from dexspec.schema import catalog
+
+    def reads(needs: tuple[str, ...]) -> str | None:
+        if needs and set(needs) <= set(POSE_OBSERVATIONS):
+            return "pose"
+        if needs and set(needs) <= set(ANGLE_OBSERVATIONS):
+            return "angle"
+        return None
+
+    for i, name in enumerate(spec.observation.names):
+        what = "pose" if name in POSE_OBSERVATIONS else "angle" if name in (*ANGLE_OBSERVATIONS, "goal") else None
+        if what:
+            yield ("observation", "terms", i), name, what
+    for key, term in spec.reward.items():
+        what = reads(catalog.REWARD_TERMS[term.term].needs_any)
+        if what:
+            yield ("reward", key, "term"), term.term, what
+    what = reads(catalog.SUCCESS_SIGNALS[spec.success.signal].needs_any)
+    if what:
+        yield ("success", "signal"), spec.success.signal, what
 
 
 def resolve(spec_dir: Path, file: str) -> Path:
@@ -42,6 +72,14 @@ def check(spec: Spec, spec_dir: Path) -> Iterator[Issue]:
 
     obj = spec.object
     if not isinstance(obj, MjcfObject):
+        for loc, term, what in state_reads(spec):
+            if what == "pose":
+                yield Issue(loc, f"{term} reads a free joint's orientation; object '{obj.type}' turns on a hinge")
+        if spec.goal.is_orientation:
+            field = "orientation" if spec.goal.orientation is not None else "euler"
+            yield Issue(
+                ("goal", field), f"a goal orientation needs a free state joint; object '{obj.type}' turns on a hinge"
+            )
         if spec.goal.is_position:
             field = "position" if spec.goal.position is not None else "position_range"
             yield Issue(

@@ -47,7 +47,14 @@ def to_plain(value: Any) -> Any:
     if isinstance(value, Goal):  # the unused goal forms left out: a goal is given once (see Goal._one_goal)
         out = {name: to_plain(v) for name, v in value.model_dump(exclude_none=True).items()}
         given = {name: getattr(value, name) for name in out}
-        return {name: format_angle_exact(v) if name == "angle" else to_plain(v) for name, v in given.items()}
+        return {
+            name: format_angle_exact(v)
+            if name == "angle"
+            else [format_angle_exact(a) for a in v]  # euler: degrees as every angle
+            if name == "euler"
+            else to_plain(v)
+            for name, v in given.items()
+        }
     if isinstance(value, BaseModel):
         out = {}
         for name in type(value).model_fields:

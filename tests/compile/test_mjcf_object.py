@@ -51,7 +51,7 @@ def test_the_shipped_slider_validates(slider_dir: Path) -> None:
 @pytest.mark.parametrize(
     ("overrides", "expected"),
     [
-        (["object.joint=slid"], "no joint 'slid' in slider.xml (hinge and slide joints there: slide (slide))"),
+        (["object.joint=slid"], "no joint 'slid' in slider.xml (hinge, slide and free joints there: slide (slide))"),
         (["object.file=assets/none.xml"], "assets/none.xml does not exist"),
         (["object.sites=[mark]"], "no site 'mark' in slider.xml (sites there: goal_mark, marker)"),
         (["object.file=../x.xml"], "../x.xml lies outside the spec's folder"),
@@ -87,10 +87,10 @@ def test_missing_mesh_and_wrong_joint_kind(slider_dir: Path) -> None:
     _lever(slider_dir)
     (missing,) = _errors(slider_dir, *LEVER)
     assert "lever.xml: mesh file knob.obj does not exist" in missing
-    _lever(slider_dir, mesh=True)
-    free = [o if o != "object.joint=pivot" else "object.joint=loose" for o in LEVER]
-    (kind,) = _errors(slider_dir, *free)  # one line: the term's joint is not reported against a bad state joint
-    assert "joint 'loose' in lever.xml is a free joint; the state joint must be a hinge or a slide" in kind
+    _lever(slider_dir, HINGE_WITH_MESH.replace('<freejoint name="loose"/>', '<joint name="loose" type="ball"/>'), True)
+    ball = [o if o != "object.joint=pivot" else "object.joint=loose" for o in LEVER]
+    (kind,) = _errors(slider_dir, *ball)  # one line: the term's joint is not reported against a bad state joint
+    assert "joint 'loose' in lever.xml is a ball joint; the state joint must be a hinge, a slide or free" in kind
     assert "pivot (hinge)" in kind
 
 

@@ -128,7 +128,8 @@ def test_show_output_loads_back_identically(path) -> None:
     again = Spec.model_validate(yaml.safe_load(text))
     again.algorithm.dapg.demos = spec.algorithm.dapg.demos  # made absolute by load_spec
     assert again == spec
-    angle = {"valve_random_goal_npg": "range: [-90deg, 90deg]"}.get(path.stem, "180deg")  # goals in degrees
+    angle = {"valve_random_goal_npg": "range: [-90deg, 90deg]", "cube_reorient_npg": "euler: [0deg, 0deg, 90deg]"}
+    angle = angle.get(path.stem, "180deg")  # goals in degrees
     assert angle in text or path.stem.startswith(("door", "slider"))  # the slider's goal is metres
 
 

@@ -43,6 +43,9 @@ class ObjectParts:
     option: dict[str, str] = field(default_factory=dict)  # <option> attributes the object requires
     max_timestep: float = 0.01  # seconds
     angle_range: tuple[float, float] = (-3.1416, 3.1416)  # one servo revolution: noise is a fraction of it
+    # A free state joint: MuJoCo allows one only on a top-level body, so the assembler adds it to the attachment
+    # frame (named ``joint``, unprefixed), whose pose (``attach_pos``, ``attach_quat``) is then the object's pose.
+    free: bool = False
 
 
 def add_state_hinge(

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 from dexspec.compile.objects.mjcf_file import scan
 from dexspec.schema.bodies import MjcfObject
 from dexspec.schema.catalog import REWARD_TERMS
+from dexspec.schema.object_file import state_reads
 from dexspec.schema.semantic import Issue
 
 if TYPE_CHECKING:
@@ -21,7 +22,7 @@ if TYPE_CHECKING:
 
     from dexspec.schema.models import Spec
 
-STATE_KINDS = {2: "slide", 3: "hinge"}  # mjtJoint values a state joint may have
+STATE_KINDS = {0: "free", 2: "slide", 3: "hinge"}  # mjtJoint values a state joint may have
 KIND_NAMES = {0: "free", 1: "ball", 2: "slide", 3: "hinge"}
 
 
@@ -68,18 +69,28 @@ def _joint(spec: Spec, obj: MjcfObject, model: mujoco.MjModel, shown: str):
     state = [f"{n} ({k})" for n, k in kinds.items() if k in STATE_KINDS.values() and n]
     if obj.joint not in kinds:
         yield Issue(
-            ("object", "joint"), f"no joint '{obj.joint}' in {shown} (hinge and slide joints there: {_listed(state)})"
+            ("object", "joint"),
+            f"no joint '{obj.joint}' in {shown} (hinge, slide and free joints there: {_listed(state)})",
         )
         return
     kind = kinds[obj.joint]
     if kind not in STATE_KINDS.values():
         yield Issue(
             ("object", "joint"),
-            f"joint '{obj.joint}' in {shown} is a {kind} joint; the state joint must be a hinge or a slide "
+            f"joint '{obj.joint}' in {shown} is a {kind} joint; the state joint must be a hinge, a slide or free "
             f"(there: {_listed(state)})",
         )
         return
+    yield from _reads(spec, obj, model, shown, kind)
+    if kind == "free":
+        return
     goal = spec.goal
+    if goal.is_orientation:
+        field = "orientation" if goal.orientation is not None else "euler"
+        yield Issue(
+            ("goal", field), f"joint '{obj.joint}' in {shown} is a {kind}: a goal orientation needs a free joint"
+        )
+        return
     if kind == "hinge" and goal.is_position:
         field = "position" if goal.position is not None else "position_range"
         yield Issue(
@@ -96,6 +107,48 @@ def _joint(spec: Spec, obj: MjcfObject, model: mujoco.MjModel, shown: str):
         yield Issue(("object", "initial_position"), f"joint '{obj.joint}' in {shown} is a hinge: use initial_angle")
     if kind == "slide" and (obj.initial_angle.low, obj.initial_angle.high) != (0.0, 0.0):  # a resolved spec: [0, 0]
         yield Issue(("object", "initial_angle"), f"joint '{obj.joint}' in {shown} is a slide: use initial_position")
+
+
+def _reads(spec: Spec, obj: MjcfObject, model: mujoco.MjModel, shown: str, kind: str):
+    """A free joint has no angle and a hinge or slide no orientation: each term that asks is refused, naming both;
+    a free joint's goal is an orientation, and its body must be the file's only top-level element."""
+    for loc, term, what in state_reads(spec):
+        if kind == "free" and what == "angle":
+            yield Issue(
+                loc,
+                f"{term} reads the angle of a hinge or slide; joint '{obj.joint}' in {shown} is a free joint "
+                "(its terms: object_pose, object_orientation_error, object_orientation_within)",
+            )
+        elif kind != "free" and what == "pose":
+            yield Issue(
+                loc, f"{term} reads a free joint's orientation; joint '{obj.joint}' in {shown} is a {kind} joint"
+            )
+    if kind != "free":
+        return
+    goal = spec.goal
+    for field in ("angle", "range", "position", "position_range"):
+        if field in goal.model_fields_set and getattr(goal, field) is not None:
+            yield Issue(
+                ("goal", field),
+                f"joint '{obj.joint}' in {shown} is a free joint: its goal is an orientation (goal.orientation "
+                "[w, x, y, z] or goal.euler [0, 0, 90deg])",
+            )
+    if not goal.is_orientation and not {"angle", "range", "position", "position_range"} & goal.model_fields_set:
+        yield Issue(("goal",), f"joint '{obj.joint}' in {shown} is a free joint: give goal.orientation or goal.euler")
+    if obj.initial_position is not None:
+        yield Issue(
+            ("object", "initial_position"),
+            f"joint '{obj.joint}' in {shown} is a free joint: initial_angle turns its start about the vertical",
+        )
+    body = int(model.jnt_bodyid[model.joint(obj.joint).id])
+    top = [model.body(b).name for b in range(1, model.nbody) if int(model.body_parentid[b]) == 0]
+    loose = int(model.body_geomnum[0]) + sum(1 for i in range(model.nsite) if int(model.site_bodyid[i]) == 0)
+    if int(model.body_parentid[body]) != 0 or len(top) != 1 or loose:
+        yield Issue(
+            ("object", "joint"),
+            f"free joint '{obj.joint}' in {shown}: its body must be the worldbody's only element (top-level "
+            f"bodies there: {_listed(top)}; geoms and sites on the worldbody: {loose})",
+        )
 
 
 def _elements(spec: Spec, obj: MjcfObject, model: mujoco.MjModel, shown: str):

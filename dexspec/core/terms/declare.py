@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 #: compiled file by `dexspec validate`: "joint" (the state joint), "site", "body"
 NAME_PARAMS = ("joint", "site", "body")
 OBJECT_STATE = ("object_angle", "goal_distance", "object_angle_sincos")  # observations that carry the object angle
+OBJECT_POSE = ("object_pose", "object_orientation_error")  # observations that carry a free object's orientation
 
 
 @dataclass(frozen=True)

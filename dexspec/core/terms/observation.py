@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dexspec.core.terms.declare import TermFacts
+from dexspec.core.terms.pose import canonical, rotation_angle
 from dexspec.core.terms.state import BatchState, TermContext
 
 
@@ -87,6 +88,21 @@ OBSERVATION_TERMS: dict[str, ObservationTerm] = {
         lambda c: ["handle_x", "handle_y", "handle_z"],
         lambda c: np.full(3, c.workspace),
         facts=TermFacts("Cartesian position of the object's handle site, metres", size=3, sites=("handle",)),
+    ),
+    # a free state joint (``object.joint`` names a free joint of the MJCF file)
+    "object_pose": ObservationTerm(
+        lambda s: np.concatenate([s.pose()[0][:, :3], canonical(s.pose()[0][:, 3:])], axis=1),
+        lambda c: ["obj_x", "obj_y", "obj_z", "obj_qw", "obj_qx", "obj_qy", "obj_qz"],
+        lambda c: np.concatenate([np.full(3, c.workspace), np.full(4, 2.0)]),
+        facts=TermFacts(
+            "a free object's position (m, station frame) and orientation quaternion w x y z (w >= 0)", size=7
+        ),
+    ),
+    "object_orientation_error": ObservationTerm(
+        lambda s: rotation_angle(s.pose()[0][:, 3:], s.pose()[1])[:, None],
+        lambda c: ["orientation_error"],
+        lambda c: np.array([np.pi]),
+        facts=TermFacts("angle of the rotation from a free object's orientation to the goal orientation, radians"),
     ),
 }
 

@@ -11,7 +11,8 @@ from collections.abc import Callable, Mapping
 
 import numpy as np
 
-from dexspec.core.terms.declare import OBJECT_STATE, TermFacts
+from dexspec.core.terms.declare import OBJECT_POSE, OBJECT_STATE, TermFacts
+from dexspec.core.terms.pose import rotation_angle
 from dexspec.core.terms.state import BatchState
 
 RewardFn = Callable[[BatchState, np.ndarray, Mapping[str, float]], np.ndarray]
@@ -130,6 +131,30 @@ def site_distance(s: BatchState, a: np.ndarray, p: Mapping[str, float]) -> np.nd
 @reward_term(TermFacts("z of the named body's origin above the floor, metres", params={"body": "body"}))
 def body_height(s: BatchState, a: np.ndarray, p: Mapping[str, float]) -> np.ndarray:
     return s.site(f"body:{p['body']}")[:, 2].copy()
+
+
+@reward_term(
+    TermFacts(
+        "angle of the rotation from a free object's orientation to goal.orientation, radians (in-hand reorientation)",
+        needs_any=OBJECT_POSE,
+    )
+)
+def object_orientation_error(s: BatchState, a: np.ndarray, p: Mapping[str, float]) -> np.ndarray:
+    """The relative rotation's angle in [0, pi]; `dexspec validate` checks that the state joint is free."""
+    pose, goal = s.pose()
+    return rotation_angle(pose[:, 3:], goal)
+
+
+@reward_term(
+    TermFacts(
+        "1 if a free object's orientation error is below threshold else 0",
+        params={"threshold": "angle"},
+        needs_any=OBJECT_POSE,
+    )
+)
+def object_orientation_within(s: BatchState, a: np.ndarray, p: Mapping[str, float]) -> np.ndarray:
+    pose, goal = s.pose()
+    return (rotation_angle(pose[:, 3:], goal) < float(p["threshold"])).astype(float)
 
 
 #: The terms dexspec itself declares (above); plugins' terms join the registries after them (core/terms/plugins.py).

@@ -30,11 +30,21 @@ class BatchState:
     goal: float | np.ndarray  # the goal of every episode, or (N,) one drawn per episode (``goal.range``)
     last_action: np.ndarray  # (N, n) the previous normalized action (the one that produced this state)
     sites: dict[str, np.ndarray] = field(default_factory=dict)  # role -> (N, 3) world position
+    # A free state joint's pose, (N, 7) x y z qw qx qy qz, and the goal orientation (4,) w x y z; None for a hinge
+    # or slide. For a free object ``object_angle`` is the rotation angle to the goal (radians, ``goal`` 0).
+    object_pose: np.ndarray | None = None
+    goal_orientation: np.ndarray | None = None
 
     @property
     def goal_distance(self) -> np.ndarray:
         """d_theta = theta_object - theta_goal, (N,)."""
         return self.object_angle - self.goal
+
+    def pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """(pose (N, 7), goal orientation (4,)) of a free object; validation refuses pose terms of other joints."""
+        if self.object_pose is None or self.goal_orientation is None:
+            raise KeyError("this task's state joint is not a free joint: it has no pose or goal orientation")
+        return self.object_pose, self.goal_orientation
 
     def site(self, role: str) -> np.ndarray:
         if role not in self.sites:

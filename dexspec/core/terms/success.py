@@ -6,17 +6,22 @@ from collections.abc import Callable
 
 import numpy as np
 
-from dexspec.core.terms.declare import OBJECT_STATE, TermFacts
+from dexspec.core.terms.declare import OBJECT_POSE, OBJECT_STATE, TermFacts
+from dexspec.core.terms.pose import rotation_angle
 from dexspec.core.terms.state import BatchState
 
 SUCCESS_SIGNALS: dict[str, Callable[[BatchState], np.ndarray]] = {
     "object_angle_error": lambda s: np.abs(s.goal_distance),
     "object_opening": lambda s: s.object_angle - s.object_initial,
+    "object_orientation_error": lambda s: rotation_angle(s.pose()[0][:, 3:], s.pose()[1]),
 }
 SUCCESS_FACTS: dict[str, TermFacts] = {
     "object_angle_error": TermFacts("|d_theta| to the goal, radians", needs_any=OBJECT_STATE),
     "object_opening": TermFacts(
         "theta_object - theta_initial (the opening from closed), radians", needs_any=OBJECT_STATE
+    ),
+    "object_orientation_error": TermFacts(
+        "angle of the rotation from a free object's orientation to goal.orientation, radians", needs_any=OBJECT_POSE
     ),
 }
 
