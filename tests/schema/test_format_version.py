@@ -28,7 +28,8 @@ def v1_dict() -> dict:
 def test_there_is_one_documented_pure_step_per_earlier_format() -> None:
     assert len(migrate.STEPS) == migrate.FORMAT_VERSION - migrate.UNVERSIONED
     for step in migrate.STEPS:
-        assert inspect.getdoc(step) and "->" in inspect.getdoc(step).splitlines()[0], step.__name__
+        doc = inspect.getdoc(step) or ""
+        assert "->" in doc.splitlines()[0] and len(doc.splitlines()) > 2, step.__name__  # what changed, and why
 
 
 def test_format_1_to_2_adds_the_version_first_and_changes_nothing_else() -> None:
