@@ -29,6 +29,7 @@ import sys
 from pathlib import Path
 
 from dexspec.analysis.report import build_report
+from dexspec.schema.overrides import split_text
 from studies import metrics as sm
 from studies.pages import FAMILY_NOTE, refresh, study_page, study_section
 from studies.registration import corrected, registration_check
@@ -115,7 +116,7 @@ def read_sweep(study: str) -> list[sm.StudyRun]:
         summary_path = folder / str(i) / "summary.json"
         if not summary_path.exists():
             continue
-        values = dict(o.split("=", 1) for o in job["overrides"] if "=" in o)
+        values = {key: value for _, key, value in map(split_text, job["overrides"]) if value is not None}
         runs.append(
             sm.StudyRun(values[key], int(values.get("seed", 0)), folder / str(i), json.loads(summary_path.read_text()))
         )
@@ -218,7 +219,7 @@ def npg_dapg_findings(study: str, seeds: list[int]) -> tuple[list[Finding], dict
 
     curves: dict = {}
     for sweep in ("init_angle=-45deg:45deg:7", "noise=0:0.2:5"):
-        name = sweep.split("=")[0]
+        name = split_text(sweep)[1]
         for run in npg + dapg:
             if not run.trained:
                 continue

@@ -26,6 +26,7 @@ import yaml
 from dexspec.schema import Spec
 from dexspec.schema.errors import Problem
 from dexspec.schema.loader import SpecError
+from dexspec.schema.overrides import is_hydra_key, split_text
 from dexspec.schema.run_spec import RunSpecError, read_run_spec
 
 #: Metrics compared by `dexspec diff` and tabulated by `dexspec report`: name -> (summary key, unit).
@@ -300,12 +301,12 @@ def find_runs(path: Path) -> list[Run]:
 
 
 def _is_seed_override(override: str) -> bool:
-    return override.split("=", 1)[0].lstrip("+~") == "seed"
+    """Lexically (`split_text`): the overrides come from a run folder's record, which need not parse."""
+    return split_text(override)[1] == "seed"
 
 
 def _is_hydra_override(override: str) -> bool:
-    key = override.split("=", 1)[0].lstrip("+~")
-    return key == "hydra" or key.startswith(("hydra.", "hydra/"))
+    return is_hydra_key(split_text(override)[1])
 
 
 def flatten(data: object, prefix: str = "") -> dict[str, object]:

@@ -31,9 +31,10 @@ def resolve_spec_arg(arg: str) -> str:
 
 def split_spec_args(args: list[str], command: str) -> tuple[str, list[str]]:
     """One spec file, then Hydra overrides (``KEY=VALUE``, ``+KEY=VALUE``, ``~KEY``)."""
+    from dexspec.schema.overrides import looks_like_override
 
     def is_path(arg: str) -> bool:  # an existing file is a spec even if its name has a '='
-        return Path(arg).is_file() or ("=" not in arg and not arg.startswith("~"))
+        return Path(arg).is_file() or not looks_like_override(arg)
 
     paths = [a for a in args if is_path(a)]
     overrides = [a for a in args if not is_path(a)]

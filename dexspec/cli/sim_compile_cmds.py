@@ -169,9 +169,10 @@ def _run_spec_args(run_dir: Path, args: list[str], other_spec: bool) -> tuple[li
     so that is the default: with no SPEC, or with a SPEC that resolves to another spec (typically the file the run
     was launched from, without the run's overrides), unless ``--other-spec`` asks for SPEC on purpose."""
     from dexspec.cli.common import resolve_spec_arg
+    from dexspec.schema.overrides import looks_like_override
 
     own = run_dir / "spec.yaml"
-    given = [a for a in args if Path(a).is_file() or ("=" not in a and not a.startswith("~"))]
+    given = [a for a in args if Path(a).is_file() or not looks_like_override(a)]
     if not given:
         return [str(own), *args], " ".join([str(own), *args])
     if other_spec:

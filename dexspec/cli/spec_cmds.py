@@ -56,8 +56,10 @@ def _split(args: list[str]) -> tuple[list[str], list[str]]:
     """Spec paths and KEY=VALUE overrides, in the order given."""
     from dexspec.cli.common import resolve_spec_arg
 
-    specs = [resolve_spec_arg(a) for a in args if "=" not in a and not a.startswith("~")]
-    overrides = [a for a in args if "=" in a or a.startswith("~")]
+    from dexspec.schema.overrides import looks_like_override
+
+    specs = [resolve_spec_arg(a) for a in args if not looks_like_override(a)]
+    overrides = [a for a in args if looks_like_override(a)]
     return specs, overrides
 
 

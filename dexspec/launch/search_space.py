@@ -21,6 +21,7 @@ from typing import Any
 from dexspec.schema import Spec
 from dexspec.schema.errors import Problem
 from dexspec.schema.loader import SpecError
+from dexspec.schema.overrides import split_text
 
 #: The summary.json fields a search may optimise, and where a seed that never trained stands on each.
 TO_TRAINED = ("env_steps_to_trained", "iteration_trained", "wall_s_to_trained", "robot_hours_to_trained")
@@ -45,7 +46,7 @@ class Dimension:
     @property
     def name(self) -> str:
         """The parameter's name in the study (and optuna-dashboard): the spec field, without Hydra's ``+``."""
-        return self.key.lstrip("+")
+        return split_text(self.key)[1]
 
     def probes(self) -> list[str]:
         """Values that together reach every edge of the dimension: both bounds, or every choice."""

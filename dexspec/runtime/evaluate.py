@@ -41,6 +41,7 @@ from dexspec.runtime.run_folder import (
 )
 from dexspec.schema import Spec
 from dexspec.schema.json_text import dumps as strict_json
+from dexspec.schema.overrides import split_text
 from dexspec.schema.run_spec import RUN_SPEC, RunSpecError, read_run_spec, run_spec_text
 from dexspec.schema.units import parse_angle
 
@@ -55,9 +56,10 @@ class Sweep:
 
 def parse_sweep(text: str) -> Sweep:
     """``name=start:stop:count`` (inclusive, evenly spaced) or ``name=v1,v2,...``; angles accept units."""
-    if "=" not in text:
+    prefix, key, spec = split_text(text)  # split as an override is, though its values are not Hydra's grammar
+    if spec is None:
         raise ValueError(f"--sweep '{text}': expected NAME=START:STOP:COUNT or NAME=V1,V2,... ")
-    name, spec = text.split("=", 1)
+    name = prefix + key
     if name not in SWEEPABLE:
         raise ValueError(f"--sweep '{text}': unknown sweep '{name}'; expected one of: {', '.join(SWEEPABLE)}")
     parse = parse_angle if name == "init_angle" else float

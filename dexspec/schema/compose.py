@@ -27,6 +27,7 @@ from dexspec.schema.errors import (
 )
 from dexspec.schema.limits import InputLimitError
 from dexspec.schema.models import Spec
+from dexspec.schema.overrides import Override, is_hydra_key, parse_overrides, quote_urls, split_text
 from dexspec.schema.provenance import display_name, parse_file
 
 
@@ -60,16 +61,18 @@ def compose_spec_dict(path: str | Path, overrides: Sequence[str] = ()) -> dict:
 
 def compose_with_defaults(
     path: Path, overrides: Sequence[str], *, cache: bool = False
-) -> tuple[dict, list[Any] | None]:
-    """`compose_spec_dict`, plus the defaults list Hydra merged (its ``ResultDefault`` entries, in merge order),
-    captured from the same composition so positions cost no second pass (None if this Hydra hides it).
+) -> tuple[dict, list[Any] | None, dict | None]:
+    """`compose_spec_dict`, plus the defaults list Hydra merged (its ``ResultDefault`` entries, in merge order) and
+    the spec as merged before the overrides were applied (unresolved, ``hydra`` left out), both captured from the
+    same composition so positions and `hydra_form`'s choice of ``++`` cost no second pass (None if this Hydra hides
+    them).
 
     ``cache=True`` (`dexspec validate`): a composition of the same inputs done before comes from the user cache
-    (``compose_cache.py``) without importing Hydra, with None for the defaults list."""
+    (``compose_cache.py``) without importing Hydra, with None for the defaults list and the base."""
     cache_key = compose_cache.key(path.resolve(), overrides) if cache else None
     cached = compose_cache.load(cache_key) if cache_key else None
     if cached is not None:
-        return cached, None
+        return cached, None, None
     from hydra import compose
     from hydra.core.global_hydra import GlobalHydra
     from hydra.errors import HydraException
@@ -85,7 +88,7 @@ def compose_with_defaults(
     try:
         with warnings.catch_warnings(), _hydra_dir(path):
             warnings.simplefilter("ignore")  # Hydra's upgrade notes (missing _self_, ...) are not spec errors
-            captured = _capture_defaults(GlobalHydra.instance().config_loader())
+            captured, bases = _capture_defaults(GlobalHydra.instance().config_loader())
             _bound_file_sources(GlobalHydra.instance().config_loader())
             cfg = compose(config_name=path.stem, overrides=hydra_form(overrides, path.parent))
         from dexspec.schema.interpolation import check_interpolations
@@ -110,7 +113,7 @@ def compose_with_defaults(
     data.pop("hydra", None)
     if cache_key:
         compose_cache.store(cache_key, data)
-    return data, (captured[-1] if captured else None)
+    return data, (captured[-1] if captured else None), (bases[-1] if bases else None)
 
 
 def _bound_file_sources(loader: Any) -> None:
@@ -170,20 +173,29 @@ class ValueAtKeyError(Exception):
         self.loc, self.message = loc, message
 
 
-def _capture_defaults(loader: Any) -> list[list[Any]]:
-    """Record the defaults list the loader merges (Hydra 1.3 ``_compose_config_from_defaults_list``); the patch
-    lives on this loader instance only, which is discarded with the GlobalHydra it belongs to."""
+def _capture_defaults(loader: Any) -> tuple[list[list[Any]], list[dict]]:
+    """Record the defaults list the loader merges (Hydra 1.3 ``_compose_config_from_defaults_list``) and what the
+    merge gave before Hydra applies the overrides to it (a plain copy: Hydra then edits the config in place); the
+    patch lives on this loader instance only, which is discarded with the GlobalHydra it belongs to."""
+    from omegaconf import OmegaConf
+
     captured: list[list[Any]] = []
+    bases: list[dict] = []
     original = getattr(loader, "_compose_config_from_defaults_list", None)
     if original is None:
-        return captured
+        return captured, bases
 
     def recording(defaults: list[Any], repo: Any) -> Any:
         captured.append(list(defaults))
-        return original(defaults=defaults, repo=repo)
+        cfg = original(defaults=defaults, repo=repo)
+        base = OmegaConf.to_container(cfg, resolve=False)
+        if isinstance(base, dict):
+            base.pop("hydra", None)
+            bases.append(base)
+        return cfg
 
     loader._compose_config_from_defaults_list = recording
-    return captured
+    return captured, bases
 
 
 def hydra_form(overrides: Sequence[str], config_dir: Path, composed: dict | None = None) -> list[str]:
@@ -200,10 +212,11 @@ def hydra_form(overrides: Sequence[str], config_dir: Path, composed: dict | None
     """
     out = []
     for text in quote_urls(overrides):
-        key, eq, _ = text.partition("=")
+        prefix, key, value = split_text(text)
         if (
-            eq
-            and not key.startswith(("+", "~", "hydra"))
+            value is not None
+            and not prefix
+            and not is_hydra_key(key)
             and "@" not in key
             and "/" not in key
             and not (config_dir / key).is_dir()
@@ -211,18 +224,6 @@ def hydra_form(overrides: Sequence[str], config_dir: Path, composed: dict | None
             and not (composed is not None and _present(composed, key.split(".")))
         ):
             text = f"++{text}"
-        out.append(text)
-    return out
-
-
-def quote_urls(overrides: Sequence[str]) -> list[str]:
-    """``KEY=scheme://...`` with the value quoted: Hydra's grammar reads ``?``, ``&`` and ``=`` in a bare value as
-    syntax, so ``hardware.port=emulator://first_order?missing=21`` would otherwise need shell-and-Hydra quoting."""
-    out = []
-    for text in overrides:
-        key, eq, value = text.partition("=")
-        if eq and "://" in value and value[:1] not in ("'", '"') and "'" not in value and "," not in value:
-            text = f"{key}='{value}'"
         out.append(text)
     return out
 
@@ -253,35 +254,12 @@ def _model_holding(tp: Any, part: str | int) -> Any:
     return owner if owner is not None else unwrap_type(tp)
 
 
-def parse_overrides(overrides: Sequence[str]) -> list[Any]:
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-    from hydra.errors import HydraException
-
-    from dexspec.schema.limits import override_limit_problem
-
-    parser = OverridesParser.create()
-    out, problems = [], []
-    for text, quoted in zip(overrides, quote_urls(overrides), strict=True):
-        too_much = override_limit_problem(text)
-        if too_much is not None:
-            problems.append(too_much)
-            continue
-        try:
-            out.extend(parser.parse_overrides([quoted]))
-        except HydraException as exc:
-            first = str(exc).splitlines()[1:2] or [str(exc)]
-            problems.append(Problem(f"not a KEY=VALUE override ({first[0].strip()})", override=text))
-    if problems:
-        raise SpecError(problems)
-    return out
-
-
 def _group_options(config_dir: Path, group: str) -> list[str]:
     folder = config_dir / group
     return sorted(p.stem for p in folder.glob("*.yaml")) if folder.is_dir() else []
 
 
-def _compose_problems(exc: Exception, path: Path, parsed: list[Any]) -> list[Problem]:
+def _compose_problems(exc: Exception, path: Path, parsed: list[Override]) -> list[Problem]:
     """Turn a Hydra composition error into problems at the override or the defaults entry responsible."""
     text = str(exc)
     config_dir = path.parent
@@ -297,17 +275,17 @@ def _compose_problems(exc: Exception, path: Path, parsed: list[Any]) -> list[Pro
         what = f"no option '{option}' in config group '{group}'" if group else f"no spec named '{option}'"
         message = f"{what}{suggest(option, options)} (available: {', '.join(options) or 'none'})"
         for ov in parsed:
-            if ov.key_or_group == group and str(ov.value()) == option:
-                return [Problem(message, path=group, override=ov.input_line)]
+            if ov.name == group and str(ov.parsed.value()) == option:
+                return [Problem(message, path=group, override=ov.text)]
         return [_defaults_problem(config_dir / f"{parent}.yaml", group, option, message)]
     could_not = re.search(r"Could not (?:override|append to config)[^']*'([^']+)'", text)
     if could_not:
         key = could_not.group(1)
         for ov in parsed:
-            if ov.key_or_group != key:
+            if ov.name != key:
                 continue
-            value = ov.input_line.split("=", 1)[-1]
-            if ov.is_add():
+            value = ov.value or ""
+            if ov.prefix == "+":
                 msg = f"'{key}' is already set; drop the '+' to change it"
             elif (config_dir / key).is_dir():
                 options = ", ".join(_group_options(config_dir, key))
@@ -319,7 +297,7 @@ def _compose_problems(exc: Exception, path: Path, parsed: list[Any]) -> list[Pro
                 msg = f"this spec does not set '{key}' yet; add it with a leading '+': +{key}={value}"
             else:
                 msg = unknown_field_message(Spec, _first_unknown(tuple(key_parts(key))))
-            return [Problem(msg, path=key, override=ov.input_line)]
+            return [Problem(msg, path=key, override=ov.text)]
     first = next((line for line in text.splitlines() if line.strip()), type(exc).__name__)
     in_file = re.search(r"In '([^']+)'", text)
     file = config_dir / f"{in_file.group(1)}.yaml" if in_file else path

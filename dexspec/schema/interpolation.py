@@ -22,6 +22,7 @@ from typing import Any
 
 from dexspec.schema.compose import ValueAtKeyError
 from dexspec.schema.errors import Problem
+from dexspec.schema.overrides import is_hydra_key, split_text
 
 Loc = tuple[str | int, ...]
 
@@ -128,9 +129,8 @@ def override_problems(overrides: Sequence[str], config_dir: Path) -> list[Proble
     Hydra's own settings (``hydra.*``, ``hydra/...``) are left to Hydra."""
     problems = []
     for text in overrides:
-        key, eq, value = text.partition("=")
-        key = key.lstrip("+~")
-        if not eq or key.startswith("hydra"):
+        _, key, value = split_text(text)
+        if value is None or is_hydra_key(key):
             continue
         if "/" in key or "@" in key or (config_dir / key).is_dir():
             message = outside_reason(value)

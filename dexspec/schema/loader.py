@@ -22,10 +22,10 @@ from dexspec.schema.compose import (
     compose_with_defaults,
     defaults_list,
     key_parts,
-    parse_overrides,
 )
 from dexspec.schema.errors import Problem, SpecError, describe, strip_union_tags
 from dexspec.schema.models import SECTION_MEMBERS, Spec
+from dexspec.schema.overrides import parse_overrides, split_text
 from dexspec.schema.provenance import SourceMap, display_name, node_sources, parse_file
 
 __all__ = ["CheckResult", "Problem", "SpecError", "check_spec", "compose_spec_dict", "load_spec"]
@@ -37,6 +37,8 @@ class CheckResult:
 
     spec: Spec | None
     problems: list[Problem] = field(default_factory=list)
+    #: the spec as composed before the overrides were applied (``compose_with_defaults``), when captured
+    base: dict | None = None
 
     @property
     def errors(self) -> list[Problem]:
@@ -105,7 +107,7 @@ def check_spec(
     if problems:
         return CheckResult(None, problems)
     try:
-        data, defaults = compose_with_defaults(path, overrides, cache=cache)  # cache=True: dexspec validate
+        data, defaults, base = compose_with_defaults(path, overrides, cache=cache)  # cache=True: dexspec validate
     except SpecError as exc:
         found = exc.items + _other_override_problems(path, overrides, exc.items, require_demos)
         order = {text: i for i, text in enumerate(overrides)}  # as typed on the command line
@@ -135,7 +137,7 @@ def check_spec(
             sources = build_source_map(path, overrides, defaults)
             found = [sources.problem(i.loc, i.message, at_key=i.at_key, severity=i.severity) for i in found]
             problems = _in_file_order(problems + found)
-    return CheckResult(None if any(p.severity == "error" for p in problems) else spec, problems)
+    return CheckResult(None if any(p.severity == "error" for p in problems) else spec, problems, base)
 
 
 def _other_override_problems(
@@ -199,9 +201,9 @@ def _static_files(path: Path, overrides: Sequence[str]) -> list[Path]:
 
     choices = {}
     for text in overrides:
-        key, eq, value = text.partition("=")
-        if eq and (path.parent / key.lstrip("+~")).is_dir():
-            choices[key.lstrip("+~")] = value
+        _, key, value = split_text(text)
+        if value is not None and (path.parent / key).is_dir():
+            choices[key] = value
     seen: list[Path] = []
     todo = [path]
     while todo:
@@ -252,9 +254,9 @@ def build_source_map(path: Path, overrides: Sequence[str] = (), defaults: list[A
         prefix = tuple(p for p in (entry.package or "").split(".") if p)
         sources.apply(node_sources(node, display_name(file), prefix))
     for ov in parse_overrides(overrides):
-        if ov.is_delete() or (path.parent / ov.key_or_group).is_dir() or ov.key_or_group.startswith("hydra"):
+        if ov.kind in ("delete", "hydra") or (path.parent / ov.name).is_dir():
             continue
-        sources.set_override(tuple(key_parts(ov.key_or_group)), ov.input_line)
+        sources.set_override(tuple(key_parts(ov.name)), ov.text)
     return sources
 
 

@@ -21,6 +21,7 @@ from pydantic.fields import FieldInfo
 
 from dexspec.schema.errors import unwrap_type
 from dexspec.schema.models import Range, Spec
+from dexspec.schema.overrides import is_hydra_key
 from dexspec.schema.units import format_angle, format_frequency, parse_angle, parse_duration, parse_frequency
 
 #: Placeholder names of free-form mapping keys, by the field that holds the mapping.
@@ -69,7 +70,7 @@ def config_groups(path: Path, overrides: Sequence[str] = ()) -> list[GroupRow]:
     chosen: dict[str, str] = {}
     for entry in defaults_list(path, overrides):
         group, _, option = (getattr(entry, "config_path", "") or "").rpartition("/")
-        if group and not group.startswith("hydra"):
+        if group and not is_hydra_key(group):
             chosen[group] = option
     rows = []
     for folder in sorted(p for p in path.parent.iterdir() if p.is_dir()):

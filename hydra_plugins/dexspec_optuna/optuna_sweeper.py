@@ -11,7 +11,6 @@ import logging
 from pathlib import Path
 from typing import Any
 
-from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.plugins import Plugins
 from hydra.plugins.sweeper import Sweeper
 from hydra.types import HydraContext, TaskFunction
@@ -56,15 +55,15 @@ class DexspecOptunaSweeper(Sweeper):
     def sweep(self, arguments: list[str]) -> list[list[Any]]:
         import optuna
 
-        from dexspec.launch.hydra_app import is_hydra_override
         from dexspec.launch.search import DEFAULT_DB, write_best_spec
         from dexspec.launch.search_space import check_settings, split_search
         from dexspec.schema.errors import Problem
         from dexspec.schema.loader import SpecError
+        from dexspec.schema.overrides import spec_overrides
 
         assert self.config is not None and self.launcher is not None
         check_settings(self.metric, self.aggregate, self.seeds, self.direction)
-        parsed = [o for o in OverridesParser.create().parse_overrides(arguments) if not is_hydra_override(o)]
+        parsed = [o.parsed for o in spec_overrides(arguments)]  # the front door: Hydra's own settings left out
         fixed, dims = split_search(parsed)
         sweep_dir = Path(str(self.config.hydra.sweep.dir)).resolve()
         sweep_dir.mkdir(parents=True, exist_ok=True)

@@ -16,8 +16,9 @@ import typer
 from conftest import REPO, SPECS
 
 from dexspec.cli import app
-from dexspec.launch.hydra_app import expand_jobs, parse_overrides, validate_jobs
+from dexspec.launch.hydra_app import expand_jobs, validate_jobs
 from dexspec.schema import Spec
+from dexspec.schema.overrides import parse_overrides
 
 #: Commands whose SPEC is a spec file (the others take run folders, sweeps or nothing).
 SPEC_COMMANDS = {"validate", "show", "bench", "compile", "render", "run", "demos generate", "demos record"}
@@ -86,7 +87,7 @@ def _field(key: str) -> bool:
 def _probe(overrides: list[str]) -> list[str]:
     """An optuna search's interval()/range() as a choice of its two bounds, so the basic expansion can check it."""
     out = []
-    for override, text in zip(parse_overrides(overrides), overrides, strict=True):
+    for override, text in zip((o.parsed for o in parse_overrides(overrides)), overrides, strict=True):
         value = override.value()
         if override.is_sweep_override() and not override.is_discrete_sweep() and hasattr(value, "start"):
             out.append(f"{override.get_key_element()}={value.start},{value.end}")

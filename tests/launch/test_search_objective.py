@@ -9,9 +9,10 @@ from conftest import SPECS
 from typer.testing import CliRunner
 
 from dexspec.cli import app
-from dexspec.launch.hydra_app import expand_jobs, parse_overrides
+from dexspec.launch.hydra_app import expand_jobs
 from dexspec.launch.search_space import aggregate, budget, check_settings, probe_jobs, seed_value, split_search
 from dexspec.schema.loader import SpecError, load_spec
+from dexspec.schema.overrides import parse_overrides
 
 TINY = ["algorithm.iterations=2", "algorithm.trajectories_per_iter=12", "algorithm.horizon=12"]
 
@@ -51,15 +52,18 @@ def test_a_metric_that_is_not_a_number_is_one_line_naming_the_field(spec) -> Non
 
 
 def test_searched_overrides_become_dimensions_and_probe_jobs() -> None:
-    parsed = parse_overrides(
-        [
-            "algorithm.iterations=2",
-            "++algorithm.step_size=interval(0.01,0.2)",
-            "algorithm.cg_iters=int(interval(5,20))",
-            "algorithm.gamma=tag(log,interval(0.9,0.999))",
-            "seed=choice(0,1,2)",
-        ]
-    )
+    parsed = [
+        o.parsed
+        for o in parse_overrides(
+            [
+                "algorithm.iterations=2",
+                "++algorithm.step_size=interval(0.01,0.2)",
+                "algorithm.cg_iters=int(interval(5,20))",
+                "algorithm.gamma=tag(log,interval(0.9,0.999))",
+                "seed=choice(0,1,2)",
+            ]
+        )
+    ]
     fixed, dims = split_search(parsed)
     assert fixed == ["algorithm.iterations=2"]
     assert [(d.name, d.kind, d.log) for d in dims] == [
