@@ -49,13 +49,15 @@ def split_spec_args(args: list[str], command: str) -> tuple[str, list[str]]:
 
 def load_spec_or_exit(path: str | Path, overrides: list[str], require_demos: bool = False, need_sim: bool = False):
     """The validated Spec, or the process ends with its problems (no traceback)."""
-    from dexspec.schema.loader import SpecError, load_spec
+    from dexspec.launch.jobs import load_jobs
+    from dexspec.schema.loader import SpecError
 
     path = resolve_spec_arg(str(path))
     if not Path(path).exists():
         fail(f"{path}: no such spec file", 2)
     try:
-        spec = load_spec(path, overrides, require_demos=require_demos)
+        (job,) = load_jobs(path, overrides, require_demos=require_demos)  # composed once, as `dexspec run` does
+        spec = job.spec
     except SpecError as error:
         fail([str(e) for e in error.errors], 2 if error.usage else 1)
     if need_sim and spec.backend != "sim":

@@ -156,8 +156,8 @@ def show(
         help="list the config groups and their options, and every field with its type, unit, default and current value",
     ),
 ) -> None:
+    from dexspec.launch.jobs import load_jobs
     from dexspec.schema.errors import SpecError
-    from dexspec.schema.loader import load_spec
     from dexspec.schema.render import spec_yaml
 
     specs, overrides = _split(args)
@@ -165,7 +165,8 @@ def show(
         _err(f"error: expected one spec file, got {len(specs)} (dexspec show SPEC [KEY=VALUE...])")
         raise typer.Exit(2)
     try:
-        spec = load_spec(specs[0], overrides, require_demos=False)
+        (job,) = load_jobs(specs[0], overrides, require_demos=False)  # the front door `dexspec run` goes through
+        spec = job.spec
     except SpecError as exc:
         for line in exc.errors:
             _err(line)

@@ -5,8 +5,12 @@ the override grammar, config groups, ``-m`` sweeps, launcher plugins (joblib loc
 Hydra's run-folder layout with ``.hydra/`` exactly as every other Hydra app, so a sweep that outgrows this machine
 runs unchanged on a cluster.
 
-Every job of a sweep is validated against the pydantic schema (through ``dexspec.schema.loader.load_spec``) before
-Hydra launches anything, so a typo in the third value of a sweep fails in a second, not after two trainings.
+Every job of a sweep is composed and validated once (`dexspec.launch.jobs.load_jobs`) before Hydra launches
+anything, so a typo in the third value of a sweep fails in a second, not after two trainings; the job trains that
+very spec (`TrainTask`). Hydra composes again for its own bookkeeping: its config once up front (`compose_hydra`,
+so a Hydra setting it refuses is one line before any folder exists), once for the sweep, and per job twice (its
+basic sweeper's check of the batch and the launcher's job config, for the run folder and ``.hydra/``); none of
+those is validated again or trained from.
 
 Run folders: Hydra's ``outputs/DATE/TIME`` has a one-second resolution, and Hydra writes into an existing folder, so
 two runs started in the same second would share (and corrupt) one. `launch` therefore creates the folder itself,
@@ -17,14 +21,23 @@ is used as given, but never one that already holds a run.
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from datetime import datetime
 from functools import partial
 from pathlib import Path
 from typing import Any
 
+from dexspec.launch.jobs import (
+    check_jobs,
+    common_base,
+    describe_error,
+    expand_jobs,
+    job_key,
+    load_jobs,
+    round_ranges,
+    validate_jobs,
+)
 from dexspec.launch.preflight import (
     check_launcher,
     claim_folder,
@@ -37,9 +50,14 @@ from dexspec.launch.preflight import (
 from dexspec.launch.search import SearchTask, check_sweeper, is_search, register_sweeper, search_jobs
 from dexspec.launch.sweep import write_manifest
 from dexspec.schema import Spec
-from dexspec.schema.compose import compose_spec_dict, hydra_form, quote_urls
+from dexspec.schema.compose import hydra_form
 from dexspec.schema.errors import Problem
-from dexspec.schema.loader import SpecError, load_spec
+from dexspec.schema.loader import SpecError
+from dexspec.schema.overrides import parse_overrides, quote_urls, spec_overrides, split_text
+
+#: The names this module gave before `dexspec.launch.jobs` held them (kept for importers).
+__all__ = ["expand_jobs", "job_key", "launch", "load_jobs", "round_ranges", "validate_jobs"]
+_describe = describe_error
 
 #: Run folders relative to the current directory, in Hydra's layout (the documented default of Hydra >= 1.2);
 #: `launch` replaces them with a folder it created (the same name, plus -1, -2, ... if that is taken).
@@ -49,160 +67,11 @@ SWEEP_DIR = "outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}"
 PACKAGED_CONF = "pkg://dexspec.conf"
 
 
-def parse_overrides(overrides: Sequence[str]) -> list[Any]:
-    """Parse with Hydra's override grammar; a syntax error names the offending override."""
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-    from hydra.errors import OverrideParseException
-
-    parser = OverridesParser.create()
-    parsed, errors = [], []
-    for text in overrides:
-        try:
-            parsed.extend(parser.parse_overrides([text]))
-        except OverrideParseException as exc:
-            detail = str(exc).strip().splitlines()[-1] if str(exc).strip() else "syntax error"
-            errors.append(
-                Problem(f"cannot parse it ({detail}); expected KEY=VALUE, +KEY=VALUE or GROUP=OPTION", override=text)
-            )
-    if errors:
-        raise SpecError(errors)
-    return parsed
-
-
-def is_hydra_override(override: Any) -> bool:
-    """True for overrides of Hydra's own config (``hydra/launcher=joblib``, ``hydra.launcher.n_jobs=3``)."""
-    key = override.key_or_group
-    return key == "hydra" or key.startswith(("hydra.", "hydra/"))
-
-
-def expand_jobs(overrides: Sequence[str], multirun: bool) -> list[list[str]]:
-    """The spec overrides of each job Hydra will launch (Hydra's own overrides left out).
-
-    For ``-m`` this is the cartesian product of the comma-separated sweeps, as Hydra's basic sweeper expands it.
-    Without ``-m`` a sweep value is an error, as it is for Hydra.
-    """
-    spec_overrides = [o for o in parse_overrides(overrides) if not is_hydra_override(o)]
-    sweeps = [o for o in spec_overrides if o.is_sweep_override()]
-    if not multirun:
-        if sweeps:
-            raise SpecError([Problem("a sweep (a,b,...) needs -m/--multirun", override=o.input_line) for o in sweeps])
-        return [[o.input_line for o in spec_overrides]]
-    bad = [o for o in sweeps if not o.is_discrete_sweep()]
-    if bad:
-        raise SpecError(
-            [
-                Problem(
-                    "only comma-separated sweeps (a,b,c) are supported by the basic sweeper; an interval() is "
-                    "searched with hydra/sweeper=optuna",
-                    override=o.input_line,
-                )
-                for o in bad
-            ]
-        )
-    # Hydra's basic sweeper expands the same way, through the same public Override methods, so each job's strings
-    # match the overrides Hydra hands the task function (job_key).
-    choices = [
-        [f"{o.get_key_element()}={v}" for v in o.sweep_string_iterator()]
-        if o.is_sweep_override()
-        else [f"{o.get_key_element()}={o.get_value_element_as_str()}"]
-        for o in spec_overrides
-    ]
-    return [list(job) for job in itertools.product(*choices)]
-
-
-def round_ranges(overrides: Sequence[str]) -> list[str]:
-    """Each ``range()`` sweep as the comma list of its values, floats spelt short (`units.short_number`): Hydra's
-    own expansion steps by repeated addition, so ``range(0.05,0.2,0.05)`` gave a job ``0.15000000000000002`` in its
-    spec, its ``.hydra/overrides.yaml`` (the labels of `dexspec report` and `diff`) and any folder named after its
-    overrides. Anything else (and anything that does not parse: its error comes later) is left as given."""
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-    from hydra.core.override_parser.types import RangeSweep
-
-    from dexspec.schema.units import short_number
-
-    parser, out = OverridesParser.create(), []
-    for text in overrides:
-        try:
-            (override,) = parser.parse_overrides([text])
-        except Exception:  # noqa: BLE001 - parse_overrides names a bad override, in its own words, later
-            out.append(text)
-            continue
-        value = override.value()
-        if isinstance(value, RangeSweep) and not value.shuffle and not value.tags:
-            values = ",".join(short_number(v) if isinstance(v, float) else str(v) for v in override.sweep_iterator())
-            out.append(f"{override.get_key_element()}={values}")
-        else:
-            out.append(text)
-    return out
-
-
-def validate_jobs(spec_path: Path, jobs: Sequence[Sequence[str]], require_demos: bool = True) -> list[Spec]:
-    """Validate every job; raise one SpecError holding the errors of all jobs (each job named when several).
-
-    ``require_demos=False`` for reading specs back (diff, report): a moved demo file must not hide a run.
-    """
-    specs: list[Spec] = []
-    found: dict[str, tuple[Problem, list[int]]] = {}  # one line per problem, listing the sweep jobs it affects
-    for number, job in enumerate(jobs):
-        try:
-            spec = load_spec(spec_path, job, require_demos=require_demos)
-            _check_hardware_port(spec)
-            specs.append(spec)
-        except SpecError as exc:
-            for problem in exc.items:
-                found.setdefault(str(problem), (problem, []))[1].append(number)
-        except Exception as exc:  # anything else the loader lets through: still name the job, never a traceback
-            problem = Problem(_describe(exc), file=str(spec_path), line=0)
-            found.setdefault(str(problem), (problem, []))[1].append(number)
-    if found:
-        errors = []
-        for problem, numbers in found.values():
-            if len(jobs) > 1 and len(numbers) == len(jobs):
-                problem = replace(problem, message=f"{problem.message} [all {len(jobs)} sweep jobs]")
-            elif len(jobs) > 1:
-                which = "; ".join(f"{n}: {' '.join(jobs[n]) or 'no overrides'}" for n in numbers)
-                problem = replace(problem, message=f"{problem.message} [sweep job {which}]")
-            errors.append(problem)
-        raise SpecError(errors)
-    return specs
-
-
-def _check_hardware_port(spec: Spec) -> None:
-    """An ``emulator://`` port URL is checked by the hardware backend's own parser before any run folder exists,
-    so `dexspec run` refuses what `dexspec validate --hardware` refuses, with the same message."""
-    if spec.backend == "hardware":
-        from dexspec.hardware.faults import check_port
-
-        check_port(spec)  # EmulatorURLError: reported by validate_jobs as a problem of the spec file
-
-
-def _describe(exc: Exception) -> str:
-    """One readable line for an exception that is not a SpecError (Hydra composition, pydantic)."""
-    from pydantic import ValidationError
-
-    if isinstance(exc, ValidationError):
-        return "; ".join(f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']}" for e in exc.errors())
-    return " ".join(str(exc).split())
-
-
-def job_key(overrides: Sequence[str]) -> tuple[str, ...]:
-    """How a job is recognized, by us before launching and by Hydra's task function: its spec overrides, spelt
-    without the ``+``/``++`` and value quotes that ``compose.hydra_form`` may have added for Hydra."""
-
-    def plain(text: str) -> str:
-        key, eq, value = text.lstrip("+").partition("=")
-        if len(value) >= 2 and value[0] == value[-1] and value[0] in "'\"":
-            value = value[1:-1]
-        return key + eq + value
-
-    return tuple(sorted(plain(o) for o in overrides))
-
-
 @dataclass
 class TrainTask:
     """Hydra's task function: one job -> one training run in Hydra's output folder.
 
-    It carries the specs ``validate_jobs`` already composed and validated (demo paths made absolute there), keyed
+    It carries the specs `load_jobs` already composed and validated (demo paths made absolute there), keyed
     by each job's overrides, so a job trains the very spec that was checked: Hydra composes its config again only
     for its own bookkeeping (the run folder, ``.hydra/``). A module-level dataclass (not a closure) so launchers
     that pickle the task (joblib/loky, submitit) can.
@@ -220,7 +89,7 @@ class TrainTask:
 
         hydra_cfg = HydraConfig.get()
         run_dir = Path(hydra_cfg.runtime.output_dir)
-        key = job_key([o for o in hydra_cfg.overrides.task if not o.lstrip("+~").startswith("hydra")])
+        key = job_key(list(hydra_cfg.overrides.task))  # Hydra's own settings are no part of a job's key
         if key not in self.specs:
             raise RuntimeError(f"Hydra launched a job that was not validated: overrides {list(key)}")
         factory = make_task if self.threads is None else partial(make_task, threads=self.threads)
@@ -253,7 +122,7 @@ def new_folder(root: Path, now: datetime | None = None) -> Path:
 
 def hydra_overrides(user: Sequence[str], spec_name: str, folders: dict[str, str] | None = None) -> list[str]:
     """Our defaults for Hydra's own config, placed before the user's so theirs win."""
-    keys = {o.split("=", 1)[0].lstrip("+~") for o in user}
+    keys = {split_text(o)[1] for o in user}
     ours = {
         "hydra.run.dir": RUN_DIR,
         "hydra.sweep.dir": SWEEP_DIR,
@@ -280,7 +149,7 @@ def sweep_resources(overrides: Sequence[str], specs: Sequence[Spec]) -> tuple[in
     alone."""
     from dexspec.core.resources import available_cores, sweep_plan
 
-    values = {o.split("=", 1)[0].lstrip("+~"): o.split("=", 1)[1] for o in overrides if "=" in o}
+    values = {o.key: o.value for o in parse_overrides(overrides) if o.value is not None}
     if values.get("hydra/launcher") not in LOCAL_PARALLEL:
         return None, []
     user_jobs = parse_n_jobs(values["hydra.launcher.n_jobs"]) if "hydra.launcher.n_jobs" in values else None
@@ -303,7 +172,7 @@ def _choose_folder(
     else:
         folder = resolve_named_folder(cfg, multirun)
         created = claim_folder(folder, multirun)
-    return folder, created, [o for o in user if o.split("=", 1)[0].lstrip("+~") != key]
+    return folder, created, [o for o in user if split_text(o)[1] != key]
 
 
 def launch(
@@ -329,12 +198,16 @@ def launch(
         raise SpecError([Problem("no such spec file", file=str(spec_path), line=0)], usage=True)
     search = multirun and is_search(overrides)
     if search:  # an Optuna search: its probe jobs (every bound, every choice) are validated before any trial
-        fixed, dims, jobs = search_jobs([o for o in parse_overrides(quote_urls(overrides)) if not is_hydra_override(o)])
+        fixed, dims, probes = search_jobs([o.parsed for o in spec_overrides(overrides)])
+        if multirun:
+            check_launcher(overrides)
+        loaded = check_jobs(spec_path, probes)
     else:
-        jobs = expand_jobs(quote_urls(round_ranges(overrides)), multirun)
-    if multirun:
-        check_launcher(overrides)
-    specs = {job_key(job): spec for job, spec in zip(jobs, validate_jobs(spec_path, jobs), strict=True)}
+        jobs = expand_jobs(quote_urls(round_ranges(overrides)), multirun)  # a bad override: one line, no Hydra yet
+        if multirun:
+            check_launcher(overrides)
+        loaded = check_jobs(spec_path, jobs)  # each job composed and validated once: the spec its run trains
+    specs = {job.key: job.spec for job in loaded}
 
     version.setbase("1.3")
     search_path = create_config_search_path(f"file://{spec_path.parent}")
@@ -346,9 +219,9 @@ def launch(
     if search:
         task = SearchTask(spec_path, fixed, [d.name for d in dims], quiet, threads, allow_code_change)
         register_sweeper()
-    # Schema fields the YAML leaves to their defaults are set as Hydra adds keys (++); see compose.hydra_form.
-    base = compose_spec_dict(spec_path)
-    user = hydra_form(overrides if search else round_ranges(overrides), spec_path.parent, base)
+    # Schema fields the YAML leaves to their defaults are set as Hydra adds keys (++); see compose.hydra_form. What
+    # the jobs' compositions held before their overrides decides it: no composition of the spec only for this.
+    user = hydra_form(overrides if search else round_ranges(overrides), spec_path.parent, common_base(loaded))
     key = folder_key(multirun)
     cfg = compose_hydra(hydra, spec_path.stem, resources + hydra_overrides(user, spec_path.stem), multirun, overrides)
     if search:
@@ -359,7 +232,14 @@ def launch(
     try:
         if multirun:  # what `dexspec run --resume SWEEP` needs to finish this sweep (dexspec.launch.sweep)
             if resume_dir is None:
-                write_manifest(folder, spec_path, overrides, jobs, list(specs.values()), search=search)
+                write_manifest(
+                    folder,
+                    spec_path,
+                    overrides,
+                    [list(j.overrides) for j in loaded],
+                    list(specs.values()),
+                    search=search,
+                )
             results = hydra.multirun(config_name=spec_path.stem, task_function=task, overrides=args)
             returns = [r for batch in results for r in batch]
         else:

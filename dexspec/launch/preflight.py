@@ -15,15 +15,16 @@ from typing import Any
 
 from dexspec.schema.errors import Problem
 from dexspec.schema.loader import SpecError
+from dexspec.schema.overrides import is_hydra_key, split_text
 
 
 def user_value(user: Sequence[str], key: str) -> str | None:
     """The value the user gave ``key`` (the last override of it), quotes stripped; None if not given."""
     found = None
     for override in user:
-        name, _, value = override.partition("=")
-        if name.lstrip("+~") == key:
-            found = value.strip("'\"")
+        _, name, value = split_text(override)
+        if name == key:
+            found = (value or "").strip("'\"")
     return found
 
 
@@ -38,7 +39,7 @@ def compose_hydra(hydra: Any, config_name: str, args: Sequence[str], multirun: b
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
-    from dexspec.launch.hydra_app import _describe
+    from dexspec.launch.jobs import describe_error
 
     try:
         cfg = hydra.compose_config(
@@ -48,8 +49,8 @@ def compose_hydra(hydra: Any, config_name: str, args: Sequence[str], multirun: b
             with_log_configuration=False,
         )
     except Exception as exc:  # noqa: BLE001 - Hydra's composition errors, whatever their class: one line
-        named = " ".join(o for o in user if o.lstrip("+~").startswith("hydra")) or "Hydra's config"
-        raise SpecError([Problem(f"Hydra refuses it: {_describe(exc)}", override=named)]) from None
+        named = " ".join(o for o in user if is_hydra_key(split_text(o)[1])) or "Hydra's config"
+        raise SpecError([Problem(f"Hydra refuses it: {describe_error(exc)}", override=named)]) from None
     HydraConfig.instance().set_config(cfg)  # for ${hydra:...} in the folder's name
     return cfg
 
@@ -60,13 +61,13 @@ def resolve_named_folder(cfg: Any, multirun: bool) -> Path:
     then hands Hydra the resolved path, so a ``${now:...}`` cannot move to another second in between."""
     from omegaconf import OmegaConf
 
-    from dexspec.launch.hydra_app import _describe
+    from dexspec.launch.jobs import describe_error
 
     key = folder_key(multirun)
     try:
         value = OmegaConf.select(cfg, key)
     except Exception as exc:  # noqa: BLE001 - an unresolvable interpolation, whatever OmegaConf calls it: one line
-        raise SpecError([Problem(f"cannot resolve it ({_describe(exc)})", override=key)]) from None
+        raise SpecError([Problem(f"cannot resolve it ({describe_error(exc)})", override=key)]) from None
     if not isinstance(value, str) or not value.strip():
         raise SpecError([Problem(f"expected a folder, got {value!r}", override=key)])
     return Path(value)

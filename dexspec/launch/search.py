@@ -32,6 +32,7 @@ from dexspec.runtime.run_folder import atomic_write_text, refuse_links
 from dexspec.schema.errors import Problem
 from dexspec.schema.json_text import dumps as strict_json
 from dexspec.schema.loader import SpecError
+from dexspec.schema.overrides import parse_overrides
 
 BEST_SPEC = "best_spec.yaml"
 DEFAULT_DB = "optuna.db"
@@ -99,10 +100,9 @@ class SearchTask:
         hydra_cfg = HydraConfig.get()
         trial_dir = Path(hydra_cfg.runtime.output_dir)
         chosen = {}
-        for text in hydra_cfg.overrides.task:
-            key, _, value = text.partition("=")
-            if key.lstrip("+") in self.names:
-                chosen[key.lstrip("+")] = value
+        for override in parse_overrides(hydra_cfg.overrides.task):
+            if override.key in self.names and override.value is not None:
+                chosen[override.key] = override.value
         settings = hydra_cfg.sweeper
         try:
             return self.run_trial(trial_dir, chosen, settings.seeds, settings.metric, settings.aggregate)
@@ -112,7 +112,7 @@ class SearchTask:
 
     def run_trial(self, trial_dir: Path, chosen: dict[str, str], seeds: int, metric: str, how: str) -> float:
         """Train (or reuse) each seed of the trial; write TRIAL/objective.json; return the aggregate."""
-        from dexspec.launch.hydra_app import validate_jobs
+        from dexspec.launch.jobs import validate_jobs
         from dexspec.launch.tasks import make_task, video_options
         from dexspec.runtime import trainer
 

@@ -109,7 +109,7 @@ def check_resumable(
 ) -> tuple[dict[str, Any], list[Spec]]:
     """The sweep's record and its jobs' specs, validated again; `SpecError` naming what no longer matches. Other
     code is refused unless ``allow_code_change`` (``--allow-code-change``, the flag a single run's resume takes)."""
-    from dexspec.launch.hydra_app import validate_jobs
+    from dexspec.launch.jobs import validate_jobs
 
     where = str(sweep_dir / MANIFEST)
     record = read_record(sweep_dir)
