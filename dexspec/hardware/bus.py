@@ -69,9 +69,9 @@ class DynamixelBus:
     """Finger servos (``motor_ids``, catalogue joint order) and the object servo of one spec."""
 
     def __init__(self, spec: Spec, port: str | None = None, latency_ms: float | None = None):
-        hw = spec.hardware
-        if hw is None:
+        if spec.hardware is None:
             raise BusError("spec has no 'hardware' section (port, baud, motor ids)")
+        hw = hardware_section(spec)  # object_motor_id: an MJCF object's declared sensor (object.sensors)
         self.port_name = port or hw.port
         self.baud = hw.baud
         self.ids = list(hw.motor_ids)

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from dexspec.hardware import protocol as P
-from dexspec.hardware.section import hardware_section
+from dexspec.hardware.section import hardware_section, object_scale
 
 if TYPE_CHECKING:
     from dexspec.schema import Spec
@@ -44,13 +44,14 @@ class Calibration:
     def velocity_to_rad_s(self, units: np.ndarray) -> np.ndarray:
         return np.asarray(units, dtype=float) * P.RAD_S_PER_VELOCITY_UNIT * self.scale
 
-    @staticmethod
-    def object_to_radians(ticks: int) -> float:
-        return float((ticks - P.CENTER_TICK) * P.RAD_PER_TICK)
+    object_scale: float = 1.0  # the object state per servo radian: a slide's metres_per_rad, 1 for a hinge
 
-    @staticmethod
-    def object_to_ticks(radians: float) -> int:
-        return int(round(radians / P.RAD_PER_TICK + P.CENTER_TICK))
+    def object_to_radians(self, ticks: int) -> float:
+        """The object servo's reading in its joint's unit (radians; metres for a slide's pinion)."""
+        return float((ticks - P.CENTER_TICK) * P.RAD_PER_TICK * self.object_scale)
+
+    def object_to_ticks(self, radians: float) -> int:
+        return int(round(radians / (P.RAD_PER_TICK * self.object_scale) + P.CENTER_TICK))
 
 
 def calibration_of(spec: Spec) -> Calibration:
@@ -65,4 +66,4 @@ def calibration_of(spec: Spec) -> Calibration:
             raise ValueError(f"hardware.calibration.{name}: expected {n} values (one per motor id), got {arr.size}")
     if np.any(scale == 0):
         raise ValueError("hardware.calibration.scale: a scale of 0 maps every tick to the same angle")
-    return Calibration(scale, offset)
+    return Calibration(scale, offset, object_scale(spec))

@@ -25,6 +25,7 @@ import numpy as np
 from dexspec.hardware import protocol as P
 from dexspec.hardware.calibration import Calibration, calibration_of
 from dexspec.hardware.faults import Faults
+from dexspec.hardware.section import hardware_section
 from dexspec.hardware.servo import GoalRecord, Servo
 
 if TYPE_CHECKING:
@@ -53,9 +54,9 @@ class Emulator:
         from dexspec.hardware.physics import make_plant
         from dexspec.schema.robot_description import describe
 
-        hw = spec.hardware
-        if hw is None:
+        if spec.hardware is None:
             raise ValueError("spec has no hardware section")
+        hw = hardware_section(spec)  # object_motor_id: an MJCF object's declared sensor (object.sensors)
         if link not in ("pty", "inproc"):
             raise ValueError(f"emulator link '{link}': expected pty or inproc")
         self.link_kind = link

@@ -193,4 +193,7 @@ def check_port(spec: Spec) -> None:
     """Raise `EmulatorURLError` if ``spec.hardware.port`` is an emulator URL that `parse_emulator_url` refuses."""
     hw = getattr(spec, "hardware", None)
     if hw is not None and (hw.port == "emulator" or hw.port.startswith("emulator://")):
+        from dexspec.hardware.section import hardware_section  # object_motor_id: an MJCF object's sensor
+
+        hw = hardware_section(spec)
         parse_emulator_url(hw.port, [*hw.motor_ids, hw.object_motor_id])

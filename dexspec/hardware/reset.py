@@ -19,7 +19,7 @@ import numpy as np
 
 from dexspec.hardware.bus import DynamixelBus, Reading
 from dexspec.hardware.safety import SafetyLayer, SafetyStop
-from dexspec.hardware.section import hardware_section
+from dexspec.hardware.section import hardware_section, object_scale
 
 if TYPE_CHECKING:
     from dexspec.schema import Spec
@@ -73,6 +73,9 @@ class Resetter:
         self.clear_pose = np.clip(np.tile(CLEAR_POSE, n_fingers), safety.limits.low, safety.limits.high)
         self.hw_safety = hardware_section(spec).safety  # the spec's hardware.safety
         self.tolerance = float(self.hw_safety.reset_tolerance)
+        # in the object joint's unit: a slide read through its servo's pinion (object.sensors) scales both
+        self.object_tolerance = OBJECT_TOLERANCE * object_scale(spec)
+        self.object_accepted = max(OBJECT_TOLERANCE, self.tolerance) * object_scale(spec)
         self.retries = int(self.hw_safety.reset_retries)
         self.wait = wait  # sleeps until the next control tick
         self.attempts_log: list[str] = []
@@ -105,7 +108,7 @@ class Resetter:
         bus.write_object_goal(target)
         deadline = time.monotonic() + OBJECT_TIMEOUT
         angle = self._read_object()
-        while abs(angle - target) > OBJECT_TOLERANCE and time.monotonic() < deadline:
+        while abs(angle - target) > self.object_tolerance and time.monotonic() < deadline:
             self.wait()
             angle = self._read_object()
         bus.set_torque([bus.object_id], False)  # disengaged: the valve spins freely during the episode
@@ -144,7 +147,7 @@ class Resetter:
             # at the start pose a finger may rest on the object (box): pushing on it counts as arrived
             blocked = (err <= CONTACT_SLACK) & (reading.currents_ma >= CONTACT_CURRENT_MA)
             off += [self.bus.ids[i] for i in np.nonzero((err > self.tolerance) & ~blocked)[0]]
-            if not off and abs(reading.object_angle - object_target) <= max(OBJECT_TOLERANCE, self.tolerance):
+            if not off and abs(reading.object_angle - object_target) <= self.object_accepted:
                 self.attempts_log.append(f"reset ok after {attempt} attempt(s)")
                 return reading, attempt
             failures.append(

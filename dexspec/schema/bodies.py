@@ -164,6 +164,19 @@ class LengthRange(Range):
     _END_SCHEMA: ClassVar[dict[str, Any]] = _LENGTH_SCHEMA
 
 
+class JointSensor(StrictModel):
+    """What measures a state joint on hardware: a Dynamixel servo on the fingers' bus, as the valve's station servo.
+
+    It is the joint's sensing-and-reset servo: between episodes the reset engages it, drives the joint to the start
+    and disengages it, so the joint moves freely during the episode (``dexspec.hardware``'s reset). A slide is read
+    through a pinion or pulley on the servo: ``metres_per_rad`` is the travel of one servo radian."""
+
+    dynamixel_id: int = Field(ge=0, le=252, description="the servo's Dynamixel id on the hardware bus")
+    metres_per_rad: Length | None = Field(
+        default=None, description="a slide's travel per servo radian (a pinion's radius, 1cm); a hinge: none"
+    )
+
+
 class MjcfObject(_ObjectBase):
     """Any object written as an MJCF file: its bodies, the joint whose position is the task state, its mount.
 
@@ -192,6 +205,18 @@ class MjcfObject(_ObjectBase):
     initial_position: LengthRange | None = Field(
         default=None, description="a slide state joint's start position range, metres (2cm, 15mm)"
     )
+    sensors: dict[str, JointSensor] = Field(
+        default_factory=dict,
+        description="on hardware, what measures the state joint, by joint name: {JOINT: {dynamixel_id: N}}",
+    )
+
+    @model_serializer(mode="wrap")
+    def _omit_no_sensors(self, handler: SerializerFunctionWrapHandler) -> dict:
+        """Left out while empty, so a simulation spec resolves (and hashes) as before the field existed."""
+        data = handler(self)
+        if not data.get("sensors"):
+            data.pop("sensors", None)
+        return data
 
     @property
     def initial_state(self) -> Range:

@@ -98,8 +98,39 @@ def check(spec: Spec, spec_dir: Path) -> Iterator[Issue]:
         yield Issue(("object", "file"), f"{display_name(file)} does not exist (relative to the spec file's folder)")
     if obj.euler is not None and obj.quat is not None:
         yield Issue(("object", "quat"), "give the mount orientation once: euler or quat, not both")
-    if spec.backend == "hardware":
+    yield from _sensors(spec, obj)
+
+
+def _sensors(spec: Spec, obj: MjcfObject) -> Iterator[Issue]:
+    """On hardware the state joint needs its sensor (``object.sensors``), a servo that is no finger's; what kind
+    of joint it measures (a free joint: nothing can) is checked against the compiled file (``mjcf_check``)."""
+    from dexspec.schema.semantic import Issue
+
+    for name in obj.sensors:
+        if name != obj.joint:
+            yield Issue(
+                ("object", "sensors", name), f"'{name}' is not the state joint '{obj.joint}': only it is measured"
+            )
+    sensor = obj.sensors.get(obj.joint)
+    if spec.backend != "hardware":
+        return
+    if sensor is None:
         yield Issue(
-            ("object", "type"),
-            f"an MJCF object has no sensor on the hardware backend yet: nothing measures joint '{obj.joint}'",
+            ("object", "sensors"),
+            f"on hardware nothing measures the state joint '{obj.joint}': declare its servo, "
+            f"object.sensors: {{{obj.joint}: {{dynamixel_id: N}}}}",
         )
+    elif spec.hardware is not None and sensor.dynamixel_id in spec.hardware.motor_ids:
+        yield Issue(
+            ("object", "sensors", obj.joint, "dynamixel_id"),
+            f"id {sensor.dynamixel_id} of joint '{obj.joint}''s sensor is also a finger motor id (hardware.motor_ids)",
+        )
+
+
+def sensor_id(spec: Spec) -> int | None:
+    """The Dynamixel id that measures the object's state: an MJCF object's declared sensor, else (the paper's
+    objects) ``hardware.object_motor_id``; None without a hardware section."""
+    obj = spec.object
+    if isinstance(obj, MjcfObject) and obj.joint in obj.sensors:
+        return obj.sensors[obj.joint].dynamixel_id
+    return None if spec.hardware is None else spec.hardware.object_motor_id

@@ -82,6 +82,7 @@ def _joint(spec: Spec, obj: MjcfObject, model: mujoco.MjModel, shown: str):
         )
         return
     yield from _reads(spec, obj, model, shown, kind)
+    yield from _sensor(spec, obj, shown, kind)
     if kind == "free":
         return
     goal = spec.goal
@@ -107,6 +108,28 @@ def _joint(spec: Spec, obj: MjcfObject, model: mujoco.MjModel, shown: str):
         yield Issue(("object", "initial_position"), f"joint '{obj.joint}' in {shown} is a hinge: use initial_angle")
     if kind == "slide" and (obj.initial_angle.low, obj.initial_angle.high) != (0.0, 0.0):  # a resolved spec: [0, 0]
         yield Issue(("object", "initial_angle"), f"joint '{obj.joint}' in {shown} is a slide: use initial_position")
+
+
+def _sensor(spec: Spec, obj: MjcfObject, shown: str, kind: str):
+    """What a declared sensor can measure: a hinge's angle, a slide's position through ``metres_per_rad``; no
+    Dynamixel measures a free object's pose, and dexspec has no other sensor source."""
+    sensor = obj.sensors.get(obj.joint)
+    if spec.backend == "hardware" and kind == "free":
+        yield Issue(
+            ("object", "joint"),
+            f"joint '{obj.joint}' in {shown} is a free joint: on hardware nothing measures a free object's pose "
+            "(a Dynamixel reads a hinge or a slide; no other sensor source exists yet)",
+        )
+    elif sensor is not None and kind == "slide" and sensor.metres_per_rad is None:
+        yield Issue(
+            ("object", "sensors", obj.joint),
+            f"joint '{obj.joint}' in {shown} is a slide: its servo reads it through metres_per_rad (e.g. 1cm)",
+        )
+    elif sensor is not None and kind == "hinge" and sensor.metres_per_rad is not None:
+        yield Issue(
+            ("object", "sensors", obj.joint, "metres_per_rad"),
+            f"joint '{obj.joint}' in {shown} is a hinge: its servo reads radians (leave metres_per_rad out)",
+        )
 
 
 def _reads(spec: Spec, obj: MjcfObject, model: mujoco.MjModel, shown: str, kind: str):
