@@ -56,7 +56,7 @@ def load_spec_or_exit(path: str | Path, overrides: list[str], require_demos: boo
     if not Path(path).exists():
         fail(f"{path}: no such spec file", 2)
     try:
-        (job,) = load_jobs(path, overrides, require_demos=require_demos)  # composed once, as `dexspec run` does
+        (job,) = load_jobs(path, overrides, require_demos=require_demos, check_port=False)  # composed once
         spec = job.spec
     except SpecError as error:
         fail([str(e) for e in error.errors], 2 if error.usage else 1)

@@ -165,7 +165,7 @@ def show(
         _err(f"error: expected one spec file, got {len(specs)} (dexspec show SPEC [KEY=VALUE...])")
         raise typer.Exit(2)
     try:
-        (job,) = load_jobs(specs[0], overrides, require_demos=False)  # the front door `dexspec run` goes through
+        (job,) = load_jobs(specs[0], overrides, require_demos=False, check_port=False)  # as `dexspec run` loads
         spec = job.spec
     except SpecError as exc:
         for line in exc.errors:

@@ -38,11 +38,20 @@ class Job:
 
 
 def load_jobs(
-    spec_path: str | Path, overrides: Sequence[str] = (), multirun: bool = False, *, require_demos: bool = True
+    spec_path: str | Path,
+    overrides: Sequence[str] = (),
+    multirun: bool = False,
+    *,
+    require_demos: bool = True,
+    check_port: bool = True,
 ) -> list[Job]:
     """Every job of ``spec_path`` + ``overrides`` (the cartesian product of the sweeps with ``-m``), each composed
-    and validated once; one `SpecError` holding the problems of all jobs otherwise (`expand_jobs`, `check_jobs`)."""
-    return check_jobs(Path(spec_path), expand_jobs(quote_urls(round_ranges(overrides)), multirun), require_demos)
+    and validated once; one `SpecError` holding the problems of all jobs otherwise (`expand_jobs`, `check_jobs`).
+
+    ``check_port=False``: a hardware spec's ``emulator://`` URL is left to the command that opens it (`show`
+    prints the spec as `validate` without ``--hardware`` checks it; `demos record` names it as it stops)."""
+    jobs = expand_jobs(quote_urls(round_ranges(overrides)), multirun)
+    return check_jobs(Path(spec_path), jobs, require_demos, check_port=check_port)
 
 
 def expand_jobs(overrides: Sequence[str], multirun: bool) -> list[list[str]]:
@@ -113,7 +122,9 @@ def validate_jobs(spec_path: Path, jobs: Sequence[Sequence[str]], require_demos:
     return [job.spec for job in check_jobs(Path(spec_path), jobs, require_demos)]
 
 
-def check_jobs(spec_path: Path, jobs: Sequence[Sequence[str]], require_demos: bool = True) -> list[Job]:
+def check_jobs(
+    spec_path: Path, jobs: Sequence[Sequence[str]], require_demos: bool = True, *, check_port: bool = True
+) -> list[Job]:
     """Compose and validate every job once; raise one SpecError holding the errors of all jobs (each job named when
     several)."""
     out: list[Job] = []
@@ -126,7 +137,8 @@ def check_jobs(spec_path: Path, jobs: Sequence[Sequence[str]], require_demos: bo
                 raise SpecError(
                     result.errors or result.problems, usage=any(p.severity == "usage" for p in result.problems)
                 )
-            _check_hardware_port(result.spec)
+            if check_port:
+                _check_hardware_port(result.spec)
             out.append(Job(tuple(job), result.spec, result.base))
         except SpecError as exc:
             usage |= exc.usage
