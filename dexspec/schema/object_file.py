@@ -118,7 +118,7 @@ def _sensors(spec: Spec, obj: MjcfObject) -> Iterator[Issue]:
         yield Issue(
             ("object", "sensors"),
             f"on hardware nothing measures the state joint '{obj.joint}': declare its servo, "
-            f"object.sensors: {{{obj.joint}: {{dynamixel_id: N}}}}",
+            f"object.sensors: {{{obj.joint}: {{dynamixel_id: N}}}} (a hinge or a slide; nothing measures a free pose)",
         )
     elif spec.hardware is not None and sensor.dynamixel_id in spec.hardware.motor_ids:
         yield Issue(
