@@ -109,7 +109,7 @@ def run_follow_up(study: str, seeds: list[int], commit: str, jobs: int) -> Path:
 def read_sweep(study: str) -> list[sm.StudyRun]:
     """The sweep's jobs with their swept value, from sweep.json (job order = folder number)."""
     folder = REPO / "outputs" / "studies" / study
-    key = SWEEPS[base_study(study)][1]
+    key = split_text(SWEEPS[base_study(study)][1])[1]  # the field, without the ++ its override is given with
     jobs = json.loads((folder / "sweep.json").read_text())["jobs"]
     runs = []
     for i, job in enumerate(jobs):
