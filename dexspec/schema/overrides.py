@@ -48,11 +48,6 @@ class Override:
         return self.key.partition("@")[0]
 
     @property
-    def hydra_text(self) -> str:
-        """The override as Hydra must read it: a URL value quoted (`quote_url`)."""
-        return quote_url(self.text)
-
-    @property
     def plain(self) -> str:
         """``key=value`` without ``+``/``++`` and without quotes around the value: how a job's override is
         recognized whichever spelling Hydra was handed (``~KEY`` keeps its ``~``)."""
@@ -134,14 +129,6 @@ def parse_override(text: str) -> Override:
     else:
         kind = "field"
     return Override(text=text, key=key, value=value, kind=kind, prefix=prefix, parsed=parsed)
-
-
-def try_parse_override(text: str) -> Override | None:
-    """`parse_override`, or None for text that is not an override (records read back from a run folder)."""
-    try:
-        return parse_override(text)
-    except SpecError:
-        return None
 
 
 def parse_overrides(overrides: Sequence[str]) -> list[Override]:
