@@ -69,8 +69,8 @@ def split_text(text: str) -> tuple[str, str, str | None]:
     """(prefix, key, value) of ``text``, lexically: the one place an override is split on ``=``. No grammar check
     (`parse_override` adds it); ``value`` is None when there is no ``=``."""
     prefix = "++" if text.startswith("++") else text[:1] if text[:1] in ("+", "~") else ""
-    key, eq, value = text[len(prefix) :].partition("=")
-    return prefix, key, (value if eq else None)
+    key, *value = text[len(prefix) :].split("=", 1)
+    return prefix, key, (value[0] if value else None)
 
 
 def looks_like_override(arg: str) -> bool:
