@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from dexspec.hardware.safety import SafetyStop
-from dexspec.hardware.task import HardwareTask
-from dexspec.hardware.timing import LoopTimer
+from dexspec.hardware.driver.safety import SafetyStop
+from dexspec.hardware.driver.task import HardwareTask
+from dexspec.hardware.driver.timing import LoopTimer
 from dexspec.schema.loader import load_spec
 
 SPEC = Path(__file__).resolve().parents[1] / "specs" / "valve_npg.yaml"

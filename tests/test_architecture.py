@@ -57,3 +57,25 @@ def test_the_product_importing_the_studies_breaks_the_contract(tmp_path: Path) -
     assert result.returncode != 0
     assert "dexspec is not allowed to import studies" in result.stdout
     assert "dexspec.analysis.report -> studies.verdicts" in result.stdout
+
+
+@pytest.mark.slow
+def test_the_emulator_importing_the_driver_breaks_the_contract(tmp_path: Path) -> None:
+    copy_packages(tmp_path)
+    servo = tmp_path / "dexspec" / "hardware" / "emulator" / "servo.py"
+    servo.write_text(servo.read_text() + "\nfrom dexspec.hardware.driver.bus import BusError  # noqa\n")
+    result = lint_imports(tmp_path)
+    assert result.returncode != 0
+    assert "dexspec.hardware.emulator is not allowed to import dexspec.hardware.driver" in result.stdout
+    assert "dexspec.hardware.emulator.servo -> dexspec.hardware.driver.bus" in result.stdout
+
+
+@pytest.mark.slow
+def test_a_driver_module_other_than_connect_importing_the_emulator_breaks_the_contract(tmp_path: Path) -> None:
+    copy_packages(tmp_path)
+    safety = tmp_path / "dexspec" / "hardware" / "driver" / "safety.py"
+    safety.write_text(safety.read_text() + "\nfrom dexspec.hardware.emulator import Emulator  # noqa\n")
+    result = lint_imports(tmp_path)
+    assert result.returncode != 0
+    assert "dexspec.hardware.driver is not allowed to import dexspec.hardware.emulator" in result.stdout
+    assert "dexspec.hardware.driver.safety -> dexspec.hardware.emulator" in result.stdout

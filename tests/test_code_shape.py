@@ -20,7 +20,6 @@ MAX_FUNCTION_LINES = 80
 
 #: Modules over MAX_MODULE_LINES, with their length when this test was written (outside the runtime's area).
 ALLOWED_MODULES = {
-    "dexspec/hardware/emulator.py": 411,  # the plant emulator: hardware/emulator subpackage (issue #20)
     "dexspec/schema/compose.py": 410,  # spec composition: the front door for specs (issue #20)
     "dexspec/schema/models.py": 493,  # the spec's pydantic models: one module per section
 }

@@ -3,7 +3,7 @@
 Exit codes: 0 finished, 1 invalid spec or a run folder the runtime refuses (one line each), 130 interrupted by
 Ctrl-C (every finished iteration saved; ``--resume`` continues), so scripts and launchers know a run did not finish.
 On hardware, SIGTERM, SIGHUP and SIGQUIT exit 128 + signum (143, 129, 131) once every servo is torque-off
-(`dexspec.hardware.signals`).
+(`dexspec.hardware.driver.signals`).
 """
 
 from __future__ import annotations

@@ -168,7 +168,7 @@ def record(
 
     Example: dexspec demos record specs/valve_hw.yaml --n 20 --out demos/valve_kinesthetic.mcap
     """
-    from dexspec.hardware.record import record_demos_interactive
+    from dexspec.hardware.driver.record import record_demos_interactive
 
     _check_demo_args(n, out)
     loaded = _load(spec, overrides or [], require_demos=False)

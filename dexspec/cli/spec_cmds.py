@@ -55,7 +55,6 @@ Examples:
 def _split(args: list[str]) -> tuple[list[str], list[str]]:
     """Spec paths and KEY=VALUE overrides, in the order given."""
     from dexspec.cli.common import resolve_spec_arg
-
     from dexspec.schema.overrides import looks_like_override
 
     specs = [resolve_spec_arg(a) for a in args if not looks_like_override(a)]
@@ -102,7 +101,7 @@ def validate(
             elif not usage:
                 typer.echo(f"FAIL {spec_path} ({len(errors)} error{'s' if len(errors) != 1 else ''})")
             if entry.get("robot_time_estimate_s") is not None and result.spec is not None:
-                from dexspec.hardware.preflight import describe_robot_time
+                from dexspec.hardware.driver.preflight import describe_robot_time
 
                 typer.echo(f"    {describe_robot_time(result.spec)}")
     if as_json:
@@ -130,14 +129,14 @@ def model_check(spec: Spec) -> list:
 
 def _robot_time(spec: Spec) -> float:
     """The robot time a run of this spec costs on hardware (training, evaluation and resets), seconds."""
-    from dexspec.hardware.preflight import estimate_robot_time_s
+    from dexspec.hardware.driver.preflight import estimate_robot_time_s
 
     return float(estimate_robot_time_s(spec))
 
 
 def _preflight(spec: Spec, spec_path: str) -> list:
-    """`dexspec.hardware.preflight.run_preflight(spec) -> list[str]` as problems of the spec file."""
-    from dexspec.hardware.preflight import run_preflight
+    """`dexspec.hardware.driver.preflight.run_preflight(spec) -> list[str]` as problems of the spec file."""
+    from dexspec.hardware.driver.preflight import run_preflight
     from dexspec.schema.errors import Problem
 
     try:

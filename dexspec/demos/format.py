@@ -1,6 +1,6 @@
 """The demonstration file DAPG reads: JSON-in-MCAP with a /demo/meta header that `dexspec validate` checks.
 
-Scripted demos (`dexspec.demos.generate`) and kinesthetic recordings (`dexspec.hardware.record`) are both written
+Scripted demos (`dexspec.demos.generate`) and kinesthetic recordings (`dexspec.hardware.driver.record`) are both written
 here, so the runtime reads one format and imports neither a simulator nor a bus.
 """
 

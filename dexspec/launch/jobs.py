@@ -164,7 +164,7 @@ def _check_hardware_port(spec: Spec) -> None:
     """An ``emulator://`` port URL is checked by the hardware backend's own parser before any run folder exists,
     so `dexspec run` refuses what `dexspec validate --hardware` refuses, with the same message."""
     if spec.backend == "hardware":
-        from dexspec.hardware.faults import check_port
+        from dexspec.hardware.ports import check_port
 
         check_port(spec)  # EmulatorURLError: reported by check_jobs as a problem of the spec file
 

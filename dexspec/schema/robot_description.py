@@ -1,6 +1,6 @@
 """One backend-neutral description of a spec's robot: joints, physical ranges, the joint-limit merge, servo profile,
-start pose. Simulation (``compile/robots``), hardware (``hardware/safety.py``, the hardware task, the emulator) and
-validation (``schema/semantic.py``) all read it, so the three cannot disagree on what a joint may do.
+start pose. Simulation (``compile/robots``), hardware (``hardware/driver/safety.py``, the hardware task, the emulator)
+and validation (``schema/semantic.py``) all read it, so the three cannot disagree on what a joint may do.
 
 The merge rule, written once (`RobotDescription.commanded`): ``robot.joint_limits`` may only narrow a joint's
 physical range; a limit outside it is an error (one line naming the joint and both ranges), an unknown joint name

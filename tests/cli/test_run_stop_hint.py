@@ -16,7 +16,7 @@ VALVE = str(REPO / "specs" / "valve_npg.yaml")
 
 def _stopping_train(write_checkpoint: bool):
     def train(spec, run_dir, make_task, resume=False, quiet=False):
-        from dexspec.hardware.safety import SafetyStop
+        from dexspec.hardware.driver.safety import SafetyStop
 
         run_dir = Path(run_dir)
         run_dir.mkdir(parents=True, exist_ok=True)

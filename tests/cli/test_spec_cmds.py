@@ -100,7 +100,7 @@ def test_validate_strict_makes_missing_demos_an_error(scratch: Path) -> None:
 def test_validate_hardware_flag_runs_or_reports_preflight() -> None:
     result = run("validate", "--hardware", str(SPECS / "valve_npg.yaml"))
     try:
-        import dexspec.hardware.preflight  # noqa: F401
+        import dexspec.hardware.driver.preflight  # noqa: F401
     except ImportError:
         assert result.exit_code == 0 and "hardware preflight not available" in result.stderr
     else:

@@ -81,7 +81,7 @@ def test_bad_spec_and_missing_file_are_clear_errors(tmp_path: Path):
 
 
 def test_a_hardware_spec_exports_the_simulated_twin_the_emulator_runs(tmp_path: Path):
-    from dexspec.hardware.physics import MujocoPlant
+    from dexspec.hardware.emulator.physics import MujocoPlant
 
     out = tmp_path / "twin.xml"
     result = runner.invoke(app, ["compile", str(SPECS / "valve_hw.yaml"), "action=velocity", "--mjcf", str(out)])

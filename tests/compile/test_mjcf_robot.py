@@ -153,7 +153,7 @@ def test_sim_hardware_and_validation_agree_on_joint_limits(name: str, limits: li
     """One merge rule: the simulated actuators' command range, the hardware safety layer's clamp and the range
     validation accepts are the same narrowed range; a limit past the physical range is refused by all three."""
     from dexspec.compile.model import build
-    from dexspec.hardware.safety import limits_of
+    from dexspec.hardware.driver.safety import limits_of
     from dexspec.schema.loader import check_spec, load_spec
     from dexspec.schema.robot_description import describe
 

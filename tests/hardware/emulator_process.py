@@ -16,9 +16,9 @@ import json
 import sys
 import time
 
+from dexspec.hardware.driver.connect import start_pose
 from dexspec.hardware.emulator import Emulator
 from dexspec.hardware.protocol import PacketReader
-from dexspec.hardware.task import start_pose
 from dexspec.schema.loader import load_spec
 
 

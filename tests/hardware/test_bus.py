@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from dexspec.hardware import protocol as P
-from dexspec.hardware.bus import BusError, DynamixelBus
+from dexspec.hardware.driver.bus import BusError, DynamixelBus
 from hardware.hardware_helpers import hw_spec
 
 

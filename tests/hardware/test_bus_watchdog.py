@@ -11,9 +11,9 @@ import time
 import numpy as np
 
 from dexspec.hardware import protocol as P
-from dexspec.hardware.bus import DynamixelBus, bus_watchdog_units
+from dexspec.hardware.driver.bus import DynamixelBus, bus_watchdog_units
+from dexspec.hardware.driver.task import HardwareTask
 from dexspec.hardware.emulator import Emulator
-from dexspec.hardware.task import HardwareTask
 from hardware.hardware_helpers import hw_spec
 
 T = P.XTable

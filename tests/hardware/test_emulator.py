@@ -114,7 +114,7 @@ def test_crc_fault_makes_sdk_report_corrupt(emulator):
 
 @pytest.mark.slow
 def test_lockstep_physics_advances_one_control_tick_per_state_read():
-    from dexspec.hardware.task import HardwareTask
+    from dexspec.hardware.driver.task import HardwareTask
 
     task = HardwareTask(hw_spec(port="emulator://first_order?lockstep=1&drop=0"))
     emu = task.emulator
@@ -132,7 +132,7 @@ def test_lockstep_physics_advances_one_control_tick_per_state_read():
 
 
 def test_unknown_fault_or_plant_in_the_port_url_is_a_clear_error():
-    from dexspec.hardware.faults import parse_emulator_url
+    from dexspec.hardware.ports import parse_emulator_url
 
     with pytest.raises(ValueError, match="unknown emulator fault 'dorp'.*drop"):
         parse_emulator_url("emulator://mujoco?dorp=0.1")

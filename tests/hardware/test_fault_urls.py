@@ -10,8 +10,8 @@ from conftest import SPECS
 from typer.testing import CliRunner
 
 from dexspec.cli import app
-from dexspec.hardware.faults import parse_emulator_url
-from dexspec.hardware.preflight import run_preflight
+from dexspec.hardware.driver.preflight import run_preflight
+from dexspec.hardware.ports import parse_emulator_url
 from hardware.hardware_helpers import hw_spec
 
 VALVE_HW = str(SPECS / "valve_hw.yaml")

@@ -11,7 +11,7 @@ from hardware.hardware_helpers import hw_spec
 
 def _goals_sent(*overrides: str, steps: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """(start reference, (steps, joints) goals the emulator held after each step) for one constant action."""
-    from dexspec.hardware.task import HardwareTask
+    from dexspec.hardware.driver.task import HardwareTask
 
     task = HardwareTask(hw_spec("observation.noise=0", *overrides))
     try:

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from dexspec.hardware.preflight import estimate_robot_time_s, run_preflight
+from dexspec.hardware.driver.preflight import estimate_robot_time_s, run_preflight
 from hardware.hardware_helpers import hw_spec
 
 
@@ -45,7 +45,7 @@ def test_preflight_never_enables_torque():  # a pty emulator: the preflight as i
 
 
 def test_robot_time_estimate_scales_with_the_run():
-    from dexspec.hardware.preflight import estimate_reset_s
+    from dexspec.hardware.driver.preflight import estimate_reset_s
 
     short, long = hw_spec("algorithm.iterations=10"), hw_spec("algorithm.iterations=20")
     reset = estimate_reset_s(short)
@@ -68,7 +68,7 @@ def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_si
         "++evaluation.chance=false",  # the chance level's 2 x 100 rollouts would take 10 minutes at 4 Hz
         "robot.control_rate=4Hz",
     ]
-    from dexspec.hardware import task as hw_task
+    from dexspec.hardware.driver import task as hw_task
 
     hw = hw_spec(*tiny, port="emulator://mujoco?lockstep=1")
     goals: list = []
@@ -106,7 +106,7 @@ def test_two_npg_iterations_against_the_emulator_write_the_same_run_folder_as_si
 
 @pytest.mark.slow
 def test_a_fault_mid_run_keeps_finished_iterations_and_the_run_resumes(tmp_path):
-    from dexspec.hardware.safety import SafetyStop
+    from dexspec.hardware.driver.safety import SafetyStop
     from dexspec.launch.tasks import make_task
     from dexspec.runtime.trainer import train
 
@@ -152,7 +152,7 @@ def test_a_fault_mid_run_keeps_finished_iterations_and_the_run_resumes(tmp_path)
 
 @pytest.mark.slow
 def test_object_servo_resets_the_valve_then_lets_it_spin():
-    from dexspec.hardware.task import HardwareTask
+    from dexspec.hardware.driver.task import HardwareTask
 
     task = HardwareTask(hw_spec(port="emulator://mujoco?lockstep=1"))
     emu = task.emulator
@@ -192,7 +192,7 @@ def test_preflight_rejects_a_calibration_of_the_wrong_length():
 
 
 def test_robot_time_estimate_includes_the_chance_level_and_a_confirmation():
-    from dexspec.hardware.preflight import estimate_reset_s
+    from dexspec.hardware.driver.preflight import estimate_reset_s
 
     on = "++evaluation.chance=on"  # opt-in on hardware
     small, large = hw_spec("++evaluation.confirm_rollouts=40", on), hw_spec("++evaluation.confirm_rollouts=100", on)

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from dexspec.demos.format import read_demos
-from dexspec.hardware.record import KeyboardOperator, ScriptedOperator, record_demos
-from dexspec.hardware.task import HardwareTask
+from dexspec.hardware.driver.record import KeyboardOperator, ScriptedOperator, record_demos
+from dexspec.hardware.driver.task import HardwareTask
 from hardware.hardware_helpers import hw_spec
 
 
@@ -70,7 +70,7 @@ def test_keyboard_operator_start_stop_quit():
 
 @pytest.mark.slow
 def test_reset_that_cannot_reach_its_pose_stops_and_asks_a_person():
-    from dexspec.hardware.reset import ResetFailed
+    from dexspec.hardware.driver.reset import ResetFailed
 
     task = HardwareTask(hw_spec("+hardware.safety.reset_retries=1"))
     emu = task.emulator

@@ -9,7 +9,7 @@ from conftest import SPECS
 from typer.testing import CliRunner
 
 from dexspec.cli import app
-from dexspec.hardware.preflight import robot_time_phases
+from dexspec.hardware.driver.preflight import robot_time_phases
 from dexspec.launch.tasks import make_task
 from dexspec.runtime.trainer import train
 from dexspec.schema.loader import SpecError, load_spec

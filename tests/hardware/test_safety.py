@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from dexspec.hardware.safety import SafetyStop, clamp_command, limits_of
+from dexspec.hardware.driver.safety import SafetyStop, clamp_command, limits_of
 from hardware.hardware_helpers import LOCKSTEP, hw_spec
 
 SPEC = hw_spec("+robot.joint_limits.f0_mid=[-1.0,0.5]")
@@ -43,7 +43,7 @@ def test_no_command_exceeds_position_or_velocity_limits(targets):
 
 
 def _task(port: str, *overrides: str):
-    from dexspec.hardware.task import HardwareTask
+    from dexspec.hardware.driver.task import HardwareTask
 
     return HardwareTask(hw_spec(*overrides, port=port))  # 10 Hz: the paper's rate, a 100 ms watchdog
 
@@ -114,7 +114,7 @@ def test_hardware_error_is_a_safe_stop(fault, needle):
 @pytest.mark.slow
 @pytest.mark.realtime
 def test_watchdog_cuts_torque_within_one_control_period():
-    from dexspec.hardware.task import HardwareTask
+    from dexspec.hardware.driver.task import HardwareTask
 
     # The watchdog is a wall-clock thread, so this is a real-time test. 4 Hz with the default 200 ms watchdog_timeout:
     # it fires after 140 ms and must have cut torque within 200 ms, 60 ms of scheduling slack on a loaded host; the
@@ -157,14 +157,14 @@ class _FakeBus:
 
 
 def _reading(q, current_ma):
-    from dexspec.hardware.bus import Reading
+    from dexspec.hardware.driver.bus import Reading
 
     n = len(q)
     return Reading(0.0, np.array(q, float), np.zeros(n), np.full(n, float(current_ma)), np.full(n, 35.0), 0.0, [])
 
 
 def test_over_current_backs_off_then_stops_when_sustained():
-    from dexspec.hardware.safety import BACKOFF_RAD, SafetyLayer
+    from dexspec.hardware.driver.safety import BACKOFF_RAD, SafetyLayer
 
     spec = hw_spec()  # 10 Hz: one second of over-current = 10 readings
     bus = _FakeBus()
@@ -186,7 +186,7 @@ def test_over_current_backs_off_then_stops_when_sustained():
 
 
 def test_temperature_over_threshold_stops_at_once():
-    from dexspec.hardware.safety import SafetyLayer
+    from dexspec.hardware.driver.safety import SafetyLayer
 
     bus = _FakeBus()
     safety = SafetyLayer(hw_spec("+hardware.safety.max_temperature_c=60"), bus)
@@ -213,7 +213,7 @@ def test_a_reading_outside_the_physical_range_is_a_safe_stop():
 def test_measured_goal_anchor_keeps_commands_one_step_from_the_joints():
     """robot.goal_anchor: measured on hardware as in simulation: a finger held back never gets a goal more than one
     control step of motion away from where it is (ROBEL's rule); without it the goal walks on at the rate limit."""
-    from dexspec.hardware.safety import SafetyLayer
+    from dexspec.hardware.driver.safety import SafetyLayer
 
     window = hw_spec().hardware.safety.max_velocity / 10  # rad per control step at 10 Hz
     for anchor, expected in (("previous", 3 * window), ("measured", window)):

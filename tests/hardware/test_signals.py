@@ -11,8 +11,8 @@ import time
 import numpy as np
 import pytest
 
-from dexspec.hardware.safety import SafetyStop
-from dexspec.hardware.task import HardwareTask
+from dexspec.hardware.driver.safety import SafetyStop
+from dexspec.hardware.driver.task import HardwareTask
 from hardware.hardware_helpers import hw_spec
 
 
@@ -97,7 +97,7 @@ def test_the_handlers_are_installed_only_while_a_hardware_task_is_open():
 
 HANGING_STOP = """
 import sys, time
-from dexspec.hardware.task import HardwareTask
+from dexspec.hardware.driver.task import HardwareTask
 from dexspec.schema.loader import load_spec
 spec = load_spec(sys.argv[1], ["backend=hardware", "+hardware.port='emulator://first_order?lockstep=1'"])
 task = HardwareTask(spec)

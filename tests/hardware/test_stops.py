@@ -10,8 +10,8 @@ import time
 import numpy as np
 import pytest
 
-from dexspec.hardware.safety import SafetyStop
-from dexspec.hardware.task import HardwareTask
+from dexspec.hardware.driver.safety import SafetyStop
+from dexspec.hardware.driver.task import HardwareTask
 from hardware.hardware_helpers import hw_spec
 
 

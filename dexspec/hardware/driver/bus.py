@@ -24,7 +24,7 @@ import numpy as np
 from dexspec.core.task import TaskError
 from dexspec.hardware import protocol as P
 from dexspec.hardware.calibration import Calibration, calibration_of
-from dexspec.hardware.sdk import make_packet_handler, make_port_handler
+from dexspec.hardware.driver.sdk import make_packet_handler, make_port_handler
 from dexspec.hardware.section import hardware_section
 
 if TYPE_CHECKING:

@@ -31,8 +31,10 @@ import numpy as np
 
 from dexspec.core.task import TaskError
 from dexspec.hardware import protocol as P
-from dexspec.hardware.bus import BusError, DynamixelBus, Reading
+from dexspec.hardware.driver.bus import BusError, DynamixelBus, Reading
+from dexspec.hardware.driver.identify import verify_servos
 from dexspec.hardware.section import hardware_section
+from dexspec.schema.robot_description import describe
 
 if TYPE_CHECKING:
     from dexspec.schema import Spec
@@ -68,8 +70,6 @@ class Limits:
 def limits_of(spec: Spec) -> Limits:
     """The robot description's commanded ranges (``schema.robot_description``: the merge rule the simulation and
     `dexspec validate` apply too; a limit it refuses raises its one-line ValueError); hardware.safety for the rest."""
-    from dexspec.schema.robot_description import describe
-
     robot = describe(spec)
     commanded = np.array(robot.commanded(spec.robot.joint_limits), dtype=float).reshape(-1, 2)
     low, high = commanded[:, 0].copy(), commanded[:, 1].copy()
@@ -168,8 +168,6 @@ class SafetyLayer:
         Nothing has enabled torque yet: a servo of another model has another control table, so every address this
         code writes could mean something else on it, and a run must not start on it (the preflight's check).
         """
-        from dexspec.hardware.preflight import verify_servos
-
         problems = verify_servos(self.spec, self.bus)
         if problems:
             raise BusError("; ".join(problems))

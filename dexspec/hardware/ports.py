@@ -1,18 +1,28 @@
-"""Faults a real Dynamixel bus shows, for the emulator to inject: lost and corrupt packets, late replies, a dead
-return line, missing servos, overload/overheating, spontaneous reboots, wrong models, miscalibrated encoders.
+"""The port names of ``spec.hardware.port`` that are not a serial device, shared by the driver and the emulator.
 
-They can be set on a running emulator (``emu.faults.drop_rate = 0.1``) or written into the port URL of a spec,
-``hardware.port: "emulator://first_order?missing=21&drop=0.1"``, so `dexspec validate --hardware` and `dexspec run`
-can be tried against a faulty robot without code.
+``emulator://PLANT?FAULTS`` names the bus emulator (`dexspec.hardware.emulator`) and the faults it injects: lost and
+corrupt packets, late replies, a dead return line, missing servos, overload/overheating, spontaneous reboots, wrong
+models, miscalibrated encoders. They can be set on a running emulator (``emu.faults.drop_rate = 0.1``) or written
+into the port URL of a spec, ``hardware.port: "emulator://first_order?missing=21&drop=0.1"``, so
+`dexspec validate --hardware` and `dexspec run` can be tried against a faulty robot without code.
+
+``inproc://NAME`` is a running in-process emulator's end of the line (`InProcessLink`), looked up by name in
+`open_link` when the driver's port handler opens it.
+
+Why this module is shared rather than the emulator's: the driver checks an emulator URL before a run (one parser,
+one message, and no emulator or MuJoCo loaded to refuse a typo), and opens an ``inproc://`` name without importing
+the emulator. The emulator imports it for `Faults`; neither side imports the other through it.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
+from urllib.parse import parse_qsl, urlencode
 
-from dexspec.hardware.bus import BusError
+from dexspec.core.task import TaskError
+from dexspec.hardware.section import hardware_section
 
 if TYPE_CHECKING:
     from dexspec.schema import Spec
@@ -44,8 +54,6 @@ class Faults:
         form, raises `EmulatorURLError` naming the key and what was expected; with ``ids`` (the bus's servo ids) an
         id that is not on the bus is an error too, since such a fault would silently inject nothing.
         """
-        from urllib.parse import parse_qsl
-
         f = cls()
         sets = {"missing": "missing_ids", "overload": "overload_ids", "overheat": "overheat_ids"}
         sets["reboot"] = "reboot_ids"
@@ -94,10 +102,11 @@ KNOWN_KEYS = ("missing", "overload", "overheat", "reboot", "drop", "crc", "late"
 _BOOLS = {"1": True, "true": True, "yes": True, "0": False, "false": False, "no": False, "": False}
 
 
-class EmulatorURLError(BusError, ValueError):
+class EmulatorURLError(TaskError, ValueError):
     """An ``emulator://`` port URL that cannot be honoured; the message names the key and what it expects.
 
-    A `BusError` (a `TaskError`): every command that reports a port it cannot use reports this one in one line too.
+    A `TaskError`, as the driver's `BusError` is: every command that reports a port it cannot use reports this one
+    in one line too.
     """
 
 
@@ -168,8 +177,6 @@ def parse_emulator_url(port: str, ids: list[int] | None = None) -> tuple[str, Fa
     emulator itself all call it, so they accept and refuse the same URLs with the same message, which starts with
     ``hardware.port '<url>':``.
     """
-    from urllib.parse import parse_qsl, urlencode
-
     rest = port.split("://", 1)[1] if "://" in port else ""
     plant, _, query = rest.partition("?")
     try:
@@ -189,11 +196,44 @@ def parse_emulator_url(port: str, ids: list[int] | None = None) -> tuple[str, Fa
     return plant or "auto", faults, lockstep
 
 
+def is_emulator_port(port: str) -> bool:
+    """Whether ``hardware.port`` names the emulator (``emulator`` or an ``emulator://`` URL) rather than a device."""
+    return port == "emulator" or port.startswith("emulator://")
+
+
 def check_port(spec: Spec) -> None:
     """Raise `EmulatorURLError` if ``spec.hardware.port`` is an emulator URL that `parse_emulator_url` refuses."""
     hw = getattr(spec, "hardware", None)
-    if hw is not None and (hw.port == "emulator" or hw.port.startswith("emulator://")):
-        from dexspec.hardware.section import hardware_section  # object_motor_id: an MJCF object's sensor
-
-        hw = hardware_section(spec)
+    if hw is not None and is_emulator_port(hw.port):
+        hw = hardware_section(spec)  # object_motor_id: an MJCF object's declared sensor (object.sensors)
         parse_emulator_url(hw.port, [*hw.motor_ids, hw.object_motor_id])
+
+
+class InProcessPort(Protocol):
+    """What the driver's port handler uses of an in-process link: pyserial's names (`emulator.link.InProcessLink`)."""
+
+    is_open: bool
+
+    def write(self, data: bytes | list[int]) -> int: ...
+
+    def read(self, size: int = 1) -> bytes: ...
+
+
+_LINKS: dict[str, InProcessPort] = {}
+
+
+def register_link(name: str, link: InProcessPort | None) -> None:
+    """Make an in-process link reachable at ``name`` (``inproc://...``), or unreachable with ``link=None``."""
+    if link is None:
+        _LINKS.pop(name, None)
+    else:
+        _LINKS[name] = link
+
+
+def open_link(name: str) -> InProcessPort:
+    """The link of a running in-process emulator; `OSError` (what pyserial raises) if none has that name."""
+    link = _LINKS.get(name)
+    if link is None:
+        raise OSError(f"no in-process emulator is running at {name}")
+    link.is_open = True
+    return link

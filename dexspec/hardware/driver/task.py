@@ -7,7 +7,8 @@ fixed-rate schedule -> sync read of the state and of torque/error flags -> safet
 when every tick actually happened (``timing``) and logs its jitter.
 
 ``hardware.port: emulator`` (or ``emulator://mujoco``, ``emulator://first_order``) starts the Protocol 2.0 emulator
-of `emulator.py` in this process and drives it exactly as it would a robot ("hardware in the loop").
+(`dexspec.hardware.emulator`) in this process and drives it exactly as it would a robot ("hardware in the loop"); see
+`connect.start_port`, the one place the driver opens it.
 """
 
 from __future__ import annotations
@@ -20,76 +21,19 @@ import numpy as np
 
 from dexspec.core.task import StepResult
 from dexspec.core.task_core import TaskCore
-from dexspec.hardware.bus import BusError, DynamixelBus, Reading
-from dexspec.hardware.reset import Resetter, errors_until_ok, read_until_ok
-from dexspec.hardware.safety import SafetyLayer, SafetyStop
-from dexspec.hardware.section import hardware_section
-from dexspec.hardware.signals import SignalStop
-from dexspec.hardware.timing import LoopTimer
+from dexspec.hardware.driver.bus import BusError, DynamixelBus, Reading
+from dexspec.hardware.driver.connect import EMULATOR_LATENCY_MS, check_supported, start_port, start_pose
+from dexspec.hardware.driver.reset import Resetter, errors_until_ok, read_until_ok
+from dexspec.hardware.driver.safety import SafetyLayer, SafetyStop
+from dexspec.hardware.driver.signals import SignalStop
+from dexspec.hardware.driver.timing import LoopTimer
 from dexspec.schema.robot_description import describe
 
 if TYPE_CHECKING:
-    from dexspec.hardware.emulator import Emulator
+    from dexspec.hardware.driver.connect import Emulator  # the emulator's type, through the one module that opens it
     from dexspec.schema import Spec
 
 log = logging.getLogger("dexspec.hardware")
-
-HARDWARE_ACTION_MODES = ("position", "velocity", "acceleration")
-EMULATOR_LATENCY_MS = 5.0  # reply timeout ~12 ms: the emulator shares CPUs with the control loop
-
-
-def is_emulator_port(port: str) -> bool:
-    return port == "emulator" or port.startswith("emulator://")
-
-
-def start_port(spec: Spec) -> tuple[str, float | None, Emulator | None]:
-    """(device path, adapter latency ms, emulator or None) for ``spec.hardware.port``."""
-    hw = hardware_section(spec)
-    port = hw.port
-    if not is_emulator_port(port):
-        return port, None, None
-    from dexspec.hardware.emulator import Emulator
-    from dexspec.hardware.faults import parse_emulator_url
-
-    plant, faults, lockstep = parse_emulator_url(port, [*hw.motor_ids, hw.object_motor_id])
-    emu = Emulator(
-        spec,
-        plant=plant,
-        faults=faults,
-        seed=spec.seed,
-        q0=start_pose(spec),
-        lockstep_dt=1.0 / spec.robot.control_rate if lockstep else None,
-        link="inproc" if lockstep else "pty",  # lockstep: nothing, replies included, waits on the host's scheduler
-    )
-    return emu.start(), EMULATOR_LATENCY_MS, emu
-
-
-def start_pose(spec: Spec) -> np.ndarray:
-    """The pose a reset puts the fingers in: the robot description's default pose clamped to the commanded ranges,
-    the pose the simulation's robot builder starts in too (no model is built for it)."""
-    robot = describe(spec)
-    return np.asarray(robot.start_pose(robot.commanded(spec.robot.joint_limits)), dtype=float)
-
-
-def check_supported(spec: Spec) -> None:
-    robot = describe(spec)
-    if not robot.hardware_available:
-        raise BusError(
-            f"robot.type '{spec.robot.type}': the hardware backend is not available yet (a Dynamixel robot: "
-            "dclaw or an MJCF robot with a servo profile)"
-        )
-    if spec.hardware is None:
-        raise BusError("backend: hardware needs a 'hardware' section (port, baud, motor_ids, ...)")
-    if spec.action.mode not in HARDWARE_ACTION_MODES:
-        raise BusError(
-            f"action.mode '{spec.action.mode}' is not supported on hardware "
-            f"(expected one of: {', '.join(HARDWARE_ACTION_MODES)})"
-        )
-    if len(spec.hardware.motor_ids) != len(robot.joints):
-        raise BusError(
-            f"hardware.motor_ids: {len(robot.joints)} ids expected (one per joint, order "
-            f"{', '.join(robot.joint_names)}), got {len(spec.hardware.motor_ids)}"
-        )
 
 
 class HardwareTask:
@@ -98,7 +42,7 @@ class HardwareTask:
     num_envs = 1
 
     def __init__(self, spec: Spec, port: str | None = None, emulator: Emulator | None = None):
-        from dexspec.compile.model import build_object
+        from dexspec.compile.model import build_object  # lazy: the compiler (and MuJoCo) load only for a task
 
         check_supported(spec)
         self.spec = spec

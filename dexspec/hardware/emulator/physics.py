@@ -99,6 +99,7 @@ class MujocoPlant:
     """The compiled MuJoCo model of the spec, driven through its position actuators."""
 
     def __init__(self, spec: Spec, q0: np.ndarray):
+        # lazy: MuJoCo and the compiler load only for this plant, so the first-order plant runs without them
         import mujoco
 
         from dexspec.compile.model import build, compile_model, joint_dof_index, joint_qpos_index

@@ -17,8 +17,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from dexspec.hardware.bus import DynamixelBus, Reading
-from dexspec.hardware.safety import SafetyLayer, SafetyStop
+from dexspec.hardware.driver.bus import DynamixelBus, Reading
+from dexspec.hardware.driver.safety import SafetyLayer, SafetyStop
 from dexspec.hardware.section import hardware_section, object_scale
 
 if TYPE_CHECKING:

@@ -6,10 +6,12 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from dexspec.hardware.ports import open_link
+
 if TYPE_CHECKING:
     from dynamixel_sdk import PortHandler, Protocol2PacketHandler
 
-    from dexspec.hardware.bus import DynamixelBus
+    from dexspec.hardware.driver.bus import DynamixelBus
 
 
 def make_port_handler(port: str, latency_ms: float) -> PortHandler:
@@ -25,9 +27,7 @@ def make_port_handler(port: str, latency_ms: float) -> PortHandler:
         def setupPort(self, cflag_baud: int) -> bool:  # noqa: N802 (SDK name)
             if not str(self.port_name).startswith("inproc://"):
                 return super().setupPort(cflag_baud)
-            from dexspec.hardware.link import open_link  # an in-process emulator (lockstep): no serial device
-
-            self.ser = open_link(self.port_name)
+            self.ser = open_link(self.port_name)  # an in-process emulator (lockstep): no serial device
             self.is_open = True
             self.tx_time_per_byte = (1000.0 / self.baudrate) * 10.0
             return True

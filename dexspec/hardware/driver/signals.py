@@ -26,8 +26,8 @@ from types import FrameType
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from dexspec.hardware.bus import DynamixelBus
-    from dexspec.hardware.safety import SafetyLayer
+    from dexspec.hardware.driver.bus import DynamixelBus
+    from dexspec.hardware.driver.safety import SafetyLayer
 
 # SIGHUP and SIGQUIT are POSIX only (a pty, a Dynamixel adapter's tty: the hardware backend's platforms)
 STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP", "SIGQUIT") if hasattr(signal, name))

@@ -19,11 +19,11 @@ import numpy as np
 
 from dexspec.core.actions import ACCEL_TIME
 from dexspec.core.terms import BatchState
-from dexspec.hardware.reset import errors_until_ok, read_until_ok
+from dexspec.demos.format import DemoEpisode, write_demos
+from dexspec.hardware.driver.reset import errors_until_ok, read_until_ok
+from dexspec.hardware.driver.task import HardwareTask
 
 if TYPE_CHECKING:
-    from dexspec.demos.format import DemoEpisode
-    from dexspec.hardware.task import HardwareTask
     from dexspec.schema import Spec
 
 
@@ -100,8 +100,6 @@ def actions_from_poses(task: HardwareTask, q: np.ndarray) -> np.ndarray:
 
 def record_episode(task: HardwareTask, index: int, operator: Operator, max_steps: int) -> DemoEpisode:
     """One demo on the robot: reset, torque off, record until the operator stops; returns a DemoEpisode."""
-    from dexspec.demos.format import DemoEpisode
-
     bus, safety = task.bus, task.safety
     task.reset(seed=task.spec.seed * 1000 + index)
     bus.set_torque(bus.ids, False)
@@ -161,9 +159,6 @@ def record_demos(
     max_steps: int | None = None,
 ) -> list[DemoEpisode]:
     """Record up to ``n`` demos into ``out`` (MCAP); returns the episodes. Torque is off when it returns."""
-    from dexspec.demos.format import write_demos
-    from dexspec.hardware.task import HardwareTask
-
     own = task is None
     task = task or HardwareTask(spec)
     operator = operator or KeyboardOperator()

@@ -7,8 +7,9 @@ Why the second one: over a pty, a reply reaches the driver only once the emulato
 a loaded host replies miss the driver's ~12 ms timeout, the bus "fails" and the watchdog stops a run in which nothing
 was wrong. Over the in-process link the emulator handles a packet inside ``write`` and the reply is waiting by the
 time the driver reads, whatever the host's load; only injected faults (lost, late, corrupt replies) make a
-transaction fail. ``lockstep=1`` emulator URLs use it; ``dexspec.hardware.bus`` opens it when the port name starts
-with ``inproc://``.
+transaction fail. ``lockstep=1`` emulator URLs use it; the driver's port handler (`dexspec.hardware.driver.sdk`)
+opens it when the port name starts with ``inproc://``, through the registry of `dexspec.hardware.ports`, so the
+driver finds the link by name without importing the emulator.
 
 The in-process link has just the pyserial surface the ROBOTIS SDK and `DynamixelBus.torque_off_all` use (write, read,
 in_waiting, reset_input_buffer, close). On both links a late reply becomes readable ``late_s`` after it was sent
@@ -26,7 +27,8 @@ import time
 import tty
 from collections.abc import Callable
 
-_LINKS: dict[str, InProcessLink] = {}
+from dexspec.hardware.ports import register_link
+
 _numbers = itertools.count(1)
 
 
@@ -40,7 +42,7 @@ class InProcessLink:
         self._lock = threading.Lock()
         self.is_open = True
         self.name = f"inproc://dxl-emulator-{next(_numbers)}"
-        _LINKS[self.name] = self
+        register_link(self.name, self)
 
     # what the emulator calls
     def deliver(self, data: bytes, delay_s: float = 0.0) -> None:
@@ -90,7 +92,7 @@ class InProcessLink:
 
     def shutdown(self) -> None:
         """The emulator's end: every packet was handled as it was written, so there is nothing left to drain."""
-        _LINKS.pop(self.name, None)
+        register_link(self.name, None)
 
 
 DRAIN_QUIET_S = 0.1  # PtyLink.shutdown: drained once the pty has been quiet this long (bytes reach the master late)
@@ -174,12 +176,3 @@ class PtyLink:
             os.write(self._master, data)
         except OSError:
             pass
-
-
-def open_link(name: str) -> InProcessLink:
-    """The link of a running in-process emulator; `OSError` (what pyserial raises) if none has that name."""
-    link = _LINKS.get(name)
-    if link is None:
-        raise OSError(f"no in-process emulator is running at {name}")
-    link.is_open = True
-    return link

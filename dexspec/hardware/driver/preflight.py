@@ -7,19 +7,23 @@ problem is one line that names the servo, the joint and what was expected, so it
 
 from __future__ import annotations
 
-import time
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from dexspec.hardware import protocol as P
+from dexspec.hardware.calibration import calibration_of
+from dexspec.hardware.driver.bus import BusError, DynamixelBus
+from dexspec.hardware.driver.connect import EMULATOR_LATENCY_MS, check_supported, start_port, start_pose
+from dexspec.hardware.driver.identify import identify, retry
+from dexspec.hardware.driver.reset import CLEAR_POSE
+from dexspec.hardware.driver.safety import Limits, limits_of
+from dexspec.hardware.ports import check_port
 from dexspec.hardware.section import hardware_section
 from dexspec.schema.catalog import DCLAW_SERVO
 from dexspec.schema.robot_description import describe, joint_names
 
 if TYPE_CHECKING:
-    from dexspec.hardware.bus import DynamixelBus
-    from dexspec.hardware.safety import Limits
     from dexspec.schema import Spec
 
 RANGE_SLACK = 0.05  # rad: a joint resting this close outside its commanded range still passes (encoder noise)
@@ -29,9 +33,6 @@ OBJECT_RESET_SPEED = 1.5  # rad/s the object servo turns the object back at
 
 def estimate_reset_s(spec: Spec) -> float:
     """Seconds of one scripted reset: lift, object back over the goal distance, return, settle."""
-    from dexspec.hardware.reset import CLEAR_POSE
-    from dexspec.hardware.task import start_pose
-
     start = start_pose(spec)
     clear = np.tile(CLEAR_POSE, len(start) // 3)
     travel = float(np.max(np.abs(clear - start)))
@@ -79,12 +80,6 @@ def describe_robot_time(spec: Spec) -> str:
 
 def run_preflight(spec: Spec, port: str | None = None) -> list[str]:
     """Problems found (empty = ready). ``port`` overrides ``spec.hardware.port`` (tests pass an emulator's pty)."""
-    from dexspec.hardware.bus import BusError, DynamixelBus
-    from dexspec.hardware.calibration import calibration_of
-    from dexspec.hardware.faults import check_port
-    from dexspec.hardware.safety import limits_of
-    from dexspec.hardware.task import EMULATOR_LATENCY_MS, check_supported, start_port
-
     try:
         check_supported(spec)
         check_port(spec)  # the same parser, and the same message, as `dexspec run`
@@ -111,49 +106,15 @@ def run_preflight(spec: Spec, port: str | None = None) -> list[str]:
             emulator.stop()
 
 
-def verify_servos(spec: Spec, bus: DynamixelBus, tries: int = 10, min_s: float = 1.0) -> list[str]:
-    """Problems with who is on the bus: a finger id that does not answer ping or reports another model number, an
-    object servo that does not answer. Read-only; `SafetyLayer.start` runs it before any run enables torque, with
-    retries over ``min_s`` seconds per servo so that a slow or lossy bus is not taken for a missing servo."""
-    return _identify(spec, bus, tries, min_s)[0]
-
-
-def _identify(spec: Spec, bus: DynamixelBus, tries: int, min_s: float = 0.0) -> tuple[list[str], set[int]]:
-    hw = hardware_section(spec)
-    joints = joint_names(spec)
-    expected = hw.model_number or P.DEFAULT_MODEL_NUMBER
-    names = {v: k for k, v in P.MODEL_NUMBERS.items()}
-    problems: list[str] = []
-    answered: set[int] = set()
-    for k, dxl_id in enumerate(hw.motor_ids):
-        what = f"servo id {dxl_id} (joint {joints[k]})"
-        model = _retry(lambda i=dxl_id: bus.ping(i), tries, min_s)
-        if model is None:
-            problems.append(f"{what} does not answer ping at {hw.baud} baud on {bus.port_name}")
-            continue
-        answered.add(dxl_id)
-        if model != expected:
-            problems.append(
-                f"{what} reports model number {model} ({names.get(model, 'unknown')}), expected "
-                f"{expected} ({names.get(expected, 'hardware.model_number')})"
-            )
-    obj = hw.object_motor_id
-    if _retry(lambda: bus.ping(obj), tries, min_s) is None:
-        problems.append(f"object servo id {obj} (hardware.object_motor_id) does not answer ping")
-    else:
-        answered.add(obj)
-    return problems, answered
-
-
 def _check(spec: Spec, bus: DynamixelBus, limits: Limits) -> list[str]:
     hw = hardware_section(spec)
     joints = joint_names(spec)
-    problems, answered = _identify(spec, bus, tries=3)
+    problems, answered = identify(spec, bus, tries=3)
     for k, dxl_id in enumerate(hw.motor_ids):
         if dxl_id not in answered:
             continue
         what = f"servo id {dxl_id} (joint {joints[k]})"
-        ticks = _retry(lambda i=dxl_id: bus.read(i, P.XTable.PRESENT_POSITION))
+        ticks = retry(lambda i=dxl_id: bus.read(i, P.XTable.PRESENT_POSITION))
         if ticks is None:
             problems.append(f"{what} does not answer a read of Present Position")
         else:
@@ -164,22 +125,10 @@ def _check(spec: Spec, bus: DynamixelBus, limits: Limits) -> list[str]:
                     f"{what} reads {q:.3f} rad, outside its limits [{lo:.3f}, {hi:.3f}] rad; move it "
                     "into range by hand (torque is off) or check hardware.calibration"
                 )
-        bits = _retry(lambda i=dxl_id: bus.read(i, P.XTable.HARDWARE_ERROR_STATUS))
+        bits = retry(lambda i=dxl_id: bus.read(i, P.XTable.HARDWARE_ERROR_STATUS))
         if bits:
             problems.append(f"{what} reports a hardware error: {P.describe_hardware_error(bits)} (reboot it)")
     obj = hw.object_motor_id
-    if obj in answered and _retry(lambda: bus.read(obj, P.XTable.PRESENT_POSITION)) is None:
+    if obj in answered and retry(lambda: bus.read(obj, P.XTable.PRESENT_POSITION)) is None:
         problems.append(f"object servo id {obj} does not answer a read of Present Position")
     return problems
-
-
-def _retry(fn, tries: int = 3, min_s: float = 0.0):
-    """``fn()`` until it is not None: at least ``tries`` times, and for at least ``min_s`` seconds."""
-    deadline = time.monotonic() + min_s
-    k = 0
-    while k < tries or time.monotonic() < deadline:
-        value = fn()
-        if value is not None:
-            return value
-        k += 1
-    return None
