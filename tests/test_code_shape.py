@@ -19,10 +19,7 @@ MAX_MODULE_LINES = 400
 MAX_FUNCTION_LINES = 80
 
 #: Modules over MAX_MODULE_LINES, with their length when this test was written (outside the runtime's area).
-ALLOWED_MODULES = {
-    "dexspec/schema/compose.py": 410,  # spec composition: the front door for specs (issue #20)
-    "dexspec/schema/models.py": 493,  # the spec's pydantic models: one module per section
-}
+ALLOWED_MODULES = {}
 
 #: Functions over MAX_FUNCTION_LINES, by module and qualified name, with their length when this test was written.
 ALLOWED_FUNCTIONS = {

@@ -175,6 +175,24 @@ def _choose_folder(
     return folder, created, [o for o in user if split_text(o)[1] != key]
 
 
+def _validated_jobs(spec_path: Path, overrides: Sequence[str], multirun: bool) -> tuple[bool, Any, Any, Any]:
+    """Every job of the command composed and validated once, before Hydra starts: (is it an Optuna search, its
+    fixed overrides, its dimensions, the loaded jobs). A search validates its probe jobs (every bound, every
+    choice) before any trial; a bad override is one line, with no Hydra yet."""
+    if not spec_path.is_file():
+        raise SpecError([Problem("no such spec file", file=str(spec_path), line=0)], usage=True)
+    search = multirun and is_search(overrides)
+    fixed: Any = None
+    dims: Any = []
+    if search:
+        fixed, dims, jobs = search_jobs([o.parsed for o in spec_overrides(overrides)])
+    else:
+        jobs = expand_jobs(quote_urls(round_ranges(overrides)), multirun)
+    if multirun:
+        check_launcher(overrides)
+    return search, fixed, dims, check_jobs(spec_path, jobs)  # each job's spec: the one its run trains
+
+
 def launch(
     spec_path: Path,
     overrides: Sequence[str],
@@ -194,19 +212,7 @@ def launch(
     from hydra.core.global_hydra import GlobalHydra
 
     spec_path = Path(spec_path).resolve()
-    if not spec_path.is_file():
-        raise SpecError([Problem("no such spec file", file=str(spec_path), line=0)], usage=True)
-    search = multirun and is_search(overrides)
-    if search:  # an Optuna search: its probe jobs (every bound, every choice) are validated before any trial
-        fixed, dims, probes = search_jobs([o.parsed for o in spec_overrides(overrides)])
-        if multirun:
-            check_launcher(overrides)
-        loaded = check_jobs(spec_path, probes)
-    else:
-        jobs = expand_jobs(quote_urls(round_ranges(overrides)), multirun)  # a bad override: one line, no Hydra yet
-        if multirun:
-            check_launcher(overrides)
-        loaded = check_jobs(spec_path, jobs)  # each job composed and validated once: the spec its run trains
+    search, fixed, dims, loaded = _validated_jobs(spec_path, overrides, multirun)
     specs = {job.key: job.spec for job in loaded}
 
     version.setbase("1.3")

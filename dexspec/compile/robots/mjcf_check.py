@@ -12,8 +12,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from dexspec.compile.objects.mjcf_check import STATE_KINDS, _listed, _names, compile_file, joint_kinds
-from dexspec.schema.robot_description import FILE_ACTUATORS, RobotDescriptionError, describe
+from dexspec.compile.objects.mjcf_check import _listed, _names, compile_file, joint_kinds
+from dexspec.schema.robot_description import FILE_ACTUATORS, STATE_KINDS, RobotDescriptionError, describe
 from dexspec.schema.semantic import Issue
 
 if TYPE_CHECKING:
@@ -59,12 +59,12 @@ def check(spec: Spec) -> list[Issue]:
 
 def _joints(spec: Spec, model: mujoco.MjModel, shown: str):
     kinds = joint_kinds(model)
-    state = [f"{n} ({k})" for n, k in kinds.items() if k in STATE_KINDS.values() and n]
+    state = [f"{n} ({k})" for n, k in kinds.items() if k in STATE_KINDS and n]
     for i, name in enumerate(spec.robot.joints):  # type: ignore[union-attr]
         loc = ("robot", "joints", i)
         if name not in kinds:
             yield Issue(loc, f"no joint '{name}' in {shown} (hinge and slide joints there: {_listed(state)})")
-        elif kinds[name] not in STATE_KINDS.values():
+        elif kinds[name] not in STATE_KINDS:  # a servo commands a hinge or a slide, never a free joint
             yield Issue(
                 loc,
                 f"joint '{name}' in {shown} is a {kinds[name]} joint; a commanded joint must be a hinge or a slide "
