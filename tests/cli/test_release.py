@@ -35,7 +35,13 @@ def test_version_is_the_packages_and_pyprojects():
 
 def test_shell_completion_is_offered_and_completes_commands():
     assert "--install-completion" in runner.invoke(app, ["--help"]).output
-    shown = subprocess.run([DEXSPEC, "--show-completion", "bash"], capture_output=True, text=True, timeout=60)
+    # --show-completion is a flag (the "bash" after it is only there to be a command): the shell comes from
+    # shellingham's look at the parent processes, which finds none under nohup or a CI runner's init; typer's
+    # switch below makes it read $SHELL instead.
+    shell_env = {**os.environ, "_TYPER_COMPLETE_TEST_DISABLE_SHELL_DETECTION": "1", "SHELL": "/bin/bash"}
+    shown = subprocess.run(
+        [DEXSPEC, "--show-completion", "bash"], capture_output=True, text=True, timeout=60, env=shell_env
+    )
     assert shown.returncode == 0 and "_DEXSPEC_COMPLETE" in shown.stdout, shown.stderr
     env = {"_DEXSPEC_COMPLETE": "complete_bash", "COMP_WORDS": "dexspec spe", "COMP_CWORD": "1"}
     completed = subprocess.run([DEXSPEC], capture_output=True, text=True, timeout=60, env={**os.environ, **env})
