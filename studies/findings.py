@@ -251,6 +251,11 @@ def write_study(study: str, findings: list[Finding], runs: list[sm.StudyRun], ex
     out.mkdir(parents=True, exist_ok=True)
     findings = corrected(study, findings)
     commits = sorted({(r.summary.get("code_version") or {}).get("git_commit", "?")[:7] for r in runs})
+    if not runs:  # a study without training runs (random actions only): the code that computed it
+        from dexspec.runtime.provenance import code_version
+
+        here = code_version()
+        commits = [f"{(here.get('git_commit') or '?')[:7]}{' (dirty)' if here.get('git_dirty') else ''}"]
     chance = chance_line(runs)
     record = {
         "command": command,

@@ -144,6 +144,11 @@ def registration_check(study: str, starts: Sequence[tuple[int, str | None]]) -> 
     committed = commit_time(reg.commit)
     if committed is None:
         return None, f"Registration cannot be checked from the data: {where} is not in this checkout's history."
+    if not starts:
+        return None, (
+            f"No training runs: the rows are computed by the command above at the code named; the metrics and test "
+            f"are those of {where}, committed {committed.isoformat()}."
+        )
     unknown = sum(_start(text) is None for _, text in own)
     if not own or unknown:
         return None, (

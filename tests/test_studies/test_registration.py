@@ -135,3 +135,21 @@ def test_issue_25_action_rows_form_their_own_named_families() -> None:
     assert all(f.correction == "holm, 4 rows, post hoc" for f in fourier)
     learning = [f for f in out if f.claim == "position learns best"]
     assert {f.family for f in learning} == {"action: position learns best; env steps"}
+
+
+def test_a_study_without_training_runs_says_so_instead_of_counting_zero_runs() -> None:
+    if commit_time(REGISTRATIONS["vibration"].commit) is None:
+        pytest.skip("the round's registration commit is not in this checkout")
+    registered, sentence = registration_check("vibration", [])
+    assert registered is None
+    assert sentence.startswith("No training runs") and REGISTRATIONS["vibration"].commit in sentence
+    assert "0 runs" not in sentence
+
+
+def test_the_rounds_studies_name_their_families_before_their_runs() -> None:
+    from studies.round import STUDIES
+
+    for study in STUDIES:
+        assert REGISTRATIONS[study].families_registered, study
+    rows = corrected("timestep", [f for f in findings("timestep")[:2]])
+    assert {f.correction for f in rows} == {"holm, 2 rows, registered"}
