@@ -256,7 +256,7 @@ def write_study(study: str, findings: list[Finding], runs: list[sm.StudyRun], ex
 
         here = code_version()
         commits = [f"{(here.get('git_commit') or '?')[:7]}{' (dirty)' if here.get('git_dirty') else ''}"]
-    chance = chance_line(runs)
+    chance = chance_line(runs) if runs else "Chance level: not applicable (these rows measure motion, not success)."
     record = {
         "command": command,
         "code_versions": commits,
