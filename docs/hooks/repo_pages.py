@@ -46,7 +46,8 @@ def on_config(config: Any) -> Any:
         {"All verdicts": "studies/results/README.md"},
         {"Preregistration": "studies/results/PREREGISTRATION.md"},
     ]
-    for study in STUDY_ORDER:
+    folders = sorted(p.name for p in results.iterdir() if (p / "README.md").is_file())
+    for study in [*STUDY_ORDER, *(f for f in folders if f not in STUDY_ORDER)]:  # a new study's folder: after these
         pages = [f"studies/results/{study}/{name}" for name in ("README.md", "report.md")]
         pages = [p for p in pages if (REPO / p).exists()]
         if pages:
