@@ -55,8 +55,9 @@ def study_section(folder: Path) -> str:
     """What a study's page adds below its verdicts, from the folder's committed files alone, so that the page is
     the same after training and from ``python -m studies readme``: sim2real's note that its plants are simulated and
     its leave-one-plant-out table (`studies.held_out.sim2real_section`); the round's per-configuration runs,
-    amplitude matches and demo files (`studies.round.round_section`); nothing for the other studies."""
-    from studies.round import STUDIES, round_section
+    amplitude matches and demo files (`studies.round_pages.round_section`); nothing for the other studies."""
+    from studies.round import STUDIES
+    from studies.round_pages import round_section
 
     if folder.name in STUDIES:
         return round_section(folder)

@@ -111,8 +111,35 @@ def _demonstrator_chain() -> None:
         _train(job)
 
 
+def round_commits() -> set[str]:
+    """The code versions the round's existing runs trained on (summary.json ``code_version``)."""
+    out = set()
+    for path in ROUND.glob("*/*/seed*/summary.json"):
+        version = json.loads(path.read_text()).get("code_version") or {}
+        out.add(f"{version.get('git_commit', '?')}{' dirty' if version.get('git_dirty') else ''}")
+    return out
+
+
+def check_one_code_version() -> None:
+    """The round is registered to run at one code version: refuse to add runs from a dirty checkout or from another
+    commit than the round's existing runs (resume those on their own commit: ``git worktree add DIR COMMIT``)."""
+    from dexspec.runtime.provenance import code_version
+
+    here = code_version()
+    mine = f"{here.get('git_commit', '?')}{' dirty' if here.get('git_dirty') else ''}"
+    if here.get("git_dirty") or not here.get("git_commit"):
+        raise SystemExit(f"studies round: the checkout is {mine or 'not a git checkout'}; commit first")
+    others = round_commits() - {mine}
+    if others:
+        raise SystemExit(
+            f"studies round: its runs in {ROUND} trained on {', '.join(sorted(others))}, this checkout is {mine}; "
+            "continue the round in a worktree at that commit"
+        )
+
+
 def queue(parallel: int = 2) -> None:
     """Train the round: the demonstrator chain in one slot, every other run in registered order in the rest."""
+    check_one_code_version()
     rest = [job for study, js in jobs().items() if study != "box-demos-policy" for job in js]
     with ThreadPoolExecutor(parallel) as pool:
         chain = pool.submit(_demonstrator_chain)
@@ -302,63 +329,6 @@ STUDIES = {
     "valve3": valve3,
     "timestep": timestep,
 }
-
-
-def _median_range(values: list[float]) -> str:
-    if not values:
-        return "-"
-    ordered = sorted(values)
-    n = len(ordered)
-    median = ordered[n // 2] if n % 2 else 0.5 * (ordered[n // 2 - 1] + ordered[n // 2])
-    return f"{median:.3g} [{ordered[0]:.3g}-{ordered[-1]:.3g}]"
-
-
-def round_section(folder: Path) -> str:
-    """Below a round study's verdicts, from its committed runs.csv and findings.json alone (so `python -m studies
-    readme` rewrites it the same): each configuration's runs, the vibration's amplitude match, the box demo files."""
-    lines = []
-    runs_csv = folder / "runs.csv"
-    rows = list(csv.DictReader(runs_csv.open(newline=""))) if runs_csv.is_file() else []
-    if rows:
-        lines += [
-            "## Runs (descriptive)",
-            "",
-            "| configuration | trained | env steps to trained, median [range] | held | env steps to hold | code |",
-            "|---|---|---|---|---|---|",
-        ]
-        for label in dict.fromkeys(r["config"] for r in rows):
-            own = [r for r in rows if r["config"] == label]
-            trained = [float(r["env_steps_to_trained"]) for r in own if r["env_steps_to_trained"]]
-            held = [float(r["hold_env_steps"]) for r in own if r["hold_env_steps"]]
-            commits = ", ".join(sorted({r["commit"] for r in own}))
-            lines.append(
-                f"| {label} | {len(trained)}/{len(own)} | {_median_range(trained)} | {len(held)}/{len(own)} | "
-                f"{_median_range(held)} | {commits} |"
-            )
-        lines.append("")
-    record = folder / "findings.json"
-    data = json.loads(record.read_text()).get("data", {}) if record.is_file() else {}
-    random = data.get("random_actions")
-    if random:
-        target = random["_target_rms"]
-        lines += [
-            "## Amplitude match (random actions)",
-            "",
-            f"Target: {target['value']:.3f} rad, {target['rule']} ({target['mode']}).",
-            "",
-            "| mode | action scale | achieved RMS (rad) | full-scale RMS (rad) |",
-            "|---|---|---|---|",
-        ]
-        for mode in MODES:
-            r = random[mode]
-            lines.append(f"| {mode} | {r['scale']:.3f} | {r['achieved_rms']:.3f} | {r['full_scale_rms']:.3f} |")
-        lines.append("")
-    demos = data.get("demos")
-    if demos:
-        lines += ["## Demo files (`dexspec demos show`)", ""]
-        for name, text in demos.items():
-            lines += [f"{name}:", "", "```", text.replace(str(REPO) + "/", ""), "```", ""]
-    return "\n".join(lines)
 
 
 def complete(study: str) -> bool:

@@ -114,6 +114,13 @@ def _get(summary: dict, key: str) -> float | None:
     return value  # type: ignore[return-value]
 
 
+def _chance(chance: list[tuple[float, float]]) -> str:
+    """Median success of the random and of the initial policy over the runs that measured both."""
+    if not chance:
+        return "-"
+    return f"{statistics.median(c[0] for c in chance):.2f} / {statistics.median(c[1] for c in chance):.2f}"
+
+
 def _ratio(results: dict, dapg: str, npg: str, key: str) -> str:
     a = [v for v in (_get(r, key) for r in results.get(dapg, [])) if v is not None]
     b = [v for v in (_get(r, key) for r in results.get(npg, [])) if v is not None]
@@ -134,7 +141,12 @@ def table(results: dict, seeds: list[int]) -> str:
             runs = results[name]
             n = len(runs)
             rechecks = [r["recheck"]["success_rate"] for r in runs if r.get("recheck")]
-            chance = [(_get(r, "chance.random.success"), _get(r, "chance.initial.success")) for r in runs]
+            chance = [
+                (random, initial)
+                for r in runs
+                if (random := _get(r, "chance.random.success")) is not None
+                and (initial := _get(r, "chance.initial.success")) is not None
+            ]  # runs that measured both (a run made before the chance level existed has neither)
             lines.append(
                 f"| {task} | {alg} | {sum(r['paper_criterion_at'] is not None for r in runs)}/{n} "
                 f"| {median_spread([_get(r, 'paper_criterion_at.env_steps') for r in runs])} "
@@ -144,7 +156,7 @@ def table(results: dict, seeds: list[int]) -> str:
                 f"| {sum(r['hold_at'] is not None for r in runs)}/{n} "
                 f"| {median_spread([_get(r, 'hold_at.env_steps') for r in runs])} "
                 f"| {'min ' + format(min(rechecks), '.2f') if rechecks else '-'} "
-                f"| {statistics.median(c[0] for c in chance):.2f} / {statistics.median(c[1] for c in chance):.2f} "
+                f"| {_chance(chance)} "
                 f"| {PAPER_HOURS.get(name) or '-'} |"
             )
     ratios = []
