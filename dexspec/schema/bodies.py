@@ -9,11 +9,18 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal, Union
 
-from pydantic import Discriminator, Field, SerializerFunctionWrapHandler, Tag, model_serializer
+from pydantic import Discriminator, Field, SerializerFunctionWrapHandler, Tag, model_serializer, model_validator
 
 from dexspec.schema.base import AngleRange, Range, StrictModel
-from dexspec.schema.catalog import OBJECTS, ROBOT_TYPES, SERVO_PROFILES
-from dexspec.schema.units import _LENGTH_SCHEMA, Angle, Frequency, Length
+from dexspec.schema.catalog import (
+    ASSETS,
+    BUILTIN_OBJECTS,
+    PLUGIN_OBJECTS,
+    ROBOT_TYPES,
+    SERVO_PROFILES,
+    unknown_object,
+)
+from dexspec.schema.units import _LENGTH_SCHEMA, Angle, Frequency, Length, parse_angle, parse_length
 
 PositiveFloat = Annotated[float, Field(gt=0)]
 
@@ -223,16 +230,66 @@ class MjcfObject(_ObjectBase):
         return self.initial_position if self.initial_position is not None else self.initial_angle
 
 
-def _tagged_union(models: Mapping[str, type[StrictModel]], default: str) -> Any:
+class PluginObject(_ObjectBase):
+    """An object type an installed package adds (``dexspec.assets`` entry point, docs/plugins.md): its generator
+    module builds it from ``params``, which are checked against the plugin's facts file (``<module>_asset.json``)
+    without importing the module. The state joint is the generator's hinge, so ``initial_angle`` applies."""
+
+    type: str = Field(  # the JSON schema's enum: the installed plugins' types (none installed: none matches)
+        description="the object type an installed asset plugin declares", json_schema_extra={"enum": [*PLUGIN_OBJECTS]}
+    )
+    params: dict[str, int | float] = Field(
+        default_factory=dict, description="the generator's parameters, as its plugin declares them (angles in rad)"
+    )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _plugin_params(cls, value: Any) -> Any:
+        """The type must be an accepted plugin's; each param one it declares, in its kind's unit (radians, metres)."""
+        if not isinstance(value, dict) or not isinstance(value.get("type"), str):
+            return value
+        name = value["type"]
+        asset = ASSETS.get(("object", name))
+        if asset is None or asset.params is None:
+            raise ValueError(unknown_object(name))
+        given = value.get("params", {})
+        if not isinstance(given, dict):
+            return value
+        declared = ", ".join(f"{k} ({v})" for k, v in asset.params.items()) or "none"
+        params: dict[str, Any] = {}
+        for key, raw in given.items():
+            kind = asset.params.get(str(key))
+            if kind is None:
+                raise ValueError(
+                    f"params.{key}: object type '{name}' ({asset.package}) has no such param; its params: {declared}"
+                )
+            if isinstance(raw, bool) or (kind == "int" and not isinstance(raw, int)):
+                raise ValueError(f"params.{key}: expected {'an integer' if kind == 'int' else 'a number'}, got {raw!r}")
+            try:
+                params[key] = parse_angle(raw) if kind == "angle" else parse_length(raw) if kind == "length" else raw
+            except ValueError as exc:
+                raise ValueError(f"params.{key}: {exc}") from None
+            if kind == "float" and not isinstance(raw, (int, float)):
+                raise ValueError(f"params.{key}: expected a number, got {raw!r}")
+        return {**value, "params": params}
+
+
+def _tagged_union(
+    models: Mapping[str, type[StrictModel]], default: str, fallback: type[StrictModel] | None = None
+) -> Any:
     """A union discriminated by ``type`` (absent = ``default``), its members tagged by class name so that error
-    locations read ``object.spokes`` and a field of another type is an unknown field of this one."""
+    locations read ``object.spokes`` and a field of another type is an unknown field of this one. Any other type
+    name goes to ``fallback`` (the plugin types' model, which names an unknown type in its own error)."""
     tags = {name: model.__name__ for name, model in models.items()}
 
     def pick(value: Any) -> str | None:
         kind = value.get("type", default) if isinstance(value, dict) else getattr(value, "type", default)
-        return tags.get(kind) if isinstance(kind, str) else None
+        if not isinstance(kind, str):
+            return None
+        return tags.get(kind, fallback.__name__ if fallback is not None else None)
 
-    members = tuple(Annotated[model, Tag(model.__name__)] for model in models.values())
+    unique = {model.__name__: model for model in (*models.values(), *([fallback] if fallback else []))}
+    members = tuple(Annotated[model, Tag(tag)] for tag, model in unique.items())
     known = ", ".join(models)
     discriminator = Discriminator(
         pick,
@@ -250,12 +307,12 @@ ROBOT_MODELS: dict[str, type[_RobotBase]] = {
     "mjcf": MjcfRobot,  # any robot written as an MJCF file
 }
 OBJECT_MODELS: dict[str, type[_ObjectBase]] = {"valve": Valve, "box": Box, "door": Door, "mjcf": MjcfObject}
-if set(ROBOT_MODELS) != set(ROBOT_TYPES) or set(OBJECT_MODELS) != set(OBJECTS):  # the catalogue is the vocabulary
+if set(ROBOT_MODELS) != set(ROBOT_TYPES) or set(OBJECT_MODELS) != set(BUILTIN_OBJECTS):  # the catalogue's names
     raise ImportError("schema.models: robot/object sections out of step with schema.catalog")
-SECTION_MEMBERS = frozenset(m.__name__ for m in (*ROBOT_MODELS.values(), *OBJECT_MODELS.values()))
+SECTION_MEMBERS = frozenset(m.__name__ for m in (*ROBOT_MODELS.values(), *OBJECT_MODELS.values(), PluginObject))
 if TYPE_CHECKING:  # what a type checker sees: the plain union (the runtime one is built, with its discriminator)
     Robot = Union[DClaw, Allegro, SawyerDClaw, MjcfRobot]  # noqa: UP007
-    Obj = Union[Valve, Box, Door, MjcfObject]  # noqa: UP007
+    Obj = Union[Valve, Box, Door, MjcfObject, PluginObject]  # noqa: UP007
 else:
     Robot = _tagged_union(ROBOT_MODELS, "dclaw")
-    Obj = _tagged_union(OBJECT_MODELS, "valve")
+    Obj = _tagged_union(OBJECT_MODELS, "valve", PluginObject)

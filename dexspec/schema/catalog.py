@@ -14,7 +14,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dexspec.schema import plugins
+from dexspec.schema import asset_plugins, plugins
 
 # ---------------------------------------------------------------- robots
 
@@ -132,6 +132,8 @@ class Asset:
     builder: str
     sites: tuple[str, ...] = ()
     named: bool = False
+    package: str = "dexspec"  # the distribution declaring it: dexspec, or an asset plugin (schema/asset_plugins.py)
+    params: dict[str, str] | None = field(default=None, hash=False)  # a plugin type's params: name -> kind
 
 
 ASSETS: dict[tuple[str, str], Asset] = {}
@@ -164,8 +166,29 @@ def asset_names(kind: str) -> tuple[str, ...]:
     return tuple(name for k, name in ASSETS if k == kind)
 
 
+BUILTIN_OBJECTS = asset_names("object")  # the shipped types, each with its own model in schema/bodies.py
+#: The installed asset plugins (``dexspec.assets`` entry points, read from metadata; nothing of them is imported).
+ASSET_PLUGINS: asset_plugins.AssetScan = asset_plugins.scan_assets({"robot": ROBOTS, "object": BUILTIN_OBJECTS})
+for _plugin in ASSET_PLUGINS.assets:
+    register_asset(
+        Asset("object", _plugin.name, _plugin.plugin.module, package=_plugin.plugin.package, params=_plugin.params)
+    )
 ROBOT_TYPES = asset_names("robot")
 OBJECTS = asset_names("object")
+PLUGIN_OBJECTS = tuple(name for name in OBJECTS if name not in BUILTIN_OBJECTS)
+
+
+def unknown_object(name: str) -> str:
+    """The one line for an object type nothing provides: why its plugin was refused, or that it is neither built in
+    nor from an installed asset plugin (naming those installed)."""
+    if ("object", name) in ASSET_PLUGINS.refused:
+        return f"unknown object type '{name}': {ASSET_PLUGINS.refused[('object', name)]}"
+    installed = ", ".join(ASSET_PLUGINS.installed) or "none"
+    return (
+        f"unknown object type '{name}' (not built in and no installed plugin provides it; installed asset plugins: "
+        f"{installed}) (known: {', '.join(OBJECTS)})"
+    )
+
 
 # ---------------------------------------------------------------- terms
 

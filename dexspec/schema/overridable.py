@@ -166,7 +166,11 @@ def _union_rows(
     spec): those are the ones a KEY=VALUE can set without changing the type."""
     default = info.get_default(call_default_factory=True)
     chosen = here[0] if here else default
-    kinds = [str(typing.get_args(m.model_fields["type"].annotation)[0]) for m in members]
+    from dexspec.schema.catalog import PLUGIN_OBJECTS
+
+    # a Literal type per member; the plugin objects' model (``type: str``) stands for the installed plugins' types
+    literals = [typing.get_args(m.model_fields["type"].annotation) for m in members]
+    kinds = [str(n) for args in literals for n in (args[:1] if args else PLUGIN_OBJECTS)]
     type_info = type(chosen).model_fields["type"]
     current = "" if here is None else "; ".join(dict.fromkeys(str(v.type) for v in here))
     doc = f"{type_info.description or 'the type'}; the rows below are {chosen.type}'s"
@@ -316,19 +320,20 @@ def term_rows() -> list[TermRow]:
 
 def as_dict(groups: list[GroupRow], rows: list[FieldRow]) -> dict[str, Any]:
     """The JSON form of `--overrides --json`."""
-    from dexspec.schema.catalog import PLUGINS
+    from dexspec.schema.catalog import ASSET_PLUGINS, PLUGINS
 
     return {
         "groups": [asdict(g) for g in groups],
         "fields": [asdict(r) for r in rows],
         "terms": [asdict(t) for t in term_rows()],
-        "plugin_problems": list(PLUGINS.problems),
+        "plugin_problems": [*PLUGINS.problems, *ASSET_PLUGINS.problems],
     }
 
 
 def render_terms() -> list[str]:
-    """The term names by where they go, each marked with its package; refused plugins last, one line each."""
-    from dexspec.schema.catalog import PLUGINS
+    """The term names by where they go, each marked with its package, then the plugins' object types; refused
+    plugins last, one line each."""
+    from dexspec.schema.catalog import ASSET_PLUGINS, PLUGINS
 
     lines = ["terms (names for observation.terms, reward.<term>.term, success.signal; [package]):"]
     terms = term_rows()
@@ -336,7 +341,10 @@ def render_terms() -> list[str]:
     for t in terms:
         params = f" (params: {', '.join(f'{k}: {v}' for k, v in t.params.items())})" if t.params else ""
         lines.append(f"  {t.field:<20} {t.name:<{width}}  [{t.package}]   # {t.doc}{params}")
-    return lines + [f"  refused: {line}" for line in PLUGINS.problems]
+    for a in ASSET_PLUGINS.assets:  # object types of the installed asset plugins (the built-in ones: the fields)
+        params = f" (params: {', '.join(f'{k}: {v}' for k, v in a.params.items())})" if a.params else ""
+        lines.append(f"  {'object.type':<20} {a.name:<{width}}  [{a.plugin.package}]   # {a.doc}{params}")
+    return lines + [f"  refused: {line}" for line in (*PLUGINS.problems, *ASSET_PLUGINS.problems)]
 
 
 def render_text(groups: list[GroupRow], rows: list[FieldRow]) -> str:

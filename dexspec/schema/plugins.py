@@ -26,6 +26,8 @@ from importlib import metadata
 from pathlib import Path
 
 GROUP = "dexspec.terms"
+ASSET_GROUP = "dexspec.assets"  # object types: entry point ``object.NAME = MODULE`` (module with ``build(spec)``)
+ASSET_PARAM_KINDS = ("angle", "length", "float", "int")
 KINDS = ("reward", "observation")  # what a plugin may declare (success signals stay built in)
 PARAM_KINDS = ("angle", "float", "int", "joint", "site", "body")
 SIZES = ("joints", "action")
@@ -78,12 +80,12 @@ def _candidates() -> Iterator[Path]:
                         text = f.read(MAX_FACTS_BYTES)
                 except (OSError, UnicodeDecodeError):
                     continue
-                if f"[{GROUP}]" in text:
+                if f"[{GROUP}]" in text or f"[{ASSET_GROUP}]" in text:
                     yield Path(item.path)
 
 
-def entry_points() -> list[Plugin]:
-    """The installed ``dexspec.terms`` entry points, sorted by package then module (a stable order). As
+def group_entries(group: str) -> list[tuple[Plugin, str]]:
+    """The installed entry points of ``group``, each as (its plugin, the entry point's name). As
     ``importlib.metadata``: a package found twice on ``sys.path`` counts where it is found first."""
     found, seen = [], set()
     for path in _candidates():
@@ -93,9 +95,14 @@ def entry_points() -> list[Plugin]:
         if key in seen:
             continue
         seen.add(key)
-        for ep in dist.entry_points.select(group=GROUP):
-            found.append(Plugin(name, str(dist.version), ep.value.split(":")[0].strip()))
-    return sorted(set(found), key=lambda p: (p.package, p.module))
+        for ep in dist.entry_points.select(group=group):
+            found.append((Plugin(name, str(dist.version), ep.value.split(":")[0].strip()), ep.name))
+    return found
+
+
+def entry_points() -> list[Plugin]:
+    """The installed ``dexspec.terms`` entry points, sorted by package then module (a stable order)."""
+    return sorted({p for p, _ in group_entries(GROUP)}, key=lambda p: (p.package, p.module))
 
 
 def module_file(module: str) -> Path | None:

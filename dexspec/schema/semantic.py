@@ -104,6 +104,8 @@ def _terms(spec: Spec) -> Iterator[Issue]:
             yield Issue(("reward", key, "term"), problem)
     for line in catalog.PLUGINS.problems:  # an installed plugin refused (a clash, no facts file): say so, once
         yield Issue(("reward",), line, at_key=True, severity="warning")
+    for line in catalog.ASSET_PLUGINS.problems:  # an installed object plugin refused: likewise
+        yield Issue(("object",), line, at_key=True, severity="warning")
 
 
 def _success(spec: Spec) -> Iterator[Issue]:
