@@ -43,7 +43,7 @@ nav:
   - Home: index.md
   - Specs: spec_format.md
   - Your own task: your_own_task.md
-  - Term plugins: plugins.md
+  - Plugins: plugins.md
   - Run folders: runs.md
   - Experiment tracking: tracking.md
   - Ablations and sweeps: ablations.md
