@@ -65,14 +65,26 @@ def _load_builder(registry: dict[str, str], kind: str, name: str):
     if name not in registry:
         raise ModelBuildError(f"no {kind} builder for '{name}' (known: {', '.join(registry)})")
     path = registry[name]
+    asset = ASSETS.get((kind, name))
+    package, params = (asset.package, asset.params) if asset is not None else ("dexspec", None)
+    plugin = package != "dexspec"  # an asset plugin's module (schema/asset_plugins.py)
     try:
         module = importlib.import_module(path)
-    except ModuleNotFoundError as err:
-        if err.name == path:
+    except Exception as err:
+        if isinstance(err, ModuleNotFoundError) and err.name == path:
             raise ModelBuildError(f"{kind} '{name}' is not implemented yet (module {path} does not exist)") from err
-        raise
+        if not plugin:
+            raise
+        # a plugin's own code failed: one line naming its package, not dexspec's traceback
+        raise ModelBuildError(f"{kind} type '{name}' ({package}): importing {path} failed: {err}") from err
     if not hasattr(module, "build"):
         raise ModelBuildError(f"{kind} module {path} has no build(spec) function")
+    declared = getattr(module, "PARAMS", None)
+    if plugin and params is not None and isinstance(declared, dict) and set(declared) != set(params):
+        raise ModelBuildError(
+            f"{kind} type '{name}' ({package}): {path}.PARAMS ({', '.join(declared)}) differ from the params "
+            f"of its facts file ({', '.join(params)}, what validate checked); make them the same"
+        )
     return module.build
 
 

@@ -13,10 +13,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import yaml
 from conftest import REPO, load
 
 from dexspec.schema import asset_plugins
+from dexspec.schema.catalog import ASSETS, Asset
 from dexspec.schema.render import spec_yaml
 
 KNOB = {"doc": "a knob", "params": {"radius": "length", "turns": "int"}}
@@ -97,3 +99,24 @@ def test_malformed_asset_facts_are_named() -> None:
     assert asset_plugins.check_asset_facts({"doc": "d", "params": {"r": "metres"}}) is not None
     assert asset_plugins.check_asset_facts({"params": {}}) is not None
     assert asset_plugins.check_asset_facts({"doc": "d", "params": {"r": "length", "n": "int"}}) is None
+
+
+def test_a_plugin_generator_that_fails_to_import_or_disagrees_with_its_facts_is_one_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from dexspec.compile import model
+
+    (tmp_path / "broken_gen.py").write_text("raise RuntimeError('needs a newer dm_control')\n")
+    (tmp_path / "drifted_gen.py").write_text("PARAMS = {'radius': 0.04, 'depth': 0.1}\ndef build(spec): ...\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    for name in ("broken_gen", "drifted_gen"):
+        asset = Asset("object", name, name, package="dexspec-x", params={"radius": "length"})
+        monkeypatch.setitem(ASSETS, ("object", name), asset)
+    with pytest.raises(
+        model.ModelBuildError,
+        match=r"^object type 'broken_gen' \(dexspec-x\): importing broken_gen "
+        r"failed: needs a newer dm_control$",
+    ):
+        model._load_builder(model.builders("object"), "object", "broken_gen")
+    with pytest.raises(model.ModelBuildError, match=r"drifted_gen.PARAMS \(radius, depth\) differ from the params of"):
+        model._load_builder(model.builders("object"), "object", "drifted_gen")

@@ -2,8 +2,9 @@
 
 dexspec imports this module (through the ``dexspec.assets`` entry point ``object.knob``) when it builds the model of
 a spec whose ``object.type`` is ``knob``; ``dexspec validate`` reads ``knob_asset.json`` instead, so keep ``PARAMS``
-and that file's ``params`` the same. The contract is the built-in objects' (``dexspec/compile/objects/base.py``):
-the state joint is ``HINGE``, its angle in radians, positive counter-clockwise seen from above.
+and that file's ``params`` the same (building the model refuses them when they differ). The contract is the
+built-in objects' (``dexspec/compile/objects/base.py``): the state joint is ``HINGE``, its angle in radians,
+positive counter-clockwise seen from above.
 """
 
 from __future__ import annotations
