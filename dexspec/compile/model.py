@@ -21,6 +21,7 @@ import numpy as np
 
 from dexspec.compile.objects.base import ObjectParts
 from dexspec.compile.robots.base import RobotParts
+from dexspec.core.task import TaskError
 from dexspec.core.task_core import TaskCore
 from dexspec.schema.catalog import ASSETS
 from dexspec.schema.robot_description import describe
@@ -36,8 +37,9 @@ OBJECT_PREFIX = "object/"
 DEFAULT_MAX_TIMESTEP = 0.01  # seconds; the largest physics step the contacts of our models are stable at
 
 
-class ModelBuildError(RuntimeError):
-    """The spec asks for a robot or object whose builder is missing or broken."""
+class ModelBuildError(TaskError):
+    """The spec asks for a robot or object whose builder is missing or broken (a plugin's generator that fails to
+    import, say): a TaskError, so `dexspec run` ends on its one line and the next step, not a traceback."""
 
 
 @dataclass
