@@ -100,8 +100,10 @@ def corrected(study: str, findings: Sequence[Finding]) -> list[Finding]:
     for family in dict.fromkeys(f.family for f in named):
         index = [i for i, f in enumerate(named) if f.family == family]
         adjusted = holm([named[i].p for i in index])
+        # a family added after the results were read says so in its name, whatever the study's registration did
+        said = "post hoc" if "post hoc" in family else when
         for i, p in zip(index, adjusted, strict=True):
-            out[i] = dataclasses.replace(named[i], p_holm=p, correction=f"{reg.correction}, {len(index)} rows, {when}")
+            out[i] = dataclasses.replace(named[i], p_holm=p, correction=f"{reg.correction}, {len(index)} rows, {said}")
     return out
 
 

@@ -178,6 +178,19 @@ def committed_action_runs() -> list[sm.StudyRun]:
     return out
 
 
+def same_commit_action_runs(replication: list[sm.StudyRun]) -> list[sm.StudyRun]:
+    """Seeds 0-4 of the action study rerun on the replication's commit (outputs/studies/action), or [] if any of them
+    ran elsewhere or is missing: pooling is at one code version or not at all."""
+    from studies.findings import read_sweep
+
+    if not (REPO / "outputs" / "studies" / "action" / "sweep.json").exists():
+        return []
+    commits = {(r.summary.get("code_version") or {}).get("git_commit") for r in replication}
+    runs = read_sweep("action")
+    same = {(r.summary.get("code_version") or {}).get("git_commit") for r in runs} == commits
+    return runs if same and len(runs) == 25 and all(r.summary.get("finished") for r in runs) else []
+
+
 def no_direction(findings: list[Finding]) -> list[Finding]:
     """Rows registered without a direction: a p < 0.05 difference is "measured higher/lower"."""
     out = []
@@ -218,6 +231,14 @@ def action_replication() -> tuple[list[Finding], list[sm.StudyRun], dict]:
     rows += [sm.learning_finding(pooled, higher, pooled_groups, a, b) for a, b in pairs]
     rows = [dataclasses.replace(f, verdict=f"descriptive: {f.verdict}") for f in rows]
     out += with_family(rows, "descriptive: pooled over two code versions")
+    regenerated = same_commit_action_runs(runs)
+    if regenerated:  # post hoc: seeds 0-4 were rerun on the round's commit (python -m studies action), after the fact
+        one = sm.by_label(regenerated + runs)
+        pooled = "action, seeds 0-9 at one code version (pooled, post hoc, descriptive)"
+        rows = [sm.learning_finding(pooled, claim, one, "position", m) for m in MODES[1:]]
+        rows += [sm.learning_finding(pooled, higher, one, a, b) for a, b in pairs]
+        rows = [dataclasses.replace(f, verdict=f"descriptive: {f.verdict}") for f in rows]
+        out += with_family(rows, "descriptive: pooled at one code version, post hoc")
     return out, runs, {"trained_policies": {sm_rel(k): v for k, v in per_run.items()}}
 
 
