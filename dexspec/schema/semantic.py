@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from dexspec.schema import catalog
+from dexspec.schema.asset_needs import unprovided as _unprovided
 from dexspec.schema.models import Spec
 from dexspec.schema.provenance import display_name
 from dexspec.schema.robot_description import RobotDescription, RobotDescriptionError, describe
@@ -64,27 +65,6 @@ def _observations(spec: Spec) -> Iterator[Issue]:
         problem = _unprovided(f"observation term '{name}'", catalog.OBSERVATION_TERMS[name], spec)
         if problem:
             yield Issue(("observation", "terms", i), problem)
-
-
-NAME_KINDS = ("joint", "site", "body")  # param kinds that name MJCF elements of the spec's own object file
-
-
-def _unprovided(what: str, info: catalog.TermInfo, spec: Spec) -> str | None:
-    """What the term reads that the spec's robot and object do not provide (site roles, named MJCF elements), as the
-    catalogue registers them: a term is never tied to an object or robot by name."""
-    robot = catalog.ASSETS[("robot", spec.robot.type)]
-    obj = catalog.ASSETS[("object", spec.object.type)]
-    provided = (*robot.sites, *obj.sites, *getattr(spec.object, "sites", ()))
-    missing = [role for role in info.sites if role not in provided]
-    if missing:
-        return (
-            f"{what} needs site {_names(missing)}, which robot '{robot.name}' and object '{obj.name}' do not provide"
-            f" (they provide: {_names(provided) or 'none'})"
-        )
-    if not obj.named and any(kind in NAME_KINDS for kind in info.params.values()):
-        named = _names(n for (k, n), a in catalog.ASSETS.items() if k == "object" and a.named)
-        return f"{what} reads named MJCF elements, which object '{obj.name}' does not declare (use object type {named})"
-    return None
 
 
 def _needs(what: str, name: str, info: catalog.TermInfo, spec: Spec) -> str | None:
