@@ -11,7 +11,7 @@ import pytest
 from conftest import REPO
 
 from studies import pages
-from studies.held_out import SIMULATED, leave_one_plant_out, lopo_from_committed
+from studies.held_out import SIMULATED, leave_one_plant_out, lopo_from_committed, lopo_markdown
 from studies.verdicts import judge
 
 PLANTS = ["kp0.35_kd1.8", "friction2.0", "latency1"]
@@ -72,9 +72,10 @@ def test_the_page_names_the_plants_simulated_and_carries_the_table(tmp_path: Pat
     assert "Leave one plant out" not in (other / "README.md").read_text()  # only sim2real's page
 
 
-def test_the_committed_page_shows_the_kp_plant_carries_c_vs_a() -> None:
-    """Issue 25: without the kp plant, C vs A falls to p = 0.22 (from the committed per-run table)."""
-    rows = {(r["left_out"], r["b"]): r for r in lopo_from_committed(REPO / "studies" / "results" / "sim2real")}
-    assert len(rows) == 12
-    assert rows[("kp0.35_kd1.8", "C")]["p"] == pytest.approx(0.222, abs=0.005)
-    assert all(r["p"] < 0.05 for key, r in rows.items() if key != ("kp0.35_kd1.8", "C"))
+def test_the_committed_page_carries_the_leave_one_plant_out_table_of_its_own_data() -> None:
+    """Issue 25: the page's leave-one-plant-out table is recomputed from the folder's committed per-run table (12
+    rows: 6 plants x B, C), so the page can be regenerated, and checked, without a run folder."""
+    folder = REPO / "studies" / "results" / "sim2real"
+    rows = lopo_from_committed(folder)
+    assert len(rows) == 12 and {r["b"] for r in rows} == {"B", "C"}
+    assert lopo_markdown(rows) in (folder / "README.md").read_text()
