@@ -198,11 +198,7 @@ def npg_dapg_findings(study: str, seeds: list[int]) -> tuple[list[Finding], dict
     if study == "gentleness":
         per_run = sm.trained_policy_metrics(npg + dapg)
         out = []
-        for key, label in (
-            ("peak_object_speed", "peak valve speed (rad/s)"),
-            ("peak_joint_speed", "peak joint speed (rad/s, physics rate)"),
-            ("action_change", "mean abs(a_t - a_(t-1)) per step"),
-        ):
+        for key, label in sm.GENTLENESS:
             out.append(
                 judge(
                     "gentleness",

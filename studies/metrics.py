@@ -20,6 +20,12 @@ from studies import vibration as vib
 from studies.verdicts import Finding, judge, learning_steps
 
 ROLLOUTS = 20  # deterministic rollouts per trained policy for the trajectory metrics
+#: The registered gentleness metrics (PREREGISTRATION.md item 5): per-run key -> its label in the verdict table.
+GENTLENESS = (
+    ("peak_object_speed", "peak valve speed (rad/s)"),
+    ("peak_joint_speed", "peak joint speed (rad/s, physics rate)"),
+    ("action_change", "mean abs(a_t - a_(t-1)) per step"),
+)
 
 
 @dataclass

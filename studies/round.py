@@ -258,11 +258,7 @@ def valve_hold() -> tuple[list[Finding], list[sm.StudyRun], dict]:
     held = [r for r in runs if r.summary.get("hold_at")]
     per_run = sm.trained_policy_metrics(held, checkpoint="hold")
     out = []
-    for key, label in (
-        ("peak_object_speed", "peak valve speed (rad/s)"),
-        ("peak_joint_speed", "peak joint speed (rad/s, physics rate)"),
-        ("action_change", "mean abs(a_t - a_(t-1)) per step"),
-    ):
+    for key, label in sm.GENTLENESS:
         out.append(
             judge(
                 "valve-hold",

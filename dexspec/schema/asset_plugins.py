@@ -14,13 +14,12 @@ A plugin type named like a built-in type, or by two installed plugins, is refuse
 
 from __future__ import annotations
 
-import json
 import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dexspec.schema.plugins import ASSET_GROUP, ASSET_PARAM_KINDS, MAX_FACTS_BYTES, Plugin, group_entries, module_file
+from dexspec.schema.plugins import ASSET_GROUP, ASSET_PARAM_KINDS, Plugin, group_entries, module_file, read_json_facts
 
 _ENTRY_NAME = re.compile(r"^(?P<kind>[a-z]+)\.(?P<name>[a-z][a-z0-9_]*)$")
 
@@ -72,14 +71,7 @@ def _read(module: str) -> tuple[dict | None, str]:
     if path is None or not path.is_file():
         where = f"looked for {path}" if path is not None else f"module '{module}' not found"
         return None, f"no facts file ({where}); ship <module>_asset.json beside the module"
-    try:
-        if path.stat().st_size > MAX_FACTS_BYTES:
-            return None, f"facts file {path} is larger than {MAX_FACTS_BYTES} bytes"
-        raw = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        return None, f"facts file {path} is not readable JSON ({exc})"
-    problem = check_asset_facts(raw)
-    return (None, f"facts file {path}: {problem}") if problem else (raw, "")
+    return read_json_facts(path, check_asset_facts)
 
 
 def scan_assets(builtin: Mapping[str, Iterable[str]], found: list[tuple[Plugin, str]] | None = None) -> AssetScan:

@@ -20,7 +20,7 @@ import json
 import os
 import re
 import sys
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
@@ -171,13 +171,19 @@ def read_facts(plugin: Plugin) -> tuple[dict | None, str]:
     if path is None or not path.is_file():
         where = f" (looked for {path})" if path is not None else f" (module '{plugin.module}' not found)"
         return None, f"no facts file{where}; write it with `python -m dexspec.core.terms.vocabulary --plugin MODULE`"
+    return read_json_facts(path, check_facts)
+
+
+def read_json_facts(path: Path, check: Callable[[object], str | None]) -> tuple[dict | None, str]:
+    """A plugin's facts file (terms' or an asset's), bounded in size, parsed and checked by ``check``: the dict, or
+    None and one line saying why. Plugin code is never imported for it."""
     try:
         if path.stat().st_size > MAX_FACTS_BYTES:
             return None, f"facts file {path} is larger than {MAX_FACTS_BYTES} bytes"
         raw = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError) as exc:
         return None, f"facts file {path} is not readable JSON ({exc})"
-    problem = check_facts(raw)
+    problem = check(raw)
     return (None, f"facts file {path}: {problem}") if problem else (raw, "")
 
 
