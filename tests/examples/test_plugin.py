@@ -9,14 +9,12 @@ subprocesses, so dexspec finds it only as any installed plugin is found: ``impor
 from __future__ import annotations
 
 import csv
-import os
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-from conftest import REPO, SPECS
+from conftest import SPECS
+
+from examples.installed import install_example, run
 
 TERM = "+reward.effort={term: joint_effort_penalty, weight: -0.1, params: {free: 0.2}}"
 TINY = ["algorithm.iterations=2", "algorithm.trajectories_per_iter=12", "algorithm.horizon=12", "evaluation.rollouts=2"]
@@ -25,18 +23,8 @@ CLI = "from dexspec.cli import main; main()"
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The example plugin, installed by pip into a folder of its own (a copy of the source: no build output in the
-    checkout)."""
-    root = tmp_path_factory.mktemp("plugin")
-    shutil.copytree(REPO / "examples" / "plugin", root / "src", ignore=shutil.ignore_patterns("build", "*.egg-info"))
-    install = [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", "--no-index"]
-    subprocess.run([*install, "--target", str(root / "site"), str(root / "src")], check=True, timeout=300)
-    return root / "site"
-
-
-def run(site: Path, *args: str, timeout: float = 120) -> subprocess.CompletedProcess[str]:
-    env = {**os.environ, "PYTHONPATH": str(site), "MUJOCO_GL": "egl"}
-    return subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=REPO, env=env, timeout=timeout)
+    """The example term plugin, installed by pip into a folder of its own."""
+    return install_example("plugin", tmp_path_factory.mktemp("plugin"))
 
 
 @pytest.mark.slow

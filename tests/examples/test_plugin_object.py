@@ -8,14 +8,12 @@ point pip wrote and the ``knob_asset.json`` installed beside the generator modul
 from __future__ import annotations
 
 import csv
-import os
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 from conftest import REPO
+
+from examples.installed import install_example, run
 
 SPEC = REPO / "examples" / "plugin_object" / "knob_npg.yaml"
 TINY = ["algorithm.iterations=2", "algorithm.trajectories_per_iter=12", "algorithm.horizon=12", "evaluation.rollouts=2"]
@@ -24,18 +22,8 @@ CLI = "from dexspec.cli import main; main()"
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The example object plugin, installed by pip into a folder of its own (from a copy: no build output here)."""
-    root = tmp_path_factory.mktemp("plugin_object")
-    src = REPO / "examples" / "plugin_object"
-    shutil.copytree(src, root / "src", ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__"))
-    install = [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", "--no-index"]
-    subprocess.run([*install, "--target", str(root / "site"), str(root / "src")], check=True, timeout=300)
-    return root / "site"
-
-
-def run(site: Path, *args: str, timeout: float = 120) -> subprocess.CompletedProcess[str]:
-    env = {**os.environ, "PYTHONPATH": str(site), "MUJOCO_GL": "egl"}
-    return subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=REPO, env=env, timeout=timeout)
+    """The example object plugin, installed by pip into a folder of its own."""
+    return install_example("plugin_object", tmp_path_factory.mktemp("plugin_object"))
 
 
 @pytest.mark.slow
